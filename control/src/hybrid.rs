@@ -1,0 +1,229 @@
+//! Hybrid velocity/force control in the contour frame, (2.33)-(2.45), (3.6)-(3.8).
+
+use crate::filter::LowPass2;
+use crate::math::{cos, sin};
+use crate::model::ArmModel;
+use crate::params::TangentController;
+use crate::types::Vec2;
+use nalgebra::Matrix2;
+
+/// What the hybrid controller needs at one tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HybridInputs {
+    /// Measured joint angles, rad.
+    pub q_rad: [f64; 2],
+    /// Estimated joint velocities (3.4), rad/s.
+    pub qd_rad_s: Vec2,
+    /// Measured contact force `F_m` (bias removed, filtered), base frame, N.
+    pub force_n: Vec2,
+    /// Estimated contact-normal angle θ_n, rad.
+    pub theta_n_rad: f64,
+    /// Normal force reference f_ref, N.
+    pub f_ref_n: f64,
+    /// Current (ramped) velocity command v_c, m/s.
+    pub v_c_m_s: f64,
+    /// Time derivative of the ramped velocity command, m/s².
+    pub v_c_dot_m_s2: f64,
+}
+
+/// One step of the hybrid controller with its breakdown for telemetry.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HybridOutput {
+    /// Joint torques (2.45), N m.
+    pub tau_nm: Vec2,
+    /// Normal force command f_n (2.35), N.
+    pub f_n: f64,
+    /// Integral (feedback) part of f_n, N.
+    pub f_n_integral: f64,
+    /// Tangent force command f_t after the saturation, N.
+    pub f_t: f64,
+    /// Tangent force command before the saturation, N.
+    pub f_t_unsaturated: f64,
+    /// Feedback part of f_t: `t·Λ ẍ_des` (P+DOB, dynamics PI) or `t·u_PI` (conventional PI), N.
+    pub f_t_feedback: f64,
+    /// Tangent component of the disturbance estimate `t·F̂_dis` (2.44), N (0 without observer).
+    pub f_t_disturbance: f64,
+    /// Measured normal force `n·F_m`, N.
+    pub force_normal_n: f64,
+    /// Measured tangent force `t·F_m`, N.
+    pub force_tangent_n: f64,
+    /// Velocity reference v_ref (2.38), m/s.
+    pub v_ref_m_s: Vec2,
+    /// Tip velocity ẋ = J q̇̂ (2.30), m/s.
+    pub xd_m_s: Vec2,
+    /// Velocity error e_v (2.37), m/s.
+    pub e_v_m_s: Vec2,
+    /// Measured tangent velocity `t·ẋ`, m/s.
+    pub tangent_velocity_m_s: f64,
+}
+
+/// The hybrid velocity/force controller of Section 2.3.1 and its two PI alternatives (3.3.4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HybridController {
+    /// Force integral gain K_f, 1/s (Table 3.2: 0.9).
+    pub k_f: f64,
+    /// Velocity gain K_v: 1/s for P+DOB and dynamics PI, N s/m for conventional PI.
+    pub k_v: f64,
+    /// Velocity integral gain K_I: 1/s² (dynamics PI) or N/m (conventional PI).
+    pub k_i: f64,
+    /// Observer gain g_CT-DOB, rad/s.
+    pub g_dob_rad_s: f64,
+    /// Saturation of f_t, N (thesis: 50).
+    pub f_t_limit_n: f64,
+    /// Clamp of the force integral term, N (anti-windup; thesis-silent).
+    pub f_integral_limit_n: f64,
+    /// Which law drives the tangent direction.
+    pub mode: TangentController,
+    dt_secs: f64,
+    force_integral: f64,
+    velocity_integral: Vec2,
+    dob: LowPass2,
+    last_tangent_force: Vec2,
+}
+
+/// Contour frame R_c(θ_n) (2.33): columns are the normal and the tangent.
+pub(crate) fn contour_frame(theta: f64) -> Matrix2<f64> {
+    let (s, c) = (sin(theta), cos(theta));
+    Matrix2::new(c, -s, s, c)
+}
+
+impl HybridController {
+    /// A controller at rest; `dt_secs` is the control period.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        k_f: f64,
+        k_v: f64,
+        k_i: f64,
+        g_dob_rad_s: f64,
+        f_t_limit_n: f64,
+        f_integral_limit_n: f64,
+        mode: TangentController,
+        dt_secs: f64,
+    ) -> Self {
+        Self {
+            k_f,
+            k_v,
+            k_i,
+            g_dob_rad_s,
+            f_t_limit_n,
+            f_integral_limit_n,
+            mode,
+            dt_secs,
+            force_integral: 0.0,
+            velocity_integral: Vec2::zeros(),
+            dob: LowPass2::new(g_dob_rad_s, dt_secs, Vec2::zeros()),
+            last_tangent_force: Vec2::zeros(),
+        }
+    }
+
+    /// Changes gains while running (bumpless: integrals and observer state are kept).
+    pub fn set_gains(&mut self, k_f: f64, k_v: f64, k_i: f64, g_dob_rad_s: f64, mode: TangentController) {
+        self.k_f = k_f;
+        self.k_v = k_v;
+        self.k_i = k_i;
+        self.g_dob_rad_s = g_dob_rad_s;
+        self.dob.set_cutoff(g_dob_rad_s, self.dt_secs);
+        self.mode = mode;
+    }
+
+    /// Restarts integrals and observer for a new contact; the observer's filter starts at
+    /// `Λ g ẋ` so that the disturbance estimate starts at zero.
+    pub fn reset(&mut self, lambda: &Matrix2<f64>, xd: &Vec2) {
+        self.force_integral = 0.0;
+        self.velocity_integral = Vec2::zeros();
+        self.dob = LowPass2::new(self.g_dob_rad_s, self.dt_secs, lambda * xd * self.g_dob_rad_s);
+        self.last_tangent_force = Vec2::zeros();
+    }
+
+    /// One control step. Returns `None` at a kinematic singularity.
+    pub fn step(&mut self, model: &ArmModel, inp: &HybridInputs) -> Option<HybridOutput> {
+        let j = model.jacobian(&inp.q_rad);
+        let lambda = model.task_inertia(&inp.q_rad)?;
+        let r = contour_frame(inp.theta_n_rad);
+        let n = Vec2::new(r[(0, 0)], r[(1, 0)]);
+        let t = Vec2::new(r[(0, 1)], r[(1, 1)]);
+        let xd = j * inp.qd_rad_s;
+        let force_normal = n.dot(&inp.force_n);
+        let force_tangent = t.dot(&inp.force_n);
+
+        // Normal direction (2.35): feedforward plus integral force feedback.
+        self.force_integral += (inp.f_ref_n - force_normal) * self.dt_secs;
+        let lim = self.f_integral_limit_n / self.k_f.max(1e-12);
+        self.force_integral = self.force_integral.clamp(-lim, lim);
+        let f_n_integral = self.k_f * self.force_integral;
+        let f_n = inp.f_ref_n + f_n_integral;
+
+        // Tangent direction: v_ref = R_c [0 v_c]^T (2.38), e_v = v_ref - ẋ (2.37).
+        let v_ref = t * inp.v_c_m_s;
+        // Derivative of v_ref: the ramp's rate along t; the rotation term θ̇ t⊥ v_c is left out
+        // because θ̇ from (2.46) carries the force noise (documented in README).
+        let v_ref_dot = t * inp.v_c_dot_m_s2;
+        let e_v = v_ref - xd;
+        let (f_t_feedback, f_t_disturbance) = match self.mode {
+            TangentController::PDob => {
+                let xdd_des = v_ref_dot + e_v * self.k_v; // (2.41)
+                // Observer (2.44), blind to f_n: only the tangent command of the last tick enters.
+                let lgx = lambda * xd * self.g_dob_rad_s;
+                let dis = self.dob.step(self.last_tangent_force + lgx) - lgx;
+                (t.dot(&(lambda * xdd_des)), t.dot(&dis))
+            }
+            TangentController::DynamicsPi => {
+                self.velocity_integral += e_v * self.dt_secs;
+                let xdd_des = v_ref_dot + e_v * self.k_v + self.velocity_integral * self.k_i; // (3.6)
+                (t.dot(&(lambda * xdd_des)), 0.0)
+            }
+            TangentController::ConventionalPi => {
+                self.velocity_integral += e_v * self.dt_secs;
+                let u_pi = e_v * self.k_v + self.velocity_integral * self.k_i; // (3.7)
+                (t.dot(&u_pi), 0.0) // (3.8)
+            }
+        };
+        let f_t_unsat = f_t_feedback + f_t_disturbance; // (2.36)
+        let f_t = f_t_unsat.clamp(-self.f_t_limit_n, self.f_t_limit_n);
+        self.last_tangent_force = t * f_t;
+        let tau = j.transpose() * (n * f_n + t * f_t); // (2.45)
+        Some(HybridOutput {
+            tau_nm: tau,
+            f_n,
+            f_n_integral,
+            f_t,
+            f_t_unsaturated: f_t_unsat,
+            f_t_feedback,
+            f_t_disturbance,
+            force_normal_n: force_normal,
+            force_tangent_n: force_tangent,
+            v_ref_m_s: v_ref,
+            xd_m_s: xd,
+            e_v_m_s: e_v,
+            tangent_velocity_m_s: t.dot(&xd),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A unit point mass pushed by a constant disturbance and no command, velocity sampled
+    /// before each plant step: the discrete observer (2.44) then gives exactly
+    /// `d̂_k = d (1 - gT) (1 - (1 - gT)^(k-1))`, the first-order rise of its filter (the factor
+    /// `1 - gT` is the one-tick lag of the sampled velocity while the mass accelerates).
+    #[test]
+    fn observer_step_response_matches_first_order_closed_form() {
+        let (g, dt) = (200.0, 1e-3);
+        let mut lpf = LowPass2::new(g, dt, Vec2::zeros());
+        let lambda = Matrix2::identity();
+        let d = Vec2::new(0.0, 3.0); // disturbance force on the mass, N
+        let f = Vec2::zeros(); // no tangent command
+        let mut v = Vec2::zeros();
+        for k in 1..=50 {
+            // Plant: Λ ẍ = f - d, exactly integrated over the tick with forward Euler velocity.
+            let lgx = lambda * v * g;
+            let est = lpf.step(f + lgx) - lgx;
+            v += (f - d) * dt;
+            let a = g * dt;
+            let exact = d.y * (1.0 - a) * (1.0 - (1.0f64 - a).powi(k - 1));
+            assert!((est.y - exact).abs() < 1e-9, "k {k}: {} vs {exact}", est.y);
+        }
+    }
+}

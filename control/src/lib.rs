@@ -1,0 +1,46 @@
+//! # contourlab-control
+//!
+//! The controllers of the contourlab rig, after Özdamar, *Robotic contour tracking with force
+//! control and an operational space disturbance observer* (MSc thesis, Sabancı University,
+//! 2016). Equation numbers in the docs are the thesis's.
+//!
+//! This crate knows nothing of the plant. It meets the (real or simulated) rig through two plain
+//! structs: [`SensorReadings`] (what the encoders and the wrist force sensor report) and
+//! [`DriveCommand`] (what the motor drives receive). [`Supervisor`] sequences a whole run;
+//! the pieces it is built from ([`LowPass`], [`VelocityEstimator`], [`JointSpaceController`],
+//! [`TaskSpaceController`], [`HybridController`], [`NormalEstimator`]) are usable on their own.
+//!
+//! Every step is allocation-free and the crate builds `no_std` (disable the default `std`
+//! feature); all transcendental functions go through `libm`, so results are bit-identical with
+//! and without `std`.
+//!
+//! Conventions: SI units and radians inside. `F_m` is the force the tool exerts on the
+//! workpiece; the contact normal `n = (cos θ_n, sin θ_n)` points from the tool into the
+//! workpiece and the tangent is `t = (-sin θ_n, cos θ_n)`; a positive `v_c` moves along `+t`.
+#![cfg_attr(not(feature = "std"), no_std)]
+
+mod filter;
+mod hybrid;
+mod joint;
+pub mod math;
+mod model;
+mod normal;
+mod params;
+mod supervisor;
+mod task;
+mod trajectory;
+mod types;
+
+pub use filter::{LowPass, LowPass2, VelocityEstimator};
+pub use hybrid::{HybridController, HybridInputs, HybridOutput};
+pub use joint::{JointOutput, JointSpaceController};
+pub use model::ArmModel;
+pub use normal::{NormalEstimator, NormalEstimatorOutput};
+pub use params::{
+    ControllerParams, ForceParams, MotionParams, ParamError, SafetyParams, SequenceParams,
+    TangentController, VelocityParams, EstimationParams,
+};
+pub use supervisor::{Phase, SafetyStop, Supervisor, Telemetry};
+pub use task::{TaskOutput, TaskSpaceController};
+pub use trajectory::{Trapezoid, TrapezoidSample};
+pub use types::{DriveCommand, DriveLimits, SensorReadings, Vec2};

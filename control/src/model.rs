@@ -1,0 +1,204 @@
+//! Rigid-body model of the planar elbow manipulator, (2.3), (2.4), (2.17), (2.28)-(2.31).
+
+use crate::math::{cos, sin};
+use crate::types::Vec2;
+use nalgebra::Matrix2;
+
+/// Inertial and kinematic parameters of the two-link arm (Table 3.1), SI units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmModel {
+    /// Mass of link 1, kg (18.94).
+    pub m1: f64,
+    /// Mass of link 2, kg (3.51).
+    pub m2: f64,
+    /// Length of link 1, m (0.4).
+    pub l1: f64,
+    /// Length of link 2, m (0.37).
+    pub l2: f64,
+    /// Joint-1-to-centre-of-mass distance of link 1, m (0.2737).
+    pub lc1: f64,
+    /// Joint-2-to-centre-of-mass distance of link 2, m (0.1691).
+    pub lc2: f64,
+    /// Moment of inertia of link 1, kg m² (0.67).
+    pub i1: f64,
+    /// Moment of inertia of link 2, kg m² (0.07).
+    pub i2: f64,
+    /// Rotor inertia of the shoulder motor, kg m² (0.167).
+    pub j1: f64,
+    /// Rotor inertia of the elbow motor, kg m² (0.019).
+    pub j2: f64,
+}
+
+impl Default for ArmModel {
+    /// Table 3.1 of the thesis.
+    fn default() -> Self {
+        Self {
+            m1: 18.94,
+            m2: 3.51,
+            l1: 0.4,
+            l2: 0.37,
+            lc1: 0.2737,
+            lc2: 0.1691,
+            i1: 0.67,
+            i2: 0.07,
+            j1: 0.167,
+            j2: 0.019,
+        }
+    }
+}
+
+impl ArmModel {
+    /// The model with a point mass `mass_kg` added at the tool tip (distance `l2` from the
+    /// elbow), as the real arm carries its tool and sensor.
+    pub fn with_tip_mass(&self, mass_kg: f64) -> Self {
+        let m2 = self.m2 + mass_kg;
+        let lc2 = (self.m2 * self.lc2 + mass_kg * self.l2) / m2;
+        // Parallel-axis shift of link 2's own inertia and of the point mass to the new centre.
+        let i2 = self.i2
+            + self.m2 * (self.lc2 - lc2) * (self.lc2 - lc2)
+            + mass_kg * (self.l2 - lc2) * (self.l2 - lc2);
+        Self { m2, lc2, i2, ..*self }
+    }
+
+    /// Inertia matrix D(q), (2.3), including rotor inertias.
+    pub fn inertia(&self, q: &[f64; 2]) -> Matrix2<f64> {
+        let c2 = cos(q[1]);
+        let d11 = self.m1 * self.lc1 * self.lc1
+            + self.m2 * (self.l1 * self.l1 + self.lc2 * self.lc2 + 2.0 * self.l1 * self.lc2 * c2)
+            + self.i1
+            + self.i2
+            + self.j1;
+        let d12 = self.m2 * (self.lc2 * self.lc2 + self.l1 * self.lc2 * c2) + self.i2;
+        let d22 = self.m2 * self.lc2 * self.lc2 + self.i2 + self.j2;
+        Matrix2::new(d11, d12, d12, d22)
+    }
+
+    /// Centrifugal and Coriolis matrix C(q, q̇), (2.4).
+    pub fn coriolis(&self, q: &[f64; 2], qd: &[f64; 2]) -> Matrix2<f64> {
+        let h = self.m2 * self.l1 * self.lc2 * sin(q[1]);
+        Matrix2::new(-h * qd[1], -h * (qd[0] + qd[1]), h * qd[0], 0.0)
+    }
+
+    /// Tool-tip position by forward kinematics (2.28)-(2.29), m.
+    pub fn tip(&self, q: &[f64; 2]) -> Vec2 {
+        let q12 = q[0] + q[1];
+        Vec2::new(
+            self.l1 * cos(q[0]) + self.l2 * cos(q12),
+            self.l1 * sin(q[0]) + self.l2 * sin(q12),
+        )
+    }
+
+    /// Jacobian J(q), (2.31) with the erratum corrected (`-l1 sin q1 - l2 sin(q1+q2)`).
+    pub fn jacobian(&self, q: &[f64; 2]) -> Matrix2<f64> {
+        let (s1, c1) = (sin(q[0]), cos(q[0]));
+        let q12 = q[0] + q[1];
+        let (s12, c12) = (sin(q12), cos(q12));
+        Matrix2::new(
+            -self.l1 * s1 - self.l2 * s12,
+            -self.l2 * s12,
+            self.l1 * c1 + self.l2 * c12,
+            self.l2 * c12,
+        )
+    }
+
+    /// Time derivative of the Jacobian, J̇(q, q̇).
+    pub fn jacobian_dot(&self, q: &[f64; 2], qd: &[f64; 2]) -> Matrix2<f64> {
+        let (s1, c1) = (sin(q[0]), cos(q[0]));
+        let q12 = q[0] + q[1];
+        let (s12, c12) = (sin(q12), cos(q12));
+        let w12 = qd[0] + qd[1];
+        Matrix2::new(
+            -self.l1 * c1 * qd[0] - self.l2 * c12 * w12,
+            -self.l2 * c12 * w12,
+            -self.l1 * s1 * qd[0] - self.l2 * s12 * w12,
+            -self.l2 * s12 * w12,
+        )
+    }
+
+    /// Operational-space inertia Λ(q) = (J D⁻¹ Jᵀ)⁻¹, (2.17); `None` at a singularity.
+    pub fn task_inertia(&self, q: &[f64; 2]) -> Option<Matrix2<f64>> {
+        let j = self.jacobian(q);
+        let d_inv = self.inertia(q).try_inverse()?;
+        (j * d_inv * j.transpose()).try_inverse()
+    }
+
+    /// Inverse kinematics, elbow-up/down chosen by `elbow_sign` (+1: q2 > 0). `None` out of reach.
+    pub fn inverse_kinematics(&self, tip: &Vec2, elbow_sign: f64) -> Option<[f64; 2]> {
+        let r2 = tip.x * tip.x + tip.y * tip.y;
+        let c2 = (r2 - self.l1 * self.l1 - self.l2 * self.l2) / (2.0 * self.l1 * self.l2);
+        if !(-1.0..=1.0).contains(&c2) {
+            return None;
+        }
+        let s2 = elbow_sign.signum() * crate::math::sqrt(1.0 - c2 * c2);
+        let q2 = crate::math::atan2(s2, c2);
+        let q1 = crate::math::atan2(tip.y, tip.x)
+            - crate::math::atan2(self.l2 * s2, self.l1 + self.l2 * c2);
+        Some([q1, q2])
+    }
+
+    /// Largest distance of the tip from the base, m.
+    pub fn reach_max(&self) -> f64 {
+        self.l1 + self.l2
+    }
+
+    /// Smallest distance of the tip from the base, m.
+    pub fn reach_min(&self) -> f64 {
+        (self.l1 - self.l2).abs()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inertia_is_symmetric_positive_definite_over_the_workspace() {
+        let m = ArmModel::default();
+        for i in 0..64 {
+            let q2 = -3.1 + 6.2 * (i as f64) / 63.0;
+            let d = m.inertia(&[0.3, q2]);
+            assert_eq!(d[(0, 1)], d[(1, 0)]);
+            assert!(d[(0, 0)] > 0.0);
+            assert!(d.determinant() > 0.0, "det {} at q2 {q2}", d.determinant());
+        }
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let m = ArmModel::default();
+        let h = 1e-7;
+        for &(a, b) in &[(0.3, 1.2), (-1.0, 2.0), (2.0, -0.7), (1.1, 0.4)] {
+            let j = m.jacobian(&[a, b]);
+            let base = m.tip(&[a, b]);
+            let d1 = (m.tip(&[a + h, b]) - base) / h;
+            let d2 = (m.tip(&[a, b + h]) - base) / h;
+            for r in 0..2 {
+                assert!((j[(r, 0)] - d1[r]).abs() < 1e-6);
+                assert!((j[(r, 1)] - d2[r]).abs() < 1e-6);
+            }
+            let qd = [0.7, -0.3];
+            let jd = m.jacobian_dot(&[a, b], &qd);
+            let jn = m.jacobian(&[a + h * qd[0], b + h * qd[1]]);
+            let fd = (jn - j) / h;
+            assert!((jd - fd).abs().max() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn inverse_kinematics_round_trips() {
+        let m = ArmModel::default();
+        let tip = Vec2::new(0.1, 0.5);
+        let q = m.inverse_kinematics(&tip, 1.0).unwrap();
+        assert!((m.tip(&q) - tip).norm() < 1e-12);
+        assert!(m.inverse_kinematics(&Vec2::new(0.9, 0.0), 1.0).is_none());
+    }
+
+    #[test]
+    fn tip_mass_keeps_link_two_mass_moment() {
+        let m = ArmModel::default();
+        let t = m.with_tip_mass(0.5);
+        assert!((t.m2 * t.lc2 - (m.m2 * m.lc2 + 0.5 * m.l2)).abs() < 1e-12);
+    }
+}
