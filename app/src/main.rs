@@ -1,1 +1,238 @@
-fn main(){}
+//! `contourlab`: the command line of the contour-tracking workbench.
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use contourlab::config::{DEFAULT_PRESET, PRESETS};
+use contourlab::experiments::{self, EXPERIMENTS, VariantResult};
+use contourlab::{Metrics, RunConfig, csv};
+use serde_json::json;
+use sim::{PlantParams, Workpiece};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+#[derive(Parser)]
+#[command(name = "contourlab", version, about = "Force-controlled robotic contour tracking workbench (Özdamar 2016)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// One headless run; prints its metrics.
+    Run(RunArgs),
+    /// The experiment sets of Section 3.3: `experiment list` or `experiment ID`.
+    Experiment(ExperimentArgs),
+    /// Wall time and real-time factor of the 150 s Table 3.2 P+DOB run; cost of a tick.
+    Bench {
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// Repeats behind each median.
+        #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=100))]
+        repeats: u32,
+    },
+    /// Lists the shipped presets.
+    Presets,
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// A shipped preset (see `contourlab presets`).
+    #[arg(long, conflicts_with = "params")]
+    preset: Option<String>,
+    /// A parameter file (TOML, sections as in assets/presets/).
+    #[arg(long)]
+    params: Option<PathBuf>,
+    /// A workpiece file (TOML, see assets/workpieces/thesis.toml).
+    #[arg(long)]
+    workpiece: Option<PathBuf>,
+    /// Simulated duration, s.
+    #[arg(long, default_value_t = 150.0, value_parser = parse_duration)]
+    duration: f64,
+    /// Noise seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Write every 1 ms sample of every signal to this CSV file.
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(clap::Args)]
+struct ExperimentArgs {
+    /// `list`, or an experiment id: cutoff, dob-gain, learning-rate, controllers, force-speed.
+    id: String,
+    /// Simulated duration of each run, s.
+    #[arg(long, default_value_t = 150.0, value_parser = parse_duration)]
+    duration: f64,
+    /// Noise seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+fn parse_duration(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("{s:?} is not a number of seconds"))?;
+    if v.is_finite() && v > 0.0 && v <= 3600.0 {
+        Ok(v)
+    } else {
+        Err(format!("{s} s: the duration must be in (0, 3600] s"))
+    }
+}
+
+fn load_workpiece(path: Option<&Path>, plant: &PlantParams) -> Result<Workpiece> {
+    let arm = &plant.arm;
+    match path {
+        None => Ok(Workpiece::thesis()),
+        Some(p) => Ok(Workpiece::load(p, arm.reach_max() - plant.contact.tool_radius_m, arm.reach_min() + plant.contact.tool_radius_m)?),
+    }
+}
+
+fn main() {
+    if let Err(e) = real_main() {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn real_main() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        None => {
+            eprintln!("contourlab: the GUI is not built yet; running the default headless run (see --help).");
+            run_cmd(RunArgs { preset: None, params: None, workpiece: None, duration: 150.0, seed: 1, csv: None, json: false })
+        }
+        Some(Command::Run(a)) => run_cmd(a),
+        Some(Command::Experiment(a)) => experiment_cmd(a),
+        Some(Command::Bench { json, repeats }) => {
+            let b = contourlab::bench::bench(repeats as usize)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&b)?);
+            } else {
+                println!("150 s Table 3.2 P+DOB run ({} s simulated, {} substeps/tick, median of {}):", b.simulated_s, b.substeps_per_tick, b.repeats);
+                println!("  wall time        {:>10.1} ms", b.wall_s * 1e3);
+                println!("  real-time factor {:>10.0} x", b.realtime_factor);
+                println!("  control tick     {:>10.0} ns", b.tick_ns);
+                println!("  plant step (1 ms){:>10.0} ns", b.plant_step_ns);
+            }
+            Ok(())
+        }
+        Some(Command::Presets) => {
+            for (name, _) in PRESETS {
+                let c = RunConfig::preset(name)?;
+                println!("{name:28} {}", c.meta.description);
+            }
+            Ok(())
+        }
+    }
+}
+
+fn run_cmd(a: RunArgs) -> Result<()> {
+    let cfg = match (&a.preset, &a.params) {
+        (_, Some(p)) => RunConfig::load(p)?,
+        (Some(name), None) => RunConfig::preset(name)?,
+        (None, None) => RunConfig::preset(DEFAULT_PRESET)?,
+    };
+    let plant = PlantParams::default();
+    let wp = load_workpiece(a.workpiece.as_deref(), &plant)?;
+    let params = cfg.params_for(&wp);
+    let mut writer = match &a.csv {
+        None => None,
+        Some(path) => {
+            let f = std::fs::File::create(path).with_context(|| format!("{}: cannot create the CSV file", path.display()))?;
+            let mut w = BufWriter::new(f);
+            writeln!(w, "{}", csv::header()).with_context(|| format!("{}: write failed", path.display()))?;
+            Some(w)
+        }
+    };
+    let mut write_err: Option<std::io::Error> = None;
+    let out = contourlab::run(&params, plant, &wp, a.duration, a.seed, |t, truth| {
+        if let (Some(w), None) = (writer.as_mut(), write_err.as_ref()) {
+            if let Err(e) = csv::write_row(w, t, truth) {
+                write_err = Some(e);
+            }
+        }
+    });
+    if let Some(w) = writer.as_mut() {
+        let path = a.csv.as_deref().map(|p| p.display().to_string()).unwrap_or_default();
+        if let Some(e) = write_err {
+            bail!("{path}: write failed after some rows ({e}); the rows before the failure are in the file");
+        }
+        w.flush().with_context(|| format!("{path}: write failed"))?;
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&json!({
+            "label": cfg.meta.label, "workpiece": wp.name, "seed": a.seed, "ticks": out.ticks,
+            "params": params, "metrics": out.metrics,
+        }))?);
+    } else {
+        println!("{} on {} (seed {}, {:.3} s simulated)", cfg.meta.label, wp.name, a.seed, out.ticks as f64 * 1e-3);
+        print_metrics(&out.metrics);
+        if let Some(p) = &a.csv {
+            println!("wrote {} samples to {}", out.ticks, p.display());
+        }
+    }
+    Ok(())
+}
+
+fn print_metrics(m: &Metrics) {
+    let v = serde_json::to_value(m).unwrap_or_default();
+    if let Some(obj) = v.as_object() {
+        for (k, v) in obj {
+            let s = match v.as_f64() {
+                Some(x) => format!("{x:.3}"),
+                None => v.to_string(),
+            };
+            println!("  {k:32} {s}");
+        }
+    }
+}
+
+fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
+    if a.id == "list" {
+        for e in EXPERIMENTS {
+            println!("{:14} {}  {}", e.id, e.section, e.title);
+        }
+        return Ok(());
+    }
+    let Some(exp) = experiments::find(&a.id) else {
+        bail!("unknown experiment {:?}; the experiments are: list, {}", a.id, EXPERIMENTS.iter().map(|e| e.id).collect::<Vec<_>>().join(", "));
+    };
+    let wp = Workpiece::thesis();
+    let results = experiments::run_experiment(exp, PlantParams::default(), &wp, a.duration, a.seed)?;
+    let runs: Vec<&VariantResult> = results.iter().map(|(r, _)| r).collect();
+    if a.json {
+        let runs: Vec<_> = runs.iter().map(|r| json!({"label": r.label, "preset": r.preset, "params": r.params, "metrics": r.metrics})).collect();
+        println!("{}", serde_json::to_string_pretty(&json!({"experiment": exp.id, "runs": runs}))?);
+        return Ok(());
+    }
+    println!("Section {}: {}", exp.section, exp.title);
+    println!("thesis reports: {}", exp.reported);
+    let cols: Vec<String> = runs.iter().map(|r| r.label.clone()).collect();
+    print!("{:32}", "metric");
+    for c in &cols {
+        print!(" {c:>24}");
+    }
+    println!();
+    let vals: Vec<serde_json::Value> = runs.iter().map(|r| serde_json::to_value(&r.metrics).unwrap_or_default()).collect();
+    if let Some(keys) = vals.first().and_then(|v| v.as_object()) {
+        for k in keys.keys() {
+            print!("{k:32}");
+            for v in &vals {
+                let x = &v[k];
+                let s = match x.as_f64() {
+                    Some(f) => format!("{f:.3}"),
+                    None => x.to_string(),
+                };
+                print!(" {s:>24}");
+            }
+            println!();
+        }
+    }
+    Ok(())
+}

@@ -217,8 +217,8 @@ impl Default for MotionParams {
             joint_kp: 400.0,
             joint_kd: 40.0,
             joint_g_dob_rad_s: 60.0,
-            task_kp: 100.0,
-            task_kd: 20.0,
+            task_kp: 400.0,
+            task_kd: 40.0,
             brake_nm_s_rad: 20.0,
         }
     }

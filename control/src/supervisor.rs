@@ -434,7 +434,7 @@ impl Supervisor {
                 }
             }
             Phase::Settle => {
-                let q_ref = self.move_q0 + self.move_dq;
+                let q_ref = self.move_q0 + self.move_dq * self.move_profile.sample(f64::INFINITY).pos;
                 let out = self.joint.step(&self.model, &q, &qd, &q_ref, &Vec2::zeros(), &Vec2::zeros());
                 tau = out.tau_nm;
                 if self.phase_secs() >= self.params.sequence.settle_secs {

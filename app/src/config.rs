@@ -1,0 +1,181 @@
+//! Parameter sets: the shipped presets and user parameter files.
+
+use control::{
+    ControllerParams, EstimationParams, ForceParams, MotionParams, SafetyParams, SequenceParams,
+    VelocityParams,
+};
+use serde::{Deserialize, Serialize};
+use sim::Workpiece;
+use std::path::Path;
+
+/// Name and text of every shipped preset (`assets/presets/*.toml`), compiled in.
+pub const PRESETS: &[(&str, &str)] = &[
+    ("table-3.2-p-dob", include_str!("../../assets/presets/table-3.2-p-dob.toml")),
+    ("table-3.2-dynamics-pi", include_str!("../../assets/presets/table-3.2-dynamics-pi.toml")),
+    ("table-3.2-conventional-pi", include_str!("../../assets/presets/table-3.2-conventional-pi.toml")),
+    ("3.3.1-cutoff-3hz", include_str!("../../assets/presets/3.3.1-cutoff-3hz.toml")),
+    ("3.3.1-cutoff-6hz", include_str!("../../assets/presets/3.3.1-cutoff-6hz.toml")),
+    ("3.3.2-dob-150", include_str!("../../assets/presets/3.3.2-dob-150.toml")),
+    ("3.3.2-dob-200", include_str!("../../assets/presets/3.3.2-dob-200.toml")),
+    ("3.3.2-dob-225", include_str!("../../assets/presets/3.3.2-dob-225.toml")),
+    ("3.3.3-ktheta-0.005", include_str!("../../assets/presets/3.3.3-ktheta-0.005.toml")),
+    ("3.3.3-ktheta-0.01", include_str!("../../assets/presets/3.3.3-ktheta-0.01.toml")),
+    ("3.3.5-20n", include_str!("../../assets/presets/3.3.5-20n.toml")),
+    ("3.3.5-20n-20mm-s", include_str!("../../assets/presets/3.3.5-20n-20mm-s.toml")),
+];
+
+/// The preset `run` uses without `--preset` or `--params`.
+pub const DEFAULT_PRESET: &str = "table-3.2-p-dob";
+
+/// A parameter file or preset that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// No shipped preset has this name.
+    #[error("unknown preset {name:?}; the shipped presets are: {known}")]
+    UnknownPreset {
+        /// The name asked for.
+        name: String,
+        /// The names there are.
+        known: String,
+    },
+    /// The file could not be read.
+    #[error("{file}: cannot read: {source}")]
+    Io {
+        /// The file.
+        file: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// Not TOML, an unknown key or a wrong type (with line and column).
+    #[error("{file}: {message}")]
+    Parse {
+        /// The file.
+        file: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// A value out of its range.
+    #[error("{file}: {source}")]
+    Invalid {
+        /// The file.
+        file: String,
+        /// What is wrong.
+        source: control::ParamError,
+    },
+}
+
+/// Label and description of a parameter set.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PresetMeta {
+    /// Short label for tables ("P+DOB, g 200").
+    pub label: String,
+    /// Where in the thesis the set comes from.
+    #[serde(default)]
+    pub description: String,
+}
+
+/// What a parameter file holds: an optional `[preset]` table and the controller sections;
+/// every key not given keeps its Table 3.2 P+DOB default.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ParamsFile {
+    preset: Option<PresetMeta>,
+    #[serde(default)]
+    force: ForceParams,
+    #[serde(default)]
+    velocity: VelocityParams,
+    #[serde(default)]
+    estimation: EstimationParams,
+    #[serde(default)]
+    sequence: SequenceParams,
+    #[serde(default)]
+    motion: MotionParams,
+    #[serde(default)]
+    safety: SafetyParams,
+}
+
+/// A named, validated controller parameter set.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunConfig {
+    /// Label and description.
+    pub meta: PresetMeta,
+    /// The parameters.
+    pub params: ControllerParams,
+}
+
+impl RunConfig {
+    /// Parses and validates a parameter file's text; `file` names it in errors.
+    pub fn from_toml(file: &str, text: &str) -> Result<Self, ConfigError> {
+        let f: ParamsFile = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            file: file.to_string(),
+            message: e.to_string().trim_end().replace('\n', "\n    "),
+        })?;
+        let params = ControllerParams {
+            force: f.force,
+            velocity: f.velocity,
+            estimation: f.estimation,
+            sequence: f.sequence,
+            motion: f.motion,
+            safety: f.safety,
+        };
+        params.validate().map_err(|source| ConfigError::Invalid { file: file.to_string(), source })?;
+        let meta = f.preset.unwrap_or_else(|| PresetMeta { label: file.to_string(), description: String::new() });
+        Ok(Self { meta, params })
+    }
+
+    /// A shipped preset by name.
+    pub fn preset(name: &str) -> Result<Self, ConfigError> {
+        let text = PRESETS
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, t)| *t)
+            .ok_or_else(|| ConfigError::UnknownPreset {
+                name: name.to_string(),
+                known: PRESETS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "),
+            })?;
+        Self::from_toml(&format!("assets/presets/{name}.toml"), text)
+    }
+
+    /// A parameter file.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io { file: file.clone(), source })?;
+        Self::from_toml(&file, &text)
+    }
+
+    /// The parameters with the workpiece's fixture (start pose, approach) filled in.
+    pub fn params_for(&self, workpiece: &Workpiece) -> ControllerParams {
+        let mut p = self.params;
+        p.sequence.start_tip_mm = workpiece.fixture.start_tip_mm;
+        p.sequence.approach_target_mm = workpiece.fixture.approach_target_mm;
+        p.sequence.elbow_sign = workpiece.fixture.elbow_sign;
+        p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_shipped_preset_loads() {
+        for (name, _) in PRESETS {
+            RunConfig::preset(name).unwrap();
+        }
+    }
+
+    #[test]
+    fn bad_files_name_file_key_and_reason() {
+        let e = RunConfig::from_toml("p.toml", "[velocity]\nk_vv = 3.0\n").unwrap_err().to_string();
+        assert!(e.contains("p.toml") && e.contains("k_vv") && e.contains("line 2"), "{e}");
+        let e = RunConfig::from_toml("p.toml", "[velocity]\nk_v = \"ten\"\n").unwrap_err().to_string();
+        assert!(e.contains("p.toml") && e.contains("k_v"), "{e}");
+        let e = RunConfig::from_toml("p.toml", "[velocity]\ng_dob_rad_s = -5.0\n").unwrap_err().to_string();
+        assert!(e.contains("velocity.g_dob_rad_s") && e.contains("-5"), "{e}");
+        let e = RunConfig::from_toml("p.toml", "[velocity]\nk_v = nan\n").unwrap_err().to_string();
+        assert!(e.contains("velocity.k_v") && e.contains("NaN"), "{e}");
+        let e = RunConfig::preset("nope").unwrap_err().to_string();
+        assert!(e.contains("table-3.2-p-dob"), "{e}");
+    }
+}

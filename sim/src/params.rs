@@ -1,0 +1,163 @@
+//! Parameters of the simulated rig. Every value the thesis leaves open is here, with the file
+//! `assets/rig.toml` giving the value in use and the reason for it.
+
+use crate::error::{FileError, invalid, parse};
+use control::ArmModel;
+use serde::{Deserialize, Serialize};
+
+/// Joint friction: static, Coulomb and viscous, per joint (NOTES.md: large enough that slow
+/// motion must first break stiction).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionParams {
+    /// Breakaway (static) torque, N m, shoulder and elbow.
+    pub static_nm: [f64; 2],
+    /// Coulomb (kinetic) torque, N m.
+    pub coulomb_nm: [f64; 2],
+    /// Viscous coefficient, N m s/rad.
+    pub viscous_nm_s_rad: [f64; 2],
+    /// Stribeck velocity over which friction falls from static to Coulomb, rad/s.
+    pub stribeck_rad_s: f64,
+    /// Speed below which a joint counts as stuck (Karnopp's band), rad/s.
+    pub stick_band_rad_s: f64,
+}
+
+/// Wrist force sensor and encoders.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorParams {
+    /// Constant sensor bias in the base frame, N (removed by the controller's bias capture).
+    pub force_bias_n: [f64; 2],
+    /// Standard deviation of white force noise per axis, N.
+    pub force_noise_n: f64,
+    /// Encoder resolution, counts per revolution (thesis: 1,024,000 and 655,360).
+    pub encoder_counts_per_rev: [f64; 2],
+}
+
+/// Tool and workpiece contact.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactParams {
+    /// Radius of the circular rolling tool, m.
+    pub tool_radius_m: f64,
+    /// Mass of tool and holder past the wrist sensor, kg.
+    pub tool_mass_kg: f64,
+    /// Contact stiffness, N/m.
+    pub stiffness_n_m: f64,
+    /// Contact damping, N s/m.
+    pub damping_n_s_m: f64,
+    /// Rolling-contact friction coefficient.
+    pub friction_coefficient: f64,
+    /// Slip speed over which contact friction reaches its full value, m/s.
+    pub friction_slip_m_s: f64,
+}
+
+/// The whole rig: what `assets/rig.toml` holds.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantParams {
+    /// Arm inertial parameters of the real arm (Table 3.1; the tool mass is added on top).
+    pub arm: ArmModel,
+    /// Motor torque capacities, N m (thesis: 200 and 45).
+    pub torque_max_nm: [f64; 2],
+    /// Joint angles at power-up, degrees.
+    pub home_deg: [f64; 2],
+    /// Plant integration steps per 1 ms control tick.
+    pub substeps_per_tick: u32,
+    /// Joint friction.
+    pub friction: FrictionParams,
+    /// Sensors.
+    pub sensor: SensorParams,
+    /// Tool and contact.
+    pub contact: ContactParams,
+}
+
+/// The shipped `assets/rig.toml`, compiled in so that the binary runs from anywhere.
+pub const RIG_TOML: &str = include_str!("../../assets/rig.toml");
+
+impl Default for PlantParams {
+    /// The shipped rig file. It is checked by a unit test, so this cannot fail in a release.
+    fn default() -> Self {
+        match Self::from_toml("assets/rig.toml", RIG_TOML) {
+            Ok(p) => p,
+            Err(e) => panic!("the shipped rig file is invalid: {e}"),
+        }
+    }
+}
+
+impl PlantParams {
+    /// Parses and validates a rig file's text; `file` names it in errors.
+    pub fn from_toml(file: &str, text: &str) -> Result<Self, FileError> {
+        let p: Self = parse(file, text)?;
+        p.validate(file)?;
+        Ok(p)
+    }
+
+    /// Checks every value; errors name the key, the value and the reason.
+    pub fn validate(&self, file: &str) -> Result<(), FileError> {
+        let pos = |k: &str, v: f64| -> Result<(), FileError> {
+            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(invalid(file, k, v, "must be finite and > 0")) }
+        };
+        let nonneg = |k: &str, v: f64| -> Result<(), FileError> {
+            if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(invalid(file, k, v, "must be finite and >= 0")) }
+        };
+        let a = &self.arm;
+        for (k, v) in [("arm.m1", a.m1), ("arm.m2", a.m2), ("arm.l1", a.l1), ("arm.l2", a.l2), ("arm.lc1", a.lc1), ("arm.lc2", a.lc2), ("arm.i1", a.i1), ("arm.i2", a.i2), ("arm.j1", a.j1), ("arm.j2", a.j2)] {
+            pos(k, v)?;
+        }
+        for i in 0..2 {
+            pos("torque_max_nm", self.torque_max_nm[i])?;
+            nonneg("friction.static_nm", self.friction.static_nm[i])?;
+            nonneg("friction.coulomb_nm", self.friction.coulomb_nm[i])?;
+            nonneg("friction.viscous_nm_s_rad", self.friction.viscous_nm_s_rad[i])?;
+            pos("sensor.encoder_counts_per_rev", self.sensor.encoder_counts_per_rev[i])?;
+            if !self.sensor.force_bias_n[i].is_finite() {
+                return Err(invalid(file, "sensor.force_bias_n", self.sensor.force_bias_n[i], "must be finite"));
+            }
+            if !self.home_deg[i].is_finite() {
+                return Err(invalid(file, "home_deg", self.home_deg[i], "must be finite"));
+            }
+            if self.friction.coulomb_nm[i] > self.friction.static_nm[i] {
+                return Err(invalid(file, "friction.coulomb_nm", self.friction.coulomb_nm[i], "must not exceed friction.static_nm"));
+            }
+        }
+        pos("friction.stribeck_rad_s", self.friction.stribeck_rad_s)?;
+        pos("friction.stick_band_rad_s", self.friction.stick_band_rad_s)?;
+        nonneg("sensor.force_noise_n", self.sensor.force_noise_n)?;
+        let c = &self.contact;
+        pos("contact.tool_radius_m", c.tool_radius_m)?;
+        nonneg("contact.tool_mass_kg", c.tool_mass_kg)?;
+        pos("contact.stiffness_n_m", c.stiffness_n_m)?;
+        nonneg("contact.damping_n_s_m", c.damping_n_s_m)?;
+        nonneg("contact.friction_coefficient", c.friction_coefficient)?;
+        pos("contact.friction_slip_m_s", c.friction_slip_m_s)?;
+        if !(1..=100).contains(&self.substeps_per_tick) {
+            return Err(invalid(file, "substeps_per_tick", self.substeps_per_tick, "must be in [1, 100]"));
+        }
+        Ok(())
+    }
+
+    /// Reads and validates a rig file.
+    pub fn load(path: &std::path::Path) -> Result<Self, FileError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| FileError::Io { file: file.clone(), source })?;
+        Self::from_toml(&file, &text)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_rig_file_is_valid() {
+        PlantParams::from_toml("rig.toml", RIG_TOML).unwrap();
+    }
+
+    #[test]
+    fn unknown_key_is_named_with_its_line() {
+        let bad = RIG_TOML.replace("substeps_per_tick", "substeps_per_tik");
+        let e = PlantParams::from_toml("rig.toml", &bad).unwrap_err().to_string();
+        assert!(e.contains("rig.toml") && e.contains("substeps_per_tik") && e.contains("line"), "{e}");
+    }
+}

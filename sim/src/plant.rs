@@ -1,0 +1,255 @@
+//! The plant: arm dynamics (2.2)-(2.4), friction, drives, sensors and contact, integrated at a
+//! finer step than the 1 ms control tick.
+
+use crate::contour::{Contact, Contour};
+use crate::params::PlantParams;
+use control::math::{exp, sgn, tanh};
+use control::{ArmModel, DriveCommand, DriveLimits, SensorReadings, Vec2};
+use nalgebra::Matrix2;
+use rand_core::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// Most segments a tool can touch at once (two walls of a corner, plus margin).
+const MAX_CONTACTS: usize = 4;
+
+/// The plant's true state: for telemetry, tests and metrics that need ground truth
+/// (the controller never sees it).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PlantTruth {
+    /// Joint angles, rad.
+    pub q_rad: [f64; 2],
+    /// Joint velocities, rad/s.
+    pub qd_rad_s: [f64; 2],
+    /// Tool-centre position, m.
+    pub tip_m: Vec2,
+    /// Tool-centre velocity, m/s.
+    pub tip_vel_m_s: Vec2,
+    /// Tool-centre acceleration, m/s².
+    pub tip_acc_m_s2: Vec2,
+    /// Force the tool exerts on the workpiece, N.
+    pub contact_force_n: Vec2,
+    /// Number of segments touched.
+    pub contacts: u32,
+    /// Arc length of the (first) contact or of the closest point, m.
+    pub s_m: f64,
+    /// True contact-normal angle (inward, from the tool into the workpiece), rad; when two
+    /// walls are touched, the direction of the total contact force.
+    pub normal_rad: f64,
+    /// Applied joint torques after the drives' saturation, N m.
+    pub tau_applied_nm: [f64; 2],
+    /// Joint friction torques, N m.
+    pub friction_nm: [f64; 2],
+}
+
+/// The simulated rig.
+#[derive(Clone, Debug)]
+pub struct Plant {
+    params: PlantParams,
+    model: ArmModel,
+    drives: DriveLimits,
+    contour: Contour,
+    rng: Xoshiro256PlusPlus,
+    q: Vec2,
+    qd: Vec2,
+    dt_secs: f64,
+    truth: PlantTruth,
+    contacts: [Contact; MAX_CONTACTS],
+}
+
+impl Plant {
+    /// A plant at rest at its home pose; `seed` fixes the sensor noise.
+    pub fn new(params: PlantParams, contour: Contour, control_dt_secs: f64, seed: u64) -> Self {
+        let model = params.arm.with_tip_mass(params.contact.tool_mass_kg);
+        let q = Vec2::new(params.home_deg[0].to_radians(), params.home_deg[1].to_radians());
+        let mut p = Self {
+            drives: DriveLimits { torque_max_nm: params.torque_max_nm, u_at_max: 0.85 },
+            params,
+            model,
+            contour,
+            rng: Xoshiro256PlusPlus::seed_from_u64(seed),
+            q,
+            qd: Vec2::zeros(),
+            dt_secs: control_dt_secs / f64::from(params.substeps_per_tick),
+            truth: PlantTruth::default(),
+            contacts: [Contact::default(); MAX_CONTACTS],
+        };
+        p.update_truth(&Vec2::zeros(), &Vec2::zeros(), &Vec2::zeros(), [0.0; 2], 0);
+        p
+    }
+
+    /// The rig's parameters.
+    pub fn params(&self) -> &PlantParams {
+        &self.params
+    }
+
+    /// The workpiece contour.
+    pub fn contour(&self) -> &Contour {
+        &self.contour
+    }
+
+    /// The drives' scaling and limits.
+    pub fn drives(&self) -> DriveLimits {
+        self.drives
+    }
+
+    /// True state after the last step.
+    pub fn truth(&self) -> &PlantTruth {
+        &self.truth
+    }
+
+    /// What the sensors report now: quantised encoders and the biased, noisy wrist sensor,
+    /// which reads the contact force plus the tool's inertial force `m a`.
+    pub fn sense(&mut self) -> SensorReadings {
+        let mut q_rad = [0.0; 2];
+        for (i, qi) in q_rad.iter_mut().enumerate() {
+            let res = 2.0 * core::f64::consts::PI / self.params.sensor.encoder_counts_per_rev[i];
+            *qi = libm::floor(self.q[i] / res) * res;
+        }
+        let s = &self.params.sensor;
+        let inertial = self.truth.tip_acc_m_s2 * self.params.contact.tool_mass_kg;
+        let mut force_n = [0.0; 2];
+        for (i, f) in force_n.iter_mut().enumerate() {
+            let noise: f64 = StandardNormal.sample(&mut self.rng);
+            *f = self.truth.contact_force_n[i] + inertial[i] + s.force_bias_n[i] + s.force_noise_n * noise;
+        }
+        SensorReadings { q_rad, force_n }
+    }
+
+    /// Advances one control period under a drive command held constant over it.
+    pub fn step(&mut self, cmd: &DriveCommand) {
+        let mut safe = *cmd;
+        for u in &mut safe.u {
+            if !u.is_finite() {
+                *u = 0.0;
+            }
+        }
+        let tau_a = self.drives.torque_for(&safe);
+        let tau = Vec2::new(tau_a[0], tau_a[1]);
+        for _ in 0..self.params.substeps_per_tick {
+            self.substep(&tau, tau_a);
+        }
+    }
+
+    fn substep(&mut self, tau: &Vec2, tau_a: [f64; 2]) {
+        let q = [self.q.x, self.q.y];
+        let qd = [self.qd.x, self.qd.y];
+        let d = self.model.inertia(&q);
+        let c = self.model.coriolis(&q, &qd);
+        let j = self.model.jacobian(&q);
+        let tip = self.model.tip(&q);
+        let v = j * self.qd;
+
+        // Contact: penalty normal force with damping, regularised Coulomb friction along it.
+        let cp = &self.params.contact;
+        let n_contacts = self.contour.contacts(&tip, cp.tool_radius_m, &mut self.contacts);
+        let mut f_on_tool = Vec2::zeros();
+        for k in &self.contacts[..n_contacts] {
+            let n = k.normal_out;
+            let pen_rate = -v.dot(&n);
+            let fn_ = (cp.stiffness_n_m * k.penetration_m + cp.damping_n_s_m * pen_rate).max(0.0);
+            let t = Vec2::new(-n.y, n.x);
+            let slip = v.dot(&t);
+            let ff = -cp.friction_coefficient * fn_ * tanh(slip / cp.friction_slip_m_s);
+            f_on_tool += n * fn_ + t * ff;
+        }
+        let f_c = -f_on_tool; // force the tool exerts on the workpiece, F_ext of (2.2)
+
+        // Everything but friction: τ - C q̇ - Jᵀ F_ext.
+        let tau_net = tau - c * self.qd - j.transpose() * f_c;
+        let (qdd, tau_f, stuck) = self.friction_solve(&d, &tau_net);
+        let mut qd_new = self.qd + qdd * self.dt_secs;
+        for i in 0..2 {
+            if stuck[i] {
+                qd_new[i] = 0.0;
+            } else if self.qd[i] != 0.0 && sgn(qd_new[i]) != sgn(self.qd[i]) {
+                // Crossed zero within the step: stop here and let stiction decide next step.
+                qd_new[i] = 0.0;
+            }
+        }
+        self.qd = qd_new;
+        self.q += self.qd * self.dt_secs;
+        let acc = j * qdd + self.model.jacobian_dot(&q, &qd) * self.qd;
+        self.update_truth(&f_c, &acc, &tau_f, tau_a, n_contacts);
+    }
+
+    /// Karnopp friction for two coupled joints: a joint inside the stick band stays stuck while
+    /// the torque needed to hold it is within its breakaway torque.
+    fn friction_solve(&self, d: &Matrix2<f64>, tau_net: &Vec2) -> (Vec2, Vec2, [bool; 2]) {
+        let fp = &self.params.friction;
+        let minv = d.try_inverse().unwrap_or_else(Matrix2::zeros);
+        let kinetic = |i: usize, v: f64| {
+            let dv = v / fp.stribeck_rad_s;
+            sgn(v) * (fp.coulomb_nm[i] + (fp.static_nm[i] - fp.coulomb_nm[i]) * exp(-dv * dv))
+                + fp.viscous_nm_s_rad[i] * v
+        };
+        let mut stuck = [self.qd.x.abs() < fp.stick_band_rad_s, self.qd.y.abs() < fp.stick_band_rad_s];
+        let mut tau_f = Vec2::zeros();
+        for i in 0..2 {
+            if !stuck[i] {
+                tau_f[i] = kinetic(i, self.qd[i]);
+            }
+        }
+        if stuck[0] && stuck[1] {
+            for i in 0..2 {
+                if tau_net[i].abs() > fp.static_nm[i] {
+                    stuck[i] = false;
+                    tau_f[i] = fp.coulomb_nm[i] * sgn(tau_net[i]);
+                }
+            }
+            if stuck[0] && stuck[1] {
+                return (Vec2::zeros(), *tau_net, stuck);
+            }
+        }
+        for i in 0..2 {
+            let jn = 1 - i;
+            if stuck[i] && !stuck[jn] {
+                let hold = tau_net[i] + minv[(i, jn)] / minv[(i, i)] * (tau_net[jn] - tau_f[jn]);
+                if hold.abs() <= fp.static_nm[i] {
+                    tau_f[i] = hold;
+                } else {
+                    stuck[i] = false;
+                    tau_f[i] = fp.coulomb_nm[i] * sgn(hold);
+                }
+            }
+        }
+        let mut qdd = minv * (tau_net - tau_f);
+        for i in 0..2 {
+            if stuck[i] {
+                qdd[i] = 0.0;
+            }
+        }
+        (qdd, tau_f, stuck)
+    }
+
+    fn update_truth(&mut self, f_c: &Vec2, acc: &Vec2, tau_f: &Vec2, tau_a: [f64; 2], n_contacts: usize) {
+        let q = [self.q.x, self.q.y];
+        let tip = self.model.tip(&q);
+        let (s_m, normal_rad) = if n_contacts > 0 {
+            let fc = f_c.norm();
+            let ang = if fc > 1e-9 {
+                control::math::atan2(f_c.y, f_c.x)
+            } else {
+                let n = -self.contacts[0].normal_out;
+                control::math::atan2(n.y, n.x)
+            };
+            (self.contacts[0].s_m, ang)
+        } else {
+            let (s, _, _) = self.contour.closest_point(&tip);
+            (s, self.contour.normal_angle_at(s))
+        };
+        self.truth = PlantTruth {
+            q_rad: q,
+            qd_rad_s: [self.qd.x, self.qd.y],
+            tip_m: tip,
+            tip_vel_m_s: self.model.jacobian(&q) * self.qd,
+            tip_acc_m_s2: *acc,
+            contact_force_n: *f_c,
+            contacts: n_contacts as u32,
+            s_m,
+            normal_rad,
+            tau_applied_nm: tau_a,
+            friction_nm: [tau_f.x, tau_f.y],
+        };
+    }
+}
