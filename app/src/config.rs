@@ -10,18 +10,54 @@ use std::path::Path;
 
 /// Name and text of every shipped preset (`assets/presets/*.toml`), compiled in.
 pub const PRESETS: &[(&str, &str)] = &[
-    ("table-3.2-p-dob", include_str!("../../assets/presets/table-3.2-p-dob.toml")),
-    ("table-3.2-dynamics-pi", include_str!("../../assets/presets/table-3.2-dynamics-pi.toml")),
-    ("table-3.2-conventional-pi", include_str!("../../assets/presets/table-3.2-conventional-pi.toml")),
-    ("3.3.1-cutoff-3hz", include_str!("../../assets/presets/3.3.1-cutoff-3hz.toml")),
-    ("3.3.1-cutoff-6hz", include_str!("../../assets/presets/3.3.1-cutoff-6hz.toml")),
-    ("3.3.2-dob-150", include_str!("../../assets/presets/3.3.2-dob-150.toml")),
-    ("3.3.2-dob-200", include_str!("../../assets/presets/3.3.2-dob-200.toml")),
-    ("3.3.2-dob-225", include_str!("../../assets/presets/3.3.2-dob-225.toml")),
-    ("3.3.3-ktheta-0.005", include_str!("../../assets/presets/3.3.3-ktheta-0.005.toml")),
-    ("3.3.3-ktheta-0.01", include_str!("../../assets/presets/3.3.3-ktheta-0.01.toml")),
-    ("3.3.5-20n", include_str!("../../assets/presets/3.3.5-20n.toml")),
-    ("3.3.5-20n-20mm-s", include_str!("../../assets/presets/3.3.5-20n-20mm-s.toml")),
+    (
+        "table-3.2-p-dob",
+        include_str!("../../assets/presets/table-3.2-p-dob.toml"),
+    ),
+    (
+        "table-3.2-dynamics-pi",
+        include_str!("../../assets/presets/table-3.2-dynamics-pi.toml"),
+    ),
+    (
+        "table-3.2-conventional-pi",
+        include_str!("../../assets/presets/table-3.2-conventional-pi.toml"),
+    ),
+    (
+        "3.3.1-cutoff-3hz",
+        include_str!("../../assets/presets/3.3.1-cutoff-3hz.toml"),
+    ),
+    (
+        "3.3.1-cutoff-6hz",
+        include_str!("../../assets/presets/3.3.1-cutoff-6hz.toml"),
+    ),
+    (
+        "3.3.2-dob-150",
+        include_str!("../../assets/presets/3.3.2-dob-150.toml"),
+    ),
+    (
+        "3.3.2-dob-200",
+        include_str!("../../assets/presets/3.3.2-dob-200.toml"),
+    ),
+    (
+        "3.3.2-dob-225",
+        include_str!("../../assets/presets/3.3.2-dob-225.toml"),
+    ),
+    (
+        "3.3.3-ktheta-0.005",
+        include_str!("../../assets/presets/3.3.3-ktheta-0.005.toml"),
+    ),
+    (
+        "3.3.3-ktheta-0.01",
+        include_str!("../../assets/presets/3.3.3-ktheta-0.01.toml"),
+    ),
+    (
+        "3.3.5-20n",
+        include_str!("../../assets/presets/3.3.5-20n.toml"),
+    ),
+    (
+        "3.3.5-20n-20mm-s",
+        include_str!("../../assets/presets/3.3.5-20n-20mm-s.toml"),
+    ),
 ];
 
 /// The preset `run` uses without `--preset` or `--params`.
@@ -119,8 +155,14 @@ impl RunConfig {
             motion: f.motion,
             safety: f.safety,
         };
-        params.validate().map_err(|source| ConfigError::Invalid { file: file.to_string(), source })?;
-        let meta = f.preset.unwrap_or_else(|| PresetMeta { label: file.to_string(), description: String::new() });
+        params.validate().map_err(|source| ConfigError::Invalid {
+            file: file.to_string(),
+            source,
+        })?;
+        let meta = f.preset.unwrap_or_else(|| PresetMeta {
+            label: file.to_string(),
+            description: String::new(),
+        });
         Ok(Self { meta, params })
     }
 
@@ -132,7 +174,11 @@ impl RunConfig {
             .map(|(_, t)| *t)
             .ok_or_else(|| ConfigError::UnknownPreset {
                 name: name.to_string(),
-                known: PRESETS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "),
+                known: PRESETS
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", "),
             })?;
         Self::from_toml(&format!("assets/presets/{name}.toml"), text)
     }
@@ -140,7 +186,10 @@ impl RunConfig {
     /// A parameter file.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io { file: file.clone(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            file: file.clone(),
+            source,
+        })?;
         Self::from_toml(&file, &text)
     }
 
@@ -167,13 +216,27 @@ mod tests {
 
     #[test]
     fn bad_files_name_file_key_and_reason() {
-        let e = RunConfig::from_toml("p.toml", "[velocity]\nk_vv = 3.0\n").unwrap_err().to_string();
-        assert!(e.contains("p.toml") && e.contains("k_vv") && e.contains("line 2"), "{e}");
-        let e = RunConfig::from_toml("p.toml", "[velocity]\nk_v = \"ten\"\n").unwrap_err().to_string();
+        let e = RunConfig::from_toml("p.toml", "[velocity]\nk_vv = 3.0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("p.toml") && e.contains("k_vv") && e.contains("line 2"),
+            "{e}"
+        );
+        let e = RunConfig::from_toml("p.toml", "[velocity]\nk_v = \"ten\"\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("p.toml") && e.contains("k_v"), "{e}");
-        let e = RunConfig::from_toml("p.toml", "[velocity]\ng_dob_rad_s = -5.0\n").unwrap_err().to_string();
-        assert!(e.contains("velocity.g_dob_rad_s") && e.contains("-5"), "{e}");
-        let e = RunConfig::from_toml("p.toml", "[velocity]\nk_v = nan\n").unwrap_err().to_string();
+        let e = RunConfig::from_toml("p.toml", "[velocity]\ng_dob_rad_s = -5.0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("velocity.g_dob_rad_s") && e.contains("-5"),
+            "{e}"
+        );
+        let e = RunConfig::from_toml("p.toml", "[velocity]\nk_v = nan\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("velocity.k_v") && e.contains("NaN"), "{e}");
         let e = RunConfig::preset("nope").unwrap_err().to_string();
         assert!(e.contains("table-3.2-p-dob"), "{e}");

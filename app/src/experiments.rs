@@ -50,7 +50,11 @@ pub const EXPERIMENTS: &[Experiment] = &[
         section: "3.3.4",
         title: "P+DOB vs dynamics-based PI vs conventional PI (Table 3.2)",
         reported: "P+DOB 2.966 mm/s, RMS e_v 1.211 mm/s; dynamics PI 2.684, 2.081; conventional PI stalls, overshoots, stops itself",
-        presets: &["table-3.2-p-dob", "table-3.2-dynamics-pi", "table-3.2-conventional-pi"],
+        presets: &[
+            "table-3.2-p-dob",
+            "table-3.2-dynamics-pi",
+            "table-3.2-conventional-pi",
+        ],
     },
     Experiment {
         id: "force-speed",
@@ -88,7 +92,11 @@ pub fn run_experiment(
     duration_secs: f64,
     seed: u64,
 ) -> Result<Vec<(VariantResult, RunOutcome)>, ConfigError> {
-    let configs = exp.presets.iter().map(|p| RunConfig::preset(p)).collect::<Result<Vec<_>, _>>()?;
+    let configs = exp
+        .presets
+        .iter()
+        .map(|p| RunConfig::preset(p))
+        .collect::<Result<Vec<_>, _>>()?;
     let outcomes: Vec<RunOutcome> = std::thread::scope(|scope| {
         let handles: Vec<_> = configs
             .iter()
@@ -96,7 +104,9 @@ pub fn run_experiment(
                 let params = cfg.params_for(workpiece);
                 std::thread::Builder::new()
                     .name(format!("experiment-{}", cfg.meta.label))
-                    .spawn_scoped(scope, move || run(&params, plant, workpiece, duration_secs, seed, |_, _| {}))
+                    .spawn_scoped(scope, move || {
+                        run(&params, plant, workpiece, duration_secs, seed, |_, _| {})
+                    })
             })
             .collect();
         handles

@@ -11,7 +11,11 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 #[derive(Parser)]
-#[command(name = "contourlab", version, about = "Force-controlled robotic contour tracking workbench (Özdamar 2016)")]
+#[command(
+    name = "contourlab",
+    version,
+    about = "Force-controlled robotic contour tracking workbench (Özdamar 2016)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -47,8 +51,11 @@ struct RunArgs {
     /// A workpiece file (TOML, see assets/workpieces/thesis.toml).
     #[arg(long)]
     workpiece: Option<PathBuf>,
+    /// A rig file (TOML) replacing the shipped assets/rig.toml: friction, sensors, contact.
+    #[arg(long)]
+    rig: Option<PathBuf>,
     /// Simulated duration, s.
-    #[arg(long, default_value_t = 150.0, value_parser = parse_duration)]
+    #[arg(long, default_value_t = 150.0, value_parser = parse_duration, allow_negative_numbers = true)]
     duration: f64,
     /// Noise seed.
     #[arg(long, default_value_t = 1)]
@@ -65,8 +72,11 @@ struct RunArgs {
 struct ExperimentArgs {
     /// `list`, or an experiment id: cutoff, dob-gain, learning-rate, controllers, force-speed.
     id: String,
+    /// A rig file (TOML) replacing the shipped assets/rig.toml.
+    #[arg(long)]
+    rig: Option<PathBuf>,
     /// Simulated duration of each run, s.
-    #[arg(long, default_value_t = 150.0, value_parser = parse_duration)]
+    #[arg(long, default_value_t = 150.0, value_parser = parse_duration, allow_negative_numbers = true)]
     duration: f64,
     /// Noise seed.
     #[arg(long, default_value_t = 1)]
@@ -77,7 +87,9 @@ struct ExperimentArgs {
 }
 
 fn parse_duration(s: &str) -> Result<f64, String> {
-    let v: f64 = s.parse().map_err(|_| format!("{s:?} is not a number of seconds"))?;
+    let v: f64 = s
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number of seconds"))?;
     if v.is_finite() && v > 0.0 && v <= 3600.0 {
         Ok(v)
     } else {
@@ -89,7 +101,11 @@ fn load_workpiece(path: Option<&Path>, plant: &PlantParams) -> Result<Workpiece>
     let arm = &plant.arm;
     match path {
         None => Ok(Workpiece::thesis()),
-        Some(p) => Ok(Workpiece::load(p, arm.reach_max() - plant.contact.tool_radius_m, arm.reach_min() + plant.contact.tool_radius_m)?),
+        Some(p) => Ok(Workpiece::load(
+            p,
+            arm.reach_max() - plant.contact.tool_radius_m,
+            arm.reach_min() + plant.contact.tool_radius_m,
+        )?),
     }
 }
 
@@ -104,8 +120,19 @@ fn real_main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
         None => {
-            eprintln!("contourlab: the GUI is not built yet; running the default headless run (see --help).");
-            run_cmd(RunArgs { preset: None, params: None, workpiece: None, duration: 150.0, seed: 1, csv: None, json: false })
+            eprintln!(
+                "contourlab: the GUI is not built yet; running the default headless run (see --help)."
+            );
+            run_cmd(RunArgs {
+                preset: None,
+                params: None,
+                workpiece: None,
+                rig: None,
+                duration: 150.0,
+                seed: 1,
+                csv: None,
+                json: false,
+            })
         }
         Some(Command::Run(a)) => run_cmd(a),
         Some(Command::Experiment(a)) => experiment_cmd(a),
@@ -114,7 +141,10 @@ fn real_main() -> Result<()> {
             if json {
                 println!("{}", serde_json::to_string_pretty(&b)?);
             } else {
-                println!("150 s Table 3.2 P+DOB run ({} s simulated, {} substeps/tick, median of {}):", b.simulated_s, b.substeps_per_tick, b.repeats);
+                println!(
+                    "150 s Table 3.2 P+DOB run ({} s simulated, {} substeps/tick, median of {}):",
+                    b.simulated_s, b.substeps_per_tick, b.repeats
+                );
                 println!("  wall time        {:>10.1} ms", b.wall_s * 1e3);
                 println!("  real-time factor {:>10.0} x", b.realtime_factor);
                 println!("  control tick     {:>10.0} ns", b.tick_ns);
@@ -138,40 +168,60 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         (Some(name), None) => RunConfig::preset(name)?,
         (None, None) => RunConfig::preset(DEFAULT_PRESET)?,
     };
-    let plant = PlantParams::default();
+    let plant = match &a.rig {
+        Some(p) => PlantParams::load(p)?,
+        None => PlantParams::default(),
+    };
     let wp = load_workpiece(a.workpiece.as_deref(), &plant)?;
     let params = cfg.params_for(&wp);
     let mut writer = match &a.csv {
         None => None,
         Some(path) => {
-            let f = std::fs::File::create(path).with_context(|| format!("{}: cannot create the CSV file", path.display()))?;
+            let f = std::fs::File::create(path)
+                .with_context(|| format!("{}: cannot create the CSV file", path.display()))?;
             let mut w = BufWriter::new(f);
-            writeln!(w, "{}", csv::header()).with_context(|| format!("{}: write failed", path.display()))?;
+            writeln!(w, "{}", csv::header())
+                .with_context(|| format!("{}: write failed", path.display()))?;
             Some(w)
         }
     };
     let mut write_err: Option<std::io::Error> = None;
     let out = contourlab::run(&params, plant, &wp, a.duration, a.seed, |t, truth| {
-        if let (Some(w), None) = (writer.as_mut(), write_err.as_ref()) {
-            if let Err(e) = csv::write_row(w, t, truth) {
-                write_err = Some(e);
-            }
+        if let (Some(w), None) = (writer.as_mut(), write_err.as_ref())
+            && let Err(e) = csv::write_row(w, t, truth)
+        {
+            write_err = Some(e);
         }
     });
     if let Some(w) = writer.as_mut() {
-        let path = a.csv.as_deref().map(|p| p.display().to_string()).unwrap_or_default();
+        let path = a
+            .csv
+            .as_deref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
         if let Some(e) = write_err {
-            bail!("{path}: write failed after some rows ({e}); the rows before the failure are in the file");
+            bail!(
+                "{path}: write failed after some rows ({e}); the rows before the failure are in the file"
+            );
         }
         w.flush().with_context(|| format!("{path}: write failed"))?;
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&json!({
-            "label": cfg.meta.label, "workpiece": wp.name, "seed": a.seed, "ticks": out.ticks,
-            "params": params, "metrics": out.metrics,
-        }))?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({
+                "label": cfg.meta.label, "workpiece": wp.name, "seed": a.seed, "ticks": out.ticks,
+                "params": params, "metrics": out.metrics,
+            }))?
+        );
     } else {
-        println!("{} on {} (seed {}, {:.3} s simulated)", cfg.meta.label, wp.name, a.seed, out.ticks as f64 * 1e-3);
+        println!(
+            "{} on {} (seed {}, {:.3} s simulated)",
+            cfg.meta.label,
+            wp.name,
+            a.seed,
+            out.ticks as f64 * 1e-3
+        );
         print_metrics(&out.metrics);
         if let Some(p) = &a.csv {
             println!("wrote {} samples to {}", out.ticks, p.display());
@@ -201,14 +251,26 @@ fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
         return Ok(());
     }
     let Some(exp) = experiments::find(&a.id) else {
-        bail!("unknown experiment {:?}; the experiments are: list, {}", a.id, EXPERIMENTS.iter().map(|e| e.id).collect::<Vec<_>>().join(", "));
+        bail!(
+            "unknown experiment {:?}; the experiments are: list, {}",
+            a.id,
+            EXPERIMENTS
+                .iter()
+                .map(|e| e.id)
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
     };
     let wp = Workpiece::thesis();
-    let results = experiments::run_experiment(exp, PlantParams::default(), &wp, a.duration, a.seed)?;
+    let results =
+        experiments::run_experiment(exp, PlantParams::default(), &wp, a.duration, a.seed)?;
     let runs: Vec<&VariantResult> = results.iter().map(|(r, _)| r).collect();
     if a.json {
         let runs: Vec<_> = runs.iter().map(|r| json!({"label": r.label, "preset": r.preset, "params": r.params, "metrics": r.metrics})).collect();
-        println!("{}", serde_json::to_string_pretty(&json!({"experiment": exp.id, "runs": runs}))?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({"experiment": exp.id, "runs": runs}))?
+        );
         return Ok(());
     }
     println!("Section {}: {}", exp.section, exp.title);
@@ -219,7 +281,10 @@ fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
         print!(" {c:>24}");
     }
     println!();
-    let vals: Vec<serde_json::Value> = runs.iter().map(|r| serde_json::to_value(&r.metrics).unwrap_or_default()).collect();
+    let vals: Vec<serde_json::Value> = runs
+        .iter()
+        .map(|r| serde_json::to_value(&r.metrics).unwrap_or_default())
+        .collect();
     if let Some(keys) = vals.first().and_then(|v| v.as_object()) {
         for k in keys.keys() {
             print!("{k:32}");

@@ -4,7 +4,7 @@ use control::{ControllerParams, LowPass2, Phase, SafetyStop, Telemetry, Vec2};
 use serde::Serialize;
 
 /// Cut-off of the low-pass whose residual counts as torque chatter, Hz.
-pub const CHATTER_CUTOFF_HZ: f64 = 10.0;
+pub const CHATTER_CUTOFF_HZ: f64 = 50.0;
 
 /// Metrics of one run. Key names are the command line's JSON keys.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
@@ -21,17 +21,20 @@ pub struct Metrics {
     pub mean_abs_tangent_force_n: f64,
     /// Largest `|t·F̂_dis|` (2.44), N.
     pub max_abs_tangent_disturbance_n: f64,
-    /// Largest excess of the tangent velocity over v_c once the ramp has reached it, mm/s.
+    /// Velocity overshoot: the 99th percentile of the excess of the tangent velocity over v_c,
+    /// once the ramp has reached v_c, mm/s. A percentile rather than the maximum because single
+    /// stick-slip spikes make the maximum a matter of luck (see README, "Metrics").
     pub velocity_overshoot_mm_s: f64,
-    /// RMS of the joint torques' residual above a 10 Hz first-order low-pass, norm over both
-    /// joints, N m.
+    /// RMS of the joint torques' residual above a 50 Hz first-order low-pass
+    /// ([`CHATTER_CUTOFF_HZ`]), norm over both joints, N m.
     pub torque_chatter_nm: f64,
     /// Longest stretch with tangent velocity below 10% of v_c after the tool first reached half
     /// of v_c, s.
     pub jam_time_s: f64,
     /// Time with the measured force below the contact-lost level, s.
     pub contact_loss_time_s: f64,
-    /// Length of the measured tip path, mm.
+    /// Length of the measured tip path, mm: the encoder tip position low-passed at 5 Hz and
+    /// sampled every 50 ms, so that encoder noise does not add up.
     pub distance_mm: f64,
     /// Whether the tool reached the end of the contour.
     pub end_reached: bool,
@@ -39,6 +42,20 @@ pub struct Metrics {
     pub safety_stop: Option<String>,
     /// When tracking began, s (None if it never did).
     pub tracking_start_s: Option<f64>,
+}
+
+/// Percentile of the velocity excess reported as `velocity_overshoot_mm_s`.
+pub const OVERSHOOT_PERCENTILE: f64 = 99.0;
+
+/// The `p`-th percentile (nearest rank) of `values`; 0 for none.
+fn percentile(values: &[f64], p: f64) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let mut v = values.to_vec();
+    let rank = ((p / 100.0 * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1;
+    let (_, x, _) = v.select_nth_unstable_by(rank, f64::total_cmp);
+    *x
 }
 
 /// Accumulates [`Metrics`] sample by sample, without storing the samples.
@@ -53,7 +70,7 @@ pub struct MetricsAccumulator {
     sum_fe2: f64,
     sum_abs_ft: f64,
     max_dis: f64,
-    overshoot: f64,
+    excess: Vec<f64>,
     chatter_lpf: Option<LowPass2>,
     sum_chatter2: f64,
     moving: bool,
@@ -61,8 +78,14 @@ pub struct MetricsAccumulator {
     jam_max: f64,
     loss: f64,
     distance: f64,
+    tip_lpf: Option<LowPass2>,
     last_tip: Option<Vec2>,
 }
+
+/// Cut-off of the tip-position filter for `distance_mm`, Hz.
+const DISTANCE_FILTER_HZ: f64 = 5.0;
+/// Ticks between the samples whose spacing adds up to `distance_mm`.
+const DISTANCE_EVERY_TICKS: u64 = 50;
 
 impl MetricsAccumulator {
     /// An empty accumulator for a run with these parameters.
@@ -77,7 +100,7 @@ impl MetricsAccumulator {
             sum_fe2: 0.0,
             sum_abs_ft: 0.0,
             max_dis: 0.0,
-            overshoot: 0.0,
+            excess: Vec::new(),
             chatter_lpf: None,
             sum_chatter2: 0.0,
             moving: false,
@@ -85,6 +108,7 @@ impl MetricsAccumulator {
             jam_max: 0.0,
             loss: 0.0,
             distance: 0.0,
+            tip_lpf: None,
             last_tip: None,
         }
     }
@@ -103,11 +127,16 @@ impl MetricsAccumulator {
         self.sum_abs_ft += t.force_tangent_n.abs();
         self.max_dis = self.max_dis.max(t.tangent_disturbance_n.abs());
         if t.v_c_m_s == self.v_c {
-            self.overshoot = self.overshoot.max((t.tangent_velocity_m_s - self.v_c) * self.v_c.signum());
+            self.excess
+                .push((t.tangent_velocity_m_s - self.v_c) * self.v_c.signum());
         }
         let tau = Vec2::new(t.tau1_nm, t.tau2_nm);
         let lpf = self.chatter_lpf.get_or_insert_with(|| {
-            LowPass2::new(2.0 * core::f64::consts::PI * CHATTER_CUTOFF_HZ, crate::CONTROL_DT_SECS, tau)
+            LowPass2::new(
+                2.0 * core::f64::consts::PI * CHATTER_CUTOFF_HZ,
+                crate::CONTROL_DT_SECS,
+                tau,
+            )
         });
         let residual = tau - lpf.step(tau);
         self.sum_chatter2 += residual.norm_squared();
@@ -124,15 +153,30 @@ impl MetricsAccumulator {
         if t.in_contact == 0.0 {
             self.loss += self.dt;
         }
-        let tip = Vec2::new(t.tip_x_m, t.tip_y_m);
-        if let Some(last) = self.last_tip {
-            self.distance += (tip - last).norm();
+        let raw_tip = Vec2::new(t.tip_x_m, t.tip_y_m);
+        let tip_lpf = self.tip_lpf.get_or_insert_with(|| {
+            LowPass2::new(
+                2.0 * core::f64::consts::PI * DISTANCE_FILTER_HZ,
+                crate::CONTROL_DT_SECS,
+                raw_tip,
+            )
+        });
+        let tip = tip_lpf.step(raw_tip);
+        if self.n % DISTANCE_EVERY_TICKS == 1 {
+            if let Some(last) = self.last_tip {
+                self.distance += (tip - last).norm();
+            }
+            self.last_tip = Some(tip);
         }
-        self.last_tip = Some(tip);
     }
 
     /// The metrics of what was pushed.
-    pub fn finish(&self, end_reached: bool, stop: Option<SafetyStop>, tracking_start_s: Option<f64>) -> Metrics {
+    pub fn finish(
+        &self,
+        end_reached: bool,
+        stop: Option<SafetyStop>,
+        tracking_start_s: Option<f64>,
+    ) -> Metrics {
         let n = self.n.max(1) as f64;
         Metrics {
             mean_tangent_velocity_mm_s: self.sum_vt / n * 1e3,
@@ -141,7 +185,7 @@ impl MetricsAccumulator {
             rms_force_error_n: (self.sum_fe2 / n).sqrt(),
             mean_abs_tangent_force_n: self.sum_abs_ft / n,
             max_abs_tangent_disturbance_n: self.max_dis,
-            velocity_overshoot_mm_s: self.overshoot * 1e3,
+            velocity_overshoot_mm_s: percentile(&self.excess, OVERSHOOT_PERCENTILE) * 1e3,
             torque_chatter_nm: (self.sum_chatter2 / n).sqrt(),
             jam_time_s: self.jam_max,
             contact_loss_time_s: self.loss,
@@ -150,5 +194,18 @@ impl MetricsAccumulator {
             safety_stop: stop.map(|s| s.to_string()),
             tracking_start_s,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::percentile;
+
+    #[test]
+    fn percentile_is_nearest_rank() {
+        let v: Vec<f64> = (1..=200).map(f64::from).collect();
+        assert_eq!(percentile(&v, 99.0), 198.0);
+        assert_eq!(percentile(&v, 100.0), 200.0);
+        assert_eq!(percentile(&[], 99.0), 0.0);
     }
 }

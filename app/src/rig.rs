@@ -23,11 +23,26 @@ pub struct Rig {
 impl Rig {
     /// A rig at rest in its home pose with the given (validated) parameters; the supervisor is
     /// started, so the sequence begins at the first tick.
-    pub fn new(params: &ControllerParams, plant_params: PlantParams, workpiece: &Workpiece, seed: u64) -> Self {
-        let plant = Plant::new(plant_params, workpiece.contour.clone(), CONTROL_DT_SECS, seed);
-        let mut supervisor = Supervisor::new(*params, plant_params.arm, plant.drives(), CONTROL_DT_SECS);
+    pub fn new(
+        params: &ControllerParams,
+        plant_params: PlantParams,
+        workpiece: &Workpiece,
+        seed: u64,
+    ) -> Self {
+        let plant = Plant::new(
+            plant_params,
+            workpiece.contour.clone(),
+            CONTROL_DT_SECS,
+            seed,
+        );
+        let mut supervisor =
+            Supervisor::new(*params, plant_params.arm, plant.drives(), CONTROL_DT_SECS);
         supervisor.start();
-        Self { plant, supervisor, end_reached: false }
+        Self {
+            plant,
+            supervisor,
+            end_reached: false,
+        }
     }
 
     /// One control tick. Returns the controller's telemetry; the plant's truth after the tick
@@ -91,7 +106,11 @@ pub fn run(
         }
     }
     RunOutcome {
-        metrics: acc.finish(rig.end_reached(), rig.supervisor.safety_stop(), rig.supervisor.tracking_start_s()),
+        metrics: acc.finish(
+            rig.end_reached(),
+            rig.supervisor.safety_stop(),
+            rig.supervisor.tracking_start_s(),
+        ),
         ticks: done,
         max_arc_length_m: max_s,
     }

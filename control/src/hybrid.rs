@@ -1,7 +1,6 @@
 //! Hybrid velocity/force control in the contour frame, (2.33)-(2.45), (3.6)-(3.8).
 
 use crate::filter::LowPass2;
-use crate::math::{cos, sin};
 use crate::model::ArmModel;
 use crate::params::TangentController;
 use crate::types::Vec2;
@@ -83,7 +82,7 @@ pub struct HybridController {
 
 /// Contour frame R_c(θ_n) (2.33): columns are the normal and the tangent.
 pub(crate) fn contour_frame(theta: f64) -> Matrix2<f64> {
-    let (s, c) = (sin(theta), cos(theta));
+    let (s, c) = libm::sincos(theta);
     Matrix2::new(c, -s, s, c)
 }
 
@@ -117,7 +116,14 @@ impl HybridController {
     }
 
     /// Changes gains while running (bumpless: integrals and observer state are kept).
-    pub fn set_gains(&mut self, k_f: f64, k_v: f64, k_i: f64, g_dob_rad_s: f64, mode: TangentController) {
+    pub fn set_gains(
+        &mut self,
+        k_f: f64,
+        k_v: f64,
+        k_i: f64,
+        g_dob_rad_s: f64,
+        mode: TangentController,
+    ) {
         self.k_f = k_f;
         self.k_v = k_v;
         self.k_i = k_i;
@@ -131,7 +137,11 @@ impl HybridController {
     pub fn reset(&mut self, lambda: &Matrix2<f64>, xd: &Vec2) {
         self.force_integral = 0.0;
         self.velocity_integral = Vec2::zeros();
-        self.dob = LowPass2::new(self.g_dob_rad_s, self.dt_secs, lambda * xd * self.g_dob_rad_s);
+        self.dob = LowPass2::new(
+            self.g_dob_rad_s,
+            self.dt_secs,
+            lambda * xd * self.g_dob_rad_s,
+        );
         self.last_tangent_force = Vec2::zeros();
     }
 
@@ -139,6 +149,16 @@ impl HybridController {
     pub fn step(&mut self, model: &ArmModel, inp: &HybridInputs) -> Option<HybridOutput> {
         let j = model.jacobian(&inp.q_rad);
         let lambda = model.task_inertia(&inp.q_rad)?;
+        Some(self.step_with(&j, &lambda, inp))
+    }
+
+    /// One control step with the Jacobian J(q) and Λ(q) already computed for this tick.
+    pub fn step_with(
+        &mut self,
+        j: &Matrix2<f64>,
+        lambda: &Matrix2<f64>,
+        inp: &HybridInputs,
+    ) -> HybridOutput {
         let r = contour_frame(inp.theta_n_rad);
         let n = Vec2::new(r[(0, 0)], r[(1, 0)]);
         let t = Vec2::new(r[(0, 1)], r[(1, 1)]);
@@ -182,7 +202,7 @@ impl HybridController {
         let f_t = f_t_unsat.clamp(-self.f_t_limit_n, self.f_t_limit_n);
         self.last_tangent_force = t * f_t;
         let tau = j.transpose() * (n * f_n + t * f_t); // (2.45)
-        Some(HybridOutput {
+        HybridOutput {
             tau_nm: tau,
             f_n,
             f_n_integral,
@@ -196,7 +216,7 @@ impl HybridController {
             xd_m_s: xd,
             e_v_m_s: e_v,
             tangent_velocity_m_s: t.dot(&xd),
-        })
+        }
     }
 }
 

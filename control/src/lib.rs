@@ -34,11 +34,11 @@ mod types;
 pub use filter::{LowPass, LowPass2, VelocityEstimator};
 pub use hybrid::{HybridController, HybridInputs, HybridOutput};
 pub use joint::{JointOutput, JointSpaceController};
-pub use model::ArmModel;
+pub use model::{ArmModel, ArmTerms};
 pub use normal::{NormalEstimator, NormalEstimatorOutput};
 pub use params::{
-    ControllerParams, ForceParams, MotionParams, ParamError, SafetyParams, SequenceParams,
-    TangentController, VelocityParams, EstimationParams,
+    ControllerParams, EstimationParams, ForceParams, MotionParams, ParamError, SafetyParams,
+    SequenceParams, TangentController, VelocityParams,
 };
 pub use supervisor::{Phase, SafetyStop, Supervisor, Telemetry};
 pub use task::{TaskOutput, TaskSpaceController};

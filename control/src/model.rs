@@ -5,8 +5,7 @@ use crate::types::Vec2;
 use nalgebra::Matrix2;
 
 /// Inertial and kinematic parameters of the two-link arm (Table 3.1), SI units.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[derive(serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ArmModel {
     /// Mass of link 1, kg (18.94).
@@ -49,7 +48,56 @@ impl Default for ArmModel {
     }
 }
 
+/// Everything the plant needs from the model at one state, computed with one pass of trig.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmTerms {
+    /// Inertia matrix D(q).
+    pub inertia: Matrix2<f64>,
+    /// Coriolis matrix C(q, q̇).
+    pub coriolis: Matrix2<f64>,
+    /// Jacobian J(q).
+    pub jacobian: Matrix2<f64>,
+    /// J̇(q, q̇).
+    pub jacobian_dot: Matrix2<f64>,
+    /// Tip position, m.
+    pub tip: Vec2,
+}
+
 impl ArmModel {
+    /// D, C, J, J̇ and the tip at `(q, q̇)` in one go (one `sincos` per joint).
+    pub fn terms(&self, q: &[f64; 2], qd: &[f64; 2]) -> ArmTerms {
+        let (s1, c1) = libm::sincos(q[0]);
+        let (s2, c2) = libm::sincos(q[1]);
+        let s12 = s1 * c2 + c1 * s2;
+        let c12 = c1 * c2 - s1 * s2;
+        let d11 = self.m1 * self.lc1 * self.lc1
+            + self.m2 * (self.l1 * self.l1 + self.lc2 * self.lc2 + 2.0 * self.l1 * self.lc2 * c2)
+            + self.i1
+            + self.i2
+            + self.j1;
+        let d12 = self.m2 * (self.lc2 * self.lc2 + self.l1 * self.lc2 * c2) + self.i2;
+        let d22 = self.m2 * self.lc2 * self.lc2 + self.i2 + self.j2;
+        let h = self.m2 * self.l1 * self.lc2 * s2;
+        let w12 = qd[0] + qd[1];
+        ArmTerms {
+            inertia: Matrix2::new(d11, d12, d12, d22),
+            coriolis: Matrix2::new(-h * qd[1], -h * w12, h * qd[0], 0.0),
+            jacobian: Matrix2::new(
+                -self.l1 * s1 - self.l2 * s12,
+                -self.l2 * s12,
+                self.l1 * c1 + self.l2 * c12,
+                self.l2 * c12,
+            ),
+            jacobian_dot: Matrix2::new(
+                -self.l1 * c1 * qd[0] - self.l2 * c12 * w12,
+                -self.l2 * c12 * w12,
+                -self.l1 * s1 * qd[0] - self.l2 * s12 * w12,
+                -self.l2 * s12 * w12,
+            ),
+            tip: Vec2::new(self.l1 * c1 + self.l2 * c12, self.l1 * s1 + self.l2 * s12),
+        }
+    }
+
     /// The model with a point mass `mass_kg` added at the tool tip (distance `l2` from the
     /// elbow), as the real arm carries its tool and sensor.
     pub fn with_tip_mass(&self, mass_kg: f64) -> Self {
@@ -59,7 +107,12 @@ impl ArmModel {
         let i2 = self.i2
             + self.m2 * (self.lc2 - lc2) * (self.lc2 - lc2)
             + mass_kg * (self.l2 - lc2) * (self.l2 - lc2);
-        Self { m2, lc2, i2, ..*self }
+        Self {
+            m2,
+            lc2,
+            i2,
+            ..*self
+        }
     }
 
     /// Inertia matrix D(q), (2.3), including rotor inertias.
@@ -115,6 +168,12 @@ impl ArmModel {
             -self.l1 * s1 * qd[0] - self.l2 * s12 * w12,
             -self.l2 * s12 * w12,
         )
+    }
+
+    /// Λ = (J D⁻¹ Jᵀ)⁻¹ (2.17) from already computed terms; `None` at a singularity.
+    pub fn task_inertia_from(terms: &ArmTerms) -> Option<Matrix2<f64>> {
+        let d_inv = terms.inertia.try_inverse()?;
+        (terms.jacobian * d_inv * terms.jacobian.transpose()).try_inverse()
     }
 
     /// Operational-space inertia Λ(q) = (J D⁻¹ Jᵀ)⁻¹, (2.17); `None` at a singularity.
@@ -184,6 +243,18 @@ mod tests {
             let fd = (jn - j) / h;
             assert!((jd - fd).abs().max() < 1e-5);
         }
+    }
+
+    #[test]
+    fn combined_terms_match_the_separate_functions() {
+        let m = ArmModel::default();
+        let (q, qd) = ([0.4, 1.9], [0.3, -0.8]);
+        let t = m.terms(&q, &qd);
+        assert!((t.inertia - m.inertia(&q)).abs().max() < 1e-12);
+        assert!((t.coriolis - m.coriolis(&q, &qd)).abs().max() < 1e-12);
+        assert!((t.jacobian - m.jacobian(&q)).abs().max() < 1e-12);
+        assert!((t.jacobian_dot - m.jacobian_dot(&q, &qd)).abs().max() < 1e-12);
+        assert!((t.tip - m.tip(&q)).norm() < 1e-12);
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! Online contact-normal estimation, (2.46)-(2.47), with the hold-off of Section 3.2.
 
-use crate::math::{atan2, cos, sgn, sin};
+use crate::math::{atan2, sgn};
 use crate::types::Vec2;
 use core::f64::consts::PI;
 
@@ -57,16 +57,18 @@ impl NormalEstimator {
         self.armed
     }
 
-    /// One step. `tangent_speed_m_s` is the measured `t·ẋ`; `in_contact` gates the update, so
+    /// One step. `xd_m_s` is the measured tip velocity ẋ; `in_contact` gates the update, so
     /// θ_n holds while the tool is off the workpiece (Section 3.3.3).
     pub fn step(
         &mut self,
         force_n: &Vec2,
         v_c_m_s: f64,
-        tangent_speed_m_s: f64,
+        xd_m_s: &Vec2,
         in_contact: bool,
     ) -> NormalEstimatorOutput {
-        let t = Vec2::new(-sin(self.theta), cos(self.theta));
+        let (st, ct) = libm::sincos(self.theta);
+        let t = Vec2::new(-st, ct);
+        let tangent_speed_m_s = t.dot(xd_m_s);
         let f_t = t.dot(force_n);
         // Hold-off: blind until the tool moves in the commanded direction (Section 3.2).
         if !self.armed && sgn(v_c_m_s) * tangent_speed_m_s > self.holdoff_speed_m_s {
@@ -88,6 +90,7 @@ impl NormalEstimator {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::{cos, sin};
 
     /// A tool pressed on a straight frictionless edge at an unknown angle: the measured force is
     /// along the true normal, so the update drives θ_n to it from a wrong initial value.
@@ -101,9 +104,13 @@ mod tests {
             let mut out = NormalEstimatorOutput::default();
             for _ in 0..2000 {
                 let f = Vec2::new(cos(th), sin(th)) * 10.0;
-                out = est.step(&f, 0.003, 0.003, true);
+                out = est.step(&f, 0.003, &(Vec2::new(-sin(th), cos(th)) * 0.003), true);
             }
-            assert!((out.theta_n_rad - th).abs() < 1e-9, "{true_deg}: {}", out.theta_n_rad);
+            assert!(
+                (out.theta_n_rad - th).abs() < 1e-9,
+                "{true_deg}: {}",
+                out.theta_n_rad
+            );
         }
     }
 
@@ -112,9 +119,9 @@ mod tests {
         let mut est = NormalEstimator::new(0.005, 0.0, 0.5e-3);
         est.initialise(&Vec2::new(0.0, 1.0));
         let f = Vec2::new(1.0, 1.0);
-        let o = est.step(&f, 0.003, -0.002, true); // sliding backwards
+        let o = est.step(&f, 0.003, &Vec2::new(0.002, 0.0), true); // sliding backwards (t = -x)
         assert!(!o.updating);
-        let o = est.step(&f, 0.003, 0.001, true);
+        let o = est.step(&f, 0.003, &Vec2::new(-0.001, 0.0), true);
         assert!(o.updating);
     }
 }

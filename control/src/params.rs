@@ -46,11 +46,21 @@ pub enum ParamError {
     },
 }
 
-fn check(field: &'static str, value: f64, lo: f64, hi: f64, reason: &'static str) -> Result<(), ParamError> {
+fn check(
+    field: &'static str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+    reason: &'static str,
+) -> Result<(), ParamError> {
     if value.is_finite() && value >= lo && value <= hi {
         Ok(())
     } else {
-        Err(ParamError::OutOfRange { field, value, reason })
+        Err(ParamError::OutOfRange {
+            field,
+            value,
+            reason,
+        })
     }
 }
 
@@ -228,7 +238,8 @@ impl Default for MotionParams {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SafetyParams {
-    /// Tip speed that triggers a stop while tracking, mm/s. Thesis-silent value: 30.
+    /// Tip speed that triggers a stop while tracking, mm/s. Thesis-silent value: 45 (15 times
+    /// the 3 mm/s command; see README).
     pub velocity_limit_mm_s: f64,
     /// Tip speed that triggers a stop during free motion, mm/s.
     pub motion_velocity_limit_mm_s: f64,
@@ -241,7 +252,7 @@ pub struct SafetyParams {
 impl Default for SafetyParams {
     fn default() -> Self {
         Self {
-            velocity_limit_mm_s: 30.0,
+            velocity_limit_mm_s: 45.0,
             motion_velocity_limit_mm_s: 600.0,
             workspace_min_mm: 80.0,
             workspace_max_mm: 750.0,
@@ -271,44 +282,242 @@ impl ControllerParams {
     /// Checks every value; the first refused one is returned with its field path and reason.
     pub fn validate(&self) -> Result<(), ParamError> {
         let f = &self.force;
-        check("force.f_c_n", f.f_c_n, 0.0, 100.0, "normal force command must be in [0, 100] N")?;
-        check("force.k_f", f.k_f, 0.0, 100.0, "force integral gain must be in [0, 100] 1/s")?;
-        check("force.force_filter_hz", f.force_filter_hz, 0.1, 159.0, "force filter cut-off must be in [0.1, 159] Hz (gT <= 1 at 1 kHz)")?;
-        check("force.contact_threshold_n", f.contact_threshold_n, 0.1, 50.0, "contact threshold must be in [0.1, 50] N")?;
-        check("force.contact_lost_n", f.contact_lost_n, 0.0, f.contact_threshold_n, "contact-lost level must be in [0, contact_threshold_n] N")?;
-        check("force.integral_limit_n", f.integral_limit_n, 0.0, 200.0, "integral clamp must be in [0, 200] N")?;
+        check(
+            "force.f_c_n",
+            f.f_c_n,
+            0.0,
+            100.0,
+            "normal force command must be in [0, 100] N",
+        )?;
+        check(
+            "force.k_f",
+            f.k_f,
+            0.0,
+            100.0,
+            "force integral gain must be in [0, 100] 1/s",
+        )?;
+        check(
+            "force.force_filter_hz",
+            f.force_filter_hz,
+            0.1,
+            159.0,
+            "force filter cut-off must be in [0.1, 159] Hz (gT <= 1 at 1 kHz)",
+        )?;
+        check(
+            "force.contact_threshold_n",
+            f.contact_threshold_n,
+            0.1,
+            50.0,
+            "contact threshold must be in [0.1, 50] N",
+        )?;
+        check(
+            "force.contact_lost_n",
+            f.contact_lost_n,
+            0.0,
+            f.contact_threshold_n,
+            "contact-lost level must be in [0, contact_threshold_n] N",
+        )?;
+        check(
+            "force.integral_limit_n",
+            f.integral_limit_n,
+            0.0,
+            200.0,
+            "integral clamp must be in [0, 200] N",
+        )?;
         let v = &self.velocity;
-        check("velocity.v_c_mm_s", v.v_c_mm_s, -100.0, 100.0, "velocity command must be in [-100, 100] mm/s")?;
-        check("velocity.ramp_mm_s2", v.ramp_mm_s2, 0.01, 1000.0, "ramp rate must be in [0.01, 1000] mm/s^2")?;
-        check("velocity.k_v", v.k_v, 0.0, 10_000.0, "velocity gain must be in [0, 10000]")?;
-        check("velocity.k_i", v.k_i, 0.0, 100_000.0, "velocity integral gain must be in [0, 100000]")?;
-        check("velocity.g_dob_rad_s", v.g_dob_rad_s, 0.0, 1000.0, "observer gain must be in [0, 1000] rad/s (gT <= 1 at 1 kHz)")?;
-        check("velocity.f_t_limit_n", v.f_t_limit_n, 0.0, 200.0, "tangent force limit must be in [0, 200] N")?;
+        check(
+            "velocity.v_c_mm_s",
+            v.v_c_mm_s,
+            -100.0,
+            100.0,
+            "velocity command must be in [-100, 100] mm/s",
+        )?;
+        check(
+            "velocity.ramp_mm_s2",
+            v.ramp_mm_s2,
+            0.01,
+            1000.0,
+            "ramp rate must be in [0.01, 1000] mm/s^2",
+        )?;
+        check(
+            "velocity.k_v",
+            v.k_v,
+            0.0,
+            10_000.0,
+            "velocity gain must be in [0, 10000]",
+        )?;
+        check(
+            "velocity.k_i",
+            v.k_i,
+            0.0,
+            100_000.0,
+            "velocity integral gain must be in [0, 100000]",
+        )?;
+        check(
+            "velocity.g_dob_rad_s",
+            v.g_dob_rad_s,
+            0.0,
+            1000.0,
+            "observer gain must be in [0, 1000] rad/s (gT <= 1 at 1 kHz)",
+        )?;
+        check(
+            "velocity.f_t_limit_n",
+            v.f_t_limit_n,
+            0.0,
+            200.0,
+            "tangent force limit must be in [0, 200] N",
+        )?;
         let e = &self.estimation;
-        check("estimation.g_q_hz", e.g_q_hz, 0.1, 159.0, "joint filter cut-off must be in [0.1, 159] Hz")?;
-        check("estimation.g_q_motion_hz", e.g_q_motion_hz, 0.1, 159.0, "joint filter cut-off must be in [0.1, 159] Hz")?;
-        check("estimation.k_theta", e.k_theta, 0.0, 0.1, "learning parameter must be in [0, 0.1] rad/N per tick")?;
-        check("estimation.f_bias_n", e.f_bias_n, -50.0, 50.0, "tangent bias must be in [-50, 50] N")?;
-        check("estimation.holdoff_speed_mm_s", e.holdoff_speed_mm_s, 0.0, 100.0, "hold-off speed must be in [0, 100] mm/s")?;
+        check(
+            "estimation.g_q_hz",
+            e.g_q_hz,
+            0.1,
+            159.0,
+            "joint filter cut-off must be in [0.1, 159] Hz",
+        )?;
+        check(
+            "estimation.g_q_motion_hz",
+            e.g_q_motion_hz,
+            0.1,
+            159.0,
+            "joint filter cut-off must be in [0.1, 159] Hz",
+        )?;
+        check(
+            "estimation.k_theta",
+            e.k_theta,
+            0.0,
+            0.1,
+            "learning parameter must be in [0, 0.1] rad/N per tick",
+        )?;
+        check(
+            "estimation.f_bias_n",
+            e.f_bias_n,
+            -50.0,
+            50.0,
+            "tangent bias must be in [-50, 50] N",
+        )?;
+        check(
+            "estimation.holdoff_speed_mm_s",
+            e.holdoff_speed_mm_s,
+            0.0,
+            100.0,
+            "hold-off speed must be in [0, 100] mm/s",
+        )?;
         let s = &self.sequence;
-        check("sequence.bias_secs", s.bias_secs, 0.001, 60.0, "bias capture must last [0.001, 60] s")?;
-        check("sequence.joint_speed_deg_s", s.joint_speed_deg_s, 0.1, 360.0, "joint speed must be in [0.1, 360] deg/s")?;
-        check("sequence.joint_accel_deg_s2", s.joint_accel_deg_s2, 0.1, 3600.0, "joint acceleration must be in [0.1, 3600] deg/s^2")?;
-        check("sequence.settle_secs", s.settle_secs, 0.0, 60.0, "settle time must be in [0, 60] s")?;
-        check("sequence.approach_speed_mm_s", s.approach_speed_mm_s, 0.1, 100.0, "approach speed must be in [0.1, 100] mm/s")?;
-        check("sequence.approach_accel_mm_s2", s.approach_accel_mm_s2, 0.1, 1000.0, "approach acceleration must be in [0.1, 1000] mm/s^2")?;
+        check(
+            "sequence.bias_secs",
+            s.bias_secs,
+            0.001,
+            60.0,
+            "bias capture must last [0.001, 60] s",
+        )?;
+        check(
+            "sequence.joint_speed_deg_s",
+            s.joint_speed_deg_s,
+            0.1,
+            360.0,
+            "joint speed must be in [0.1, 360] deg/s",
+        )?;
+        check(
+            "sequence.joint_accel_deg_s2",
+            s.joint_accel_deg_s2,
+            0.1,
+            3600.0,
+            "joint acceleration must be in [0.1, 3600] deg/s^2",
+        )?;
+        check(
+            "sequence.settle_secs",
+            s.settle_secs,
+            0.0,
+            60.0,
+            "settle time must be in [0, 60] s",
+        )?;
+        check(
+            "sequence.approach_speed_mm_s",
+            s.approach_speed_mm_s,
+            0.1,
+            100.0,
+            "approach speed must be in [0.1, 100] mm/s",
+        )?;
+        check(
+            "sequence.approach_accel_mm_s2",
+            s.approach_accel_mm_s2,
+            0.1,
+            1000.0,
+            "approach acceleration must be in [0.1, 1000] mm/s^2",
+        )?;
         let m = &self.motion;
-        check("motion.joint_kp", m.joint_kp, 0.0, 1e5, "must be in [0, 1e5] 1/s^2")?;
-        check("motion.joint_kd", m.joint_kd, 0.0, 1e3, "must be in [0, 1e3] 1/s")?;
-        check("motion.joint_g_dob_rad_s", m.joint_g_dob_rad_s, 0.0, 1000.0, "must be in [0, 1000] rad/s")?;
-        check("motion.task_kp", m.task_kp, 0.0, 1e5, "must be in [0, 1e5] 1/s^2")?;
-        check("motion.task_kd", m.task_kd, 0.0, 1e3, "must be in [0, 1e3] 1/s")?;
-        check("motion.brake_nm_s_rad", m.brake_nm_s_rad, 0.0, 1e3, "must be in [0, 1000] N m s/rad")?;
+        check(
+            "motion.joint_kp",
+            m.joint_kp,
+            0.0,
+            1e5,
+            "must be in [0, 1e5] 1/s^2",
+        )?;
+        check(
+            "motion.joint_kd",
+            m.joint_kd,
+            0.0,
+            1e3,
+            "must be in [0, 1e3] 1/s",
+        )?;
+        check(
+            "motion.joint_g_dob_rad_s",
+            m.joint_g_dob_rad_s,
+            0.0,
+            1000.0,
+            "must be in [0, 1000] rad/s",
+        )?;
+        check(
+            "motion.task_kp",
+            m.task_kp,
+            0.0,
+            1e5,
+            "must be in [0, 1e5] 1/s^2",
+        )?;
+        check(
+            "motion.task_kd",
+            m.task_kd,
+            0.0,
+            1e3,
+            "must be in [0, 1e3] 1/s",
+        )?;
+        check(
+            "motion.brake_nm_s_rad",
+            m.brake_nm_s_rad,
+            0.0,
+            1e3,
+            "must be in [0, 1000] N m s/rad",
+        )?;
         let y = &self.safety;
-        check("safety.velocity_limit_mm_s", y.velocity_limit_mm_s, 0.1, 1000.0, "velocity limit must be in [0.1, 1000] mm/s")?;
-        check("safety.motion_velocity_limit_mm_s", y.motion_velocity_limit_mm_s, 0.1, 5000.0, "velocity limit must be in [0.1, 5000] mm/s")?;
-        check("safety.workspace_min_mm", y.workspace_min_mm, 0.0, 770.0, "must be in [0, 770] mm")?;
-        check("safety.workspace_max_mm", y.workspace_max_mm, y.workspace_min_mm, 770.0, "must be in [workspace_min_mm, 770] mm")?;
+        check(
+            "safety.velocity_limit_mm_s",
+            y.velocity_limit_mm_s,
+            0.1,
+            1000.0,
+            "velocity limit must be in [0.1, 1000] mm/s",
+        )?;
+        check(
+            "safety.motion_velocity_limit_mm_s",
+            y.motion_velocity_limit_mm_s,
+            0.1,
+            5000.0,
+            "velocity limit must be in [0.1, 5000] mm/s",
+        )?;
+        check(
+            "safety.workspace_min_mm",
+            y.workspace_min_mm,
+            0.0,
+            770.0,
+            "must be in [0, 770] mm",
+        )?;
+        check(
+            "safety.workspace_max_mm",
+            y.workspace_max_mm,
+            y.workspace_min_mm,
+            770.0,
+            "must be in [workspace_min_mm, 770] mm",
+        )?;
         Ok(())
     }
 }
@@ -332,6 +541,12 @@ mod tests {
         let mut p = ControllerParams::default();
         p.velocity.k_v = f64::NAN;
         let e = p.validate().unwrap_err();
-        assert!(matches!(e, ParamError::OutOfRange { field: "velocity.k_v", .. }));
+        assert!(matches!(
+            e,
+            ParamError::OutOfRange {
+                field: "velocity.k_v",
+                ..
+            }
+        ));
     }
 }

@@ -91,8 +91,14 @@ pub enum SafetyStop {
 impl core::fmt::Display for SafetyStop {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
-            Self::VelocityLimit { speed_mm_s, limit_mm_s } => {
-                write!(f, "velocity limit: tip speed {speed_mm_s:.1} mm/s exceeded {limit_mm_s:.1} mm/s")
+            Self::VelocityLimit {
+                speed_mm_s,
+                limit_mm_s,
+            } => {
+                write!(
+                    f,
+                    "velocity limit: tip speed {speed_mm_s:.1} mm/s exceeded {limit_mm_s:.1} mm/s"
+                )
             }
             Self::NonFinite { what } => write!(f, "non-finite value in {what}"),
             Self::Workspace { radius_mm } => {
@@ -238,7 +244,12 @@ pub struct Supervisor {
 impl Supervisor {
     /// A supervisor in [`Phase::Idle`] for a validated parameter set, the nominal arm model the
     /// controller believes in, the drives, and the control period.
-    pub fn new(params: ControllerParams, model: ArmModel, drives: DriveLimits, dt_secs: f64) -> Self {
+    pub fn new(
+        params: ControllerParams,
+        model: ArmModel,
+        drives: DriveLimits,
+        dt_secs: f64,
+    ) -> Self {
         let d = Derived::from(&params);
         let v = &params.velocity;
         let m = &params.motion;
@@ -260,7 +271,10 @@ impl Supervisor {
             vel_est: VelocityEstimator::new(d.g_q_motion_rad_s, dt_secs, Vec2::zeros()),
             vel_est_started: false,
             joint: JointSpaceController::new(m.joint_kp, m.joint_kd, m.joint_g_dob_rad_s, dt_secs),
-            task: TaskSpaceController { kp: m.task_kp, kd: m.task_kd },
+            task: TaskSpaceController {
+                kp: m.task_kp,
+                kd: m.task_kd,
+            },
             hybrid: HybridController::new(
                 params.force.k_f,
                 v.k_v,
@@ -305,18 +319,27 @@ impl Supervisor {
         self.d = Derived::from(params);
         let v = &params.velocity;
         let e = &params.estimation;
-        self.hybrid.set_gains(params.force.k_f, v.k_v, v.k_i, v.g_dob_rad_s, v.controller);
+        self.hybrid
+            .set_gains(params.force.k_f, v.k_v, v.k_i, v.g_dob_rad_s, v.controller);
         self.hybrid.f_t_limit_n = v.f_t_limit_n;
         self.hybrid.f_integral_limit_n = params.force.integral_limit_n;
         self.normal.k_theta = e.k_theta;
         self.normal.f_bias_n = e.f_bias_n;
         self.normal.holdoff_speed_m_s = e.holdoff_speed_mm_s * 1e-3;
-        self.force_lpf.set_cutoff(self.d.force_filter_rad_s, self.dt_secs);
-        let g = if self.phase == Phase::Tracking { self.d.g_q_rad_s } else { self.d.g_q_motion_rad_s };
+        self.force_lpf
+            .set_cutoff(self.d.force_filter_rad_s, self.dt_secs);
+        let g = if self.phase == Phase::Tracking {
+            self.d.g_q_rad_s
+        } else {
+            self.d.g_q_motion_rad_s
+        };
         self.vel_est.set_cutoff(g, self.dt_secs);
         self.joint.kp = params.motion.joint_kp;
         self.joint.kd = params.motion.joint_kd;
-        self.task = TaskSpaceController { kp: params.motion.task_kp, kd: params.motion.task_kd };
+        self.task = TaskSpaceController {
+            kp: params.motion.task_kp,
+            kd: params.motion.task_kd,
+        };
     }
 
     /// The parameter set in force.
@@ -363,12 +386,22 @@ impl Supervisor {
     /// One control tick: takes the sensors' readings, returns the drive command and telemetry.
     pub fn step(&mut self, s: &SensorReadings) -> Telemetry {
         let time_s = self.tick as f64 * self.dt_secs;
-        let finite = s.q_rad.iter().chain(s.force_n.iter()).all(|v| v.is_finite());
+        let finite = s
+            .q_rad
+            .iter()
+            .chain(s.force_n.iter())
+            .all(|v| v.is_finite());
         let q = if finite { s.q_rad } else { [0.0; 2] };
         let qv = Vec2::new(q[0], q[1]);
-        let raw_f = if finite { Vec2::new(s.force_n[0], s.force_n[1]) } else { Vec2::zeros() };
+        let raw_f = if finite {
+            Vec2::new(s.force_n[0], s.force_n[1])
+        } else {
+            Vec2::zeros()
+        };
         if !finite && self.phase != Phase::Idle {
-            self.fail(SafetyStop::NonFinite { what: "sensor readings" });
+            self.fail(SafetyStop::NonFinite {
+                what: "sensor readings",
+            });
         }
         if !self.vel_est_started {
             self.vel_est.reset(qv);
@@ -376,9 +409,10 @@ impl Supervisor {
         }
         let qd = self.vel_est.step(qv);
         let force = self.force_lpf.step(raw_f - self.bias);
-        let j = self.model.jacobian(&q);
+        let terms = self.model.terms(&q, &[qd.x, qd.y]);
+        let j = terms.jacobian;
         let xd = j * qd;
-        let tip = self.model.tip(&q);
+        let tip = terms.tip;
         let speed = xd.norm();
         let radius = tip.norm();
 
@@ -400,14 +434,28 @@ impl Supervisor {
         };
 
         // Safety checks that apply whenever the drives are on.
-        if matches!(self.phase, Phase::MoveToStart | Phase::Settle | Phase::Approach | Phase::Tracking) {
-            let limit = if self.phase == Phase::Tracking { self.d.v_limit_m_s } else { self.d.v_limit_motion_m_s };
+        if matches!(
+            self.phase,
+            Phase::MoveToStart | Phase::Settle | Phase::Approach | Phase::Tracking
+        ) {
+            let limit = if self.phase == Phase::Tracking {
+                self.d.v_limit_m_s
+            } else {
+                self.d.v_limit_motion_m_s
+            };
             if !speed.is_finite() {
-                self.fail(SafetyStop::NonFinite { what: "tip velocity" });
+                self.fail(SafetyStop::NonFinite {
+                    what: "tip velocity",
+                });
             } else if speed > limit {
-                self.fail(SafetyStop::VelocityLimit { speed_mm_s: speed * 1e3, limit_mm_s: limit * 1e3 });
+                self.fail(SafetyStop::VelocityLimit {
+                    speed_mm_s: speed * 1e3,
+                    limit_mm_s: limit * 1e3,
+                });
             } else if radius < self.d.r_min_m || radius > self.d.r_max_m {
-                self.fail(SafetyStop::Workspace { radius_mm: radius * 1e3 });
+                self.fail(SafetyStop::Workspace {
+                    radius_mm: radius * 1e3,
+                });
             }
         }
 
@@ -427,15 +475,25 @@ impl Supervisor {
             Phase::MoveToStart => {
                 let p = self.move_profile.sample(self.phase_secs());
                 let q_ref = self.move_q0 + self.move_dq * p.pos;
-                let out = self.joint.step(&self.model, &q, &qd, &q_ref, &(self.move_dq * p.vel), &(self.move_dq * p.acc));
+                let out = self.joint.step(
+                    &self.model,
+                    &q,
+                    &qd,
+                    &q_ref,
+                    &(self.move_dq * p.vel),
+                    &(self.move_dq * p.acc),
+                );
                 tau = out.tau_nm;
                 if self.phase_secs() >= self.move_profile.duration_secs() {
                     self.enter(Phase::Settle);
                 }
             }
             Phase::Settle => {
-                let q_ref = self.move_q0 + self.move_dq * self.move_profile.sample(f64::INFINITY).pos;
-                let out = self.joint.step(&self.model, &q, &qd, &q_ref, &Vec2::zeros(), &Vec2::zeros());
+                let q_ref =
+                    self.move_q0 + self.move_dq * self.move_profile.sample(f64::INFINITY).pos;
+                let out =
+                    self.joint
+                        .step(&self.model, &q, &qd, &q_ref, &Vec2::zeros(), &Vec2::zeros());
                 tau = out.tau_nm;
                 if self.phase_secs() >= self.params.sequence.settle_secs {
                     self.begin_approach(&tip);
@@ -447,7 +505,14 @@ impl Supervisor {
                 } else {
                     let p = self.approach_profile.sample(self.phase_secs());
                     let x_ref = self.approach_x0 + self.approach_dir * p.pos;
-                    match self.task.step(&self.model, &q, &qd, &x_ref, &(self.approach_dir * p.vel), &(self.approach_dir * p.acc)) {
+                    match self.task.step(
+                        &self.model,
+                        &q,
+                        &qd,
+                        &x_ref,
+                        &(self.approach_dir * p.vel),
+                        &(self.approach_dir * p.acc),
+                    ) {
                         Some(out) => tau = out.tau_nm,
                         None => self.fail(SafetyStop::Singular),
                     }
@@ -465,12 +530,14 @@ impl Supervisor {
             let target = self.d.v_c_m_s;
             let step = self.d.ramp_m_s2 * self.dt_secs;
             let prev = self.v_c_now;
-            self.v_c_now = if (target - prev).abs() <= step { target } else { prev + step * crate::math::sgn(target - prev) };
+            self.v_c_now = if (target - prev).abs() <= step {
+                target
+            } else {
+                prev + step * crate::math::sgn(target - prev)
+            };
             let v_c_dot = (self.v_c_now - prev) / self.dt_secs;
             let in_contact = force.norm() > self.params.force.contact_lost_n;
-            let th = self.normal.theta_n_rad();
-            let t_dir = Vec2::new(-crate::math::sin(th), crate::math::cos(th));
-            let est = self.normal.step(&force, self.v_c_now, t_dir.dot(&xd), in_contact);
+            let est = self.normal.step(&force, self.v_c_now, &xd, in_contact);
             let inp = HybridInputs {
                 q_rad: q,
                 qd_rad_s: qd,
@@ -480,8 +547,9 @@ impl Supervisor {
                 v_c_m_s: self.v_c_now,
                 v_c_dot_m_s2: v_c_dot,
             };
-            match self.hybrid.step(&self.model, &inp) {
-                Some(out) => {
+            match ArmModel::task_inertia_from(&terms) {
+                Some(lambda) => {
+                    let out = self.hybrid.step_with(&j, &lambda, &inp);
                     tau = out.tau_nm;
                     fill_hybrid(&mut tel, &out);
                 }
@@ -496,10 +564,16 @@ impl Supervisor {
             tau = -qd * self.params.motion.brake_nm_s_rad;
         }
         if !(tau.x.is_finite() && tau.y.is_finite()) {
-            self.fail(SafetyStop::NonFinite { what: "joint torques" });
+            self.fail(SafetyStop::NonFinite {
+                what: "joint torques",
+            });
             tau = Vec2::zeros();
         }
-        let command = if self.phase == Phase::Idle { DriveCommand::default() } else { self.drives.command_for([tau.x, tau.y]) };
+        let command = if self.phase == Phase::Idle {
+            DriveCommand::default()
+        } else {
+            self.drives.command_for([tau.x, tau.y])
+        };
         tel.tau1_nm = tau.x;
         tel.tau2_nm = tau.y;
         tel.u1 = command.u[0];
@@ -539,15 +613,27 @@ impl Supervisor {
         let delta = target - tip;
         let dist = delta.norm();
         self.approach_x0 = *tip;
-        self.approach_dir = if dist > 0.0 { delta / dist } else { Vec2::zeros() };
-        self.approach_profile = Trapezoid::new(dist, seq.approach_speed_mm_s * 1e-3, seq.approach_accel_mm_s2 * 1e-3);
-        self.vel_est.set_cutoff(self.d.g_q_motion_rad_s, self.dt_secs);
+        self.approach_dir = if dist > 0.0 {
+            delta / dist
+        } else {
+            Vec2::zeros()
+        };
+        self.approach_profile = Trapezoid::new(
+            dist,
+            seq.approach_speed_mm_s * 1e-3,
+            seq.approach_accel_mm_s2 * 1e-3,
+        );
+        self.vel_est
+            .set_cutoff(self.d.g_q_motion_rad_s, self.dt_secs);
         self.enter(Phase::Approach);
     }
 
     fn begin_tracking(&mut self, q: &[f64; 2], xd: &Vec2, force: &Vec2, time_s: f64) {
         self.normal.initialise(force); // (2.47)
-        let lambda = self.model.task_inertia(q).unwrap_or_else(nalgebra::Matrix2::identity);
+        let lambda = self
+            .model
+            .task_inertia(q)
+            .unwrap_or_else(nalgebra::Matrix2::identity);
         self.hybrid.reset(&lambda, xd);
         self.vel_est.set_cutoff(self.d.g_q_rad_s, self.dt_secs);
         self.v_c_now = 0.0;
@@ -568,4 +654,70 @@ fn fill_hybrid(tel: &mut Telemetry, out: &HybridOutput) {
     tel.v_ref_y_m_s = out.v_ref_m_s.y;
     tel.tangent_velocity_m_s = out.tangent_velocity_m_s;
     tel.velocity_error_m_s = sqrt(out.e_v_m_s.x * out.e_v_m_s.x + out.e_v_m_s.y * out.e_v_m_s.y);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Whatever the readings (NaN, infinities, huge or tiny values), a step returns finite drive
+    /// commands within the drives' range, and a non-finite reading stops the run with a reason.
+    #[test]
+    fn no_panic_and_finite_commands_on_any_input() {
+        let mut params = ControllerParams::default();
+        params.sequence.bias_secs = 0.002;
+        let specials = [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1e300,
+            -1e300,
+            0.0,
+            1e-300,
+            3.0,
+        ];
+        let mut k = 0usize;
+        for start in 0..4 {
+            let mut sup =
+                Supervisor::new(params, ArmModel::default(), DriveLimits::default(), 1e-3);
+            sup.start();
+            for i in 0..400 {
+                k = k
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let pick = |j: usize| specials[(k >> (8 * j)) % specials.len()];
+                let r = if i < 100 * start {
+                    SensorReadings {
+                        q_rad: [0.5, 2.0],
+                        force_n: [0.1, 0.2],
+                    }
+                } else {
+                    SensorReadings {
+                        q_rad: [pick(1), pick(2)],
+                        force_n: [pick(3), pick(4)],
+                    }
+                };
+                let t = sup.step(&r);
+                assert!(t.command.u.iter().all(|u| u.is_finite() && u.abs() <= 0.85));
+            }
+            assert_eq!(sup.phase(), Phase::Stopped);
+            assert!(sup.safety_stop().is_some());
+        }
+    }
+
+    #[test]
+    fn idle_supervisor_sends_nothing() {
+        let mut sup = Supervisor::new(
+            ControllerParams::default(),
+            ArmModel::default(),
+            DriveLimits::default(),
+            1e-3,
+        );
+        let t = sup.step(&SensorReadings {
+            q_rad: [0.5, 2.0],
+            force_n: [1.0, 1.0],
+        });
+        assert_eq!(t.command, DriveCommand::default());
+        assert_eq!(t.phase, Phase::Idle);
+    }
 }

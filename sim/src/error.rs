@@ -34,7 +34,12 @@ pub enum FileError {
     },
 }
 
-pub(crate) fn invalid(file: &str, field: impl Into<String>, value: impl ToString, reason: impl Into<String>) -> FileError {
+pub(crate) fn invalid(
+    file: &str,
+    field: impl Into<String>,
+    value: impl ToString,
+    reason: impl Into<String>,
+) -> FileError {
     FileError::Invalid {
         file: file.to_string(),
         field: field.into(),
@@ -43,7 +48,10 @@ pub(crate) fn invalid(file: &str, field: impl Into<String>, value: impl ToString
     }
 }
 
-pub(crate) fn parse<T: serde::de::DeserializeOwned>(file: &str, text: &str) -> Result<T, FileError> {
+pub(crate) fn parse<T: serde::de::DeserializeOwned>(
+    file: &str,
+    text: &str,
+) -> Result<T, FileError> {
     toml::from_str(text).map_err(|e| FileError::Parse {
         file: file.to_string(),
         message: e.to_string().trim_end().replace('\n', "\n    "),

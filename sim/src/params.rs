@@ -32,6 +32,9 @@ pub struct SensorParams {
     pub force_noise_n: f64,
     /// Encoder resolution, counts per revolution (thesis: 1,024,000 and 655,360).
     pub encoder_counts_per_rev: [f64; 2],
+    /// Standard deviation of white noise on the encoder readings before quantisation, counts
+    /// (vibration and electrical noise; Section 3.2: the encoders "exhibit significant noise").
+    pub encoder_noise_counts: f64,
 }
 
 /// Tool and workpiece contact.
@@ -96,34 +99,78 @@ impl PlantParams {
     /// Checks every value; errors name the key, the value and the reason.
     pub fn validate(&self, file: &str) -> Result<(), FileError> {
         let pos = |k: &str, v: f64| -> Result<(), FileError> {
-            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(invalid(file, k, v, "must be finite and > 0")) }
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(file, k, v, "must be finite and > 0"))
+            }
         };
         let nonneg = |k: &str, v: f64| -> Result<(), FileError> {
-            if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(invalid(file, k, v, "must be finite and >= 0")) }
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(file, k, v, "must be finite and >= 0"))
+            }
         };
         let a = &self.arm;
-        for (k, v) in [("arm.m1", a.m1), ("arm.m2", a.m2), ("arm.l1", a.l1), ("arm.l2", a.l2), ("arm.lc1", a.lc1), ("arm.lc2", a.lc2), ("arm.i1", a.i1), ("arm.i2", a.i2), ("arm.j1", a.j1), ("arm.j2", a.j2)] {
+        for (k, v) in [
+            ("arm.m1", a.m1),
+            ("arm.m2", a.m2),
+            ("arm.l1", a.l1),
+            ("arm.l2", a.l2),
+            ("arm.lc1", a.lc1),
+            ("arm.lc2", a.lc2),
+            ("arm.i1", a.i1),
+            ("arm.i2", a.i2),
+            ("arm.j1", a.j1),
+            ("arm.j2", a.j2),
+        ] {
             pos(k, v)?;
         }
         for i in 0..2 {
             pos("torque_max_nm", self.torque_max_nm[i])?;
             nonneg("friction.static_nm", self.friction.static_nm[i])?;
             nonneg("friction.coulomb_nm", self.friction.coulomb_nm[i])?;
-            nonneg("friction.viscous_nm_s_rad", self.friction.viscous_nm_s_rad[i])?;
-            pos("sensor.encoder_counts_per_rev", self.sensor.encoder_counts_per_rev[i])?;
+            nonneg(
+                "friction.viscous_nm_s_rad",
+                self.friction.viscous_nm_s_rad[i],
+            )?;
+            pos(
+                "sensor.encoder_counts_per_rev",
+                self.sensor.encoder_counts_per_rev[i],
+            )?;
             if !self.sensor.force_bias_n[i].is_finite() {
-                return Err(invalid(file, "sensor.force_bias_n", self.sensor.force_bias_n[i], "must be finite"));
+                return Err(invalid(
+                    file,
+                    "sensor.force_bias_n",
+                    self.sensor.force_bias_n[i],
+                    "must be finite",
+                ));
             }
             if !self.home_deg[i].is_finite() {
-                return Err(invalid(file, "home_deg", self.home_deg[i], "must be finite"));
+                return Err(invalid(
+                    file,
+                    "home_deg",
+                    self.home_deg[i],
+                    "must be finite",
+                ));
             }
             if self.friction.coulomb_nm[i] > self.friction.static_nm[i] {
-                return Err(invalid(file, "friction.coulomb_nm", self.friction.coulomb_nm[i], "must not exceed friction.static_nm"));
+                return Err(invalid(
+                    file,
+                    "friction.coulomb_nm",
+                    self.friction.coulomb_nm[i],
+                    "must not exceed friction.static_nm",
+                ));
             }
         }
         pos("friction.stribeck_rad_s", self.friction.stribeck_rad_s)?;
         pos("friction.stick_band_rad_s", self.friction.stick_band_rad_s)?;
         nonneg("sensor.force_noise_n", self.sensor.force_noise_n)?;
+        nonneg(
+            "sensor.encoder_noise_counts",
+            self.sensor.encoder_noise_counts,
+        )?;
         let c = &self.contact;
         pos("contact.tool_radius_m", c.tool_radius_m)?;
         nonneg("contact.tool_mass_kg", c.tool_mass_kg)?;
@@ -132,7 +179,12 @@ impl PlantParams {
         nonneg("contact.friction_coefficient", c.friction_coefficient)?;
         pos("contact.friction_slip_m_s", c.friction_slip_m_s)?;
         if !(1..=100).contains(&self.substeps_per_tick) {
-            return Err(invalid(file, "substeps_per_tick", self.substeps_per_tick, "must be in [1, 100]"));
+            return Err(invalid(
+                file,
+                "substeps_per_tick",
+                self.substeps_per_tick,
+                "must be in [1, 100]",
+            ));
         }
         Ok(())
     }
@@ -140,7 +192,10 @@ impl PlantParams {
     /// Reads and validates a rig file.
     pub fn load(path: &std::path::Path) -> Result<Self, FileError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| FileError::Io { file: file.clone(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| FileError::Io {
+            file: file.clone(),
+            source,
+        })?;
         Self::from_toml(&file, &text)
     }
 }
@@ -157,7 +212,12 @@ mod tests {
     #[test]
     fn unknown_key_is_named_with_its_line() {
         let bad = RIG_TOML.replace("substeps_per_tick", "substeps_per_tik");
-        let e = PlantParams::from_toml("rig.toml", &bad).unwrap_err().to_string();
-        assert!(e.contains("rig.toml") && e.contains("substeps_per_tik") && e.contains("line"), "{e}");
+        let e = PlantParams::from_toml("rig.toml", &bad)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("rig.toml") && e.contains("substeps_per_tik") && e.contains("line"),
+            "{e}"
+        );
     }
 }

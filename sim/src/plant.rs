@@ -3,7 +3,7 @@
 
 use crate::contour::{Contact, Contour};
 use crate::params::PlantParams;
-use control::math::{exp, sgn, tanh};
+use control::math::{exp, sgn, sqrt};
 use control::{ArmModel, DriveCommand, DriveLimits, SensorReadings, Vec2};
 use nalgebra::Matrix2;
 use rand_core::SeedableRng;
@@ -55,15 +55,31 @@ pub struct Plant {
     dt_secs: f64,
     truth: PlantTruth,
     contacts: [Contact; MAX_CONTACTS],
+    last: SubstepResult,
+}
+
+/// What the last substep computed, kept for the tick's truth and the sensor.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct SubstepResult {
+    contact_force: Vec2,
+    tip_acc: Vec2,
+    friction: Vec2,
+    contacts: usize,
 }
 
 impl Plant {
     /// A plant at rest at its home pose; `seed` fixes the sensor noise.
     pub fn new(params: PlantParams, contour: Contour, control_dt_secs: f64, seed: u64) -> Self {
         let model = params.arm.with_tip_mass(params.contact.tool_mass_kg);
-        let q = Vec2::new(params.home_deg[0].to_radians(), params.home_deg[1].to_radians());
+        let q = Vec2::new(
+            params.home_deg[0].to_radians(),
+            params.home_deg[1].to_radians(),
+        );
         let mut p = Self {
-            drives: DriveLimits { torque_max_nm: params.torque_max_nm, u_at_max: 0.85 },
+            drives: DriveLimits {
+                torque_max_nm: params.torque_max_nm,
+                u_at_max: 0.85,
+            },
             params,
             model,
             contour,
@@ -73,9 +89,24 @@ impl Plant {
             dt_secs: control_dt_secs / f64::from(params.substeps_per_tick),
             truth: PlantTruth::default(),
             contacts: [Contact::default(); MAX_CONTACTS],
+            last: SubstepResult::default(),
         };
-        p.update_truth(&Vec2::zeros(), &Vec2::zeros(), &Vec2::zeros(), [0.0; 2], 0);
+        p.update_truth([0.0; 2]);
         p
+    }
+
+    /// Puts the arm in a given state (joint angles rad, velocities rad/s), e.g. for tests.
+    pub fn set_state(&mut self, q_rad: [f64; 2], qd_rad_s: [f64; 2]) {
+        self.q = Vec2::new(q_rad[0], q_rad[1]);
+        self.qd = Vec2::new(qd_rad_s[0], qd_rad_s[1]);
+        self.last = SubstepResult::default();
+        self.update_truth([0.0; 2]);
+    }
+
+    /// Kinetic energy ½ q̇ᵀ D(q) q̇ of the arm with its tool, J.
+    pub fn kinetic_energy_j(&self) -> f64 {
+        let q = [self.q.x, self.q.y];
+        0.5 * self.qd.dot(&(self.model.inertia(&q) * self.qd))
     }
 
     /// The rig's parameters.
@@ -101,17 +132,21 @@ impl Plant {
     /// What the sensors report now: quantised encoders and the biased, noisy wrist sensor,
     /// which reads the contact force plus the tool's inertial force `m a`.
     pub fn sense(&mut self) -> SensorReadings {
+        let s = &self.params.sensor;
         let mut q_rad = [0.0; 2];
         for (i, qi) in q_rad.iter_mut().enumerate() {
-            let res = 2.0 * core::f64::consts::PI / self.params.sensor.encoder_counts_per_rev[i];
-            *qi = libm::floor(self.q[i] / res) * res;
+            let res = 2.0 * core::f64::consts::PI / s.encoder_counts_per_rev[i];
+            let noise: f64 = StandardNormal.sample(&mut self.rng);
+            *qi = libm::floor(self.q[i] / res + s.encoder_noise_counts * noise) * res;
         }
-        let s = &self.params.sensor;
         let inertial = self.truth.tip_acc_m_s2 * self.params.contact.tool_mass_kg;
         let mut force_n = [0.0; 2];
         for (i, f) in force_n.iter_mut().enumerate() {
             let noise: f64 = StandardNormal.sample(&mut self.rng);
-            *f = self.truth.contact_force_n[i] + inertial[i] + s.force_bias_n[i] + s.force_noise_n * noise;
+            *f = self.truth.contact_force_n[i]
+                + inertial[i]
+                + s.force_bias_n[i]
+                + s.force_noise_n * noise;
         }
         SensorReadings { q_rad, force_n }
     }
@@ -127,22 +162,23 @@ impl Plant {
         let tau_a = self.drives.torque_for(&safe);
         let tau = Vec2::new(tau_a[0], tau_a[1]);
         for _ in 0..self.params.substeps_per_tick {
-            self.substep(&tau, tau_a);
+            self.substep(&tau);
         }
+        self.update_truth(tau_a);
     }
 
-    fn substep(&mut self, tau: &Vec2, tau_a: [f64; 2]) {
+    fn substep(&mut self, tau: &Vec2) {
         let q = [self.q.x, self.q.y];
         let qd = [self.qd.x, self.qd.y];
-        let d = self.model.inertia(&q);
-        let c = self.model.coriolis(&q, &qd);
-        let j = self.model.jacobian(&q);
-        let tip = self.model.tip(&q);
+        let terms = self.model.terms(&q, &qd);
+        let (d, c, j, tip) = (terms.inertia, terms.coriolis, terms.jacobian, terms.tip);
         let v = j * self.qd;
 
         // Contact: penalty normal force with damping, regularised Coulomb friction along it.
         let cp = &self.params.contact;
-        let n_contacts = self.contour.contacts(&tip, cp.tool_radius_m, &mut self.contacts);
+        let n_contacts = self
+            .contour
+            .contacts(&tip, cp.tool_radius_m, &mut self.contacts);
         let mut f_on_tool = Vec2::zeros();
         for k in &self.contacts[..n_contacts] {
             let n = k.normal_out;
@@ -150,7 +186,9 @@ impl Plant {
             let fn_ = (cp.stiffness_n_m * k.penetration_m + cp.damping_n_s_m * pen_rate).max(0.0);
             let t = Vec2::new(-n.y, n.x);
             let slip = v.dot(&t);
-            let ff = -cp.friction_coefficient * fn_ * tanh(slip / cp.friction_slip_m_s);
+            // Regularised Coulomb friction, x/√(1+x²): smooth through zero like tanh, cheaper.
+            let x = slip / cp.friction_slip_m_s;
+            let ff = -cp.friction_coefficient * fn_ * x / sqrt(1.0 + x * x);
             f_on_tool += n * fn_ + t * ff;
         }
         let f_c = -f_on_tool; // force the tool exerts on the workpiece, F_ext of (2.2)
@@ -169,8 +207,13 @@ impl Plant {
         }
         self.qd = qd_new;
         self.q += self.qd * self.dt_secs;
-        let acc = j * qdd + self.model.jacobian_dot(&q, &qd) * self.qd;
-        self.update_truth(&f_c, &acc, &tau_f, tau_a, n_contacts);
+        let acc = j * qdd + terms.jacobian_dot * self.qd;
+        self.last = SubstepResult {
+            contact_force: f_c,
+            tip_acc: acc,
+            friction: tau_f,
+            contacts: n_contacts,
+        };
     }
 
     /// Karnopp friction for two coupled joints: a joint inside the stick band stays stuck while
@@ -178,12 +221,16 @@ impl Plant {
     fn friction_solve(&self, d: &Matrix2<f64>, tau_net: &Vec2) -> (Vec2, Vec2, [bool; 2]) {
         let fp = &self.params.friction;
         let minv = d.try_inverse().unwrap_or_else(Matrix2::zeros);
+        // Stribeck curve: static at rest, falling to Coulomb over v_s (Gaussian shape).
         let kinetic = |i: usize, v: f64| {
             let dv = v / fp.stribeck_rad_s;
             sgn(v) * (fp.coulomb_nm[i] + (fp.static_nm[i] - fp.coulomb_nm[i]) * exp(-dv * dv))
                 + fp.viscous_nm_s_rad[i] * v
         };
-        let mut stuck = [self.qd.x.abs() < fp.stick_band_rad_s, self.qd.y.abs() < fp.stick_band_rad_s];
+        let mut stuck = [
+            self.qd.x.abs() < fp.stick_band_rad_s,
+            self.qd.y.abs() < fp.stick_band_rad_s,
+        ];
         let mut tau_f = Vec2::zeros();
         for i in 0..2 {
             if !stuck[i] {
@@ -222,9 +269,16 @@ impl Plant {
         (qdd, tau_f, stuck)
     }
 
-    fn update_truth(&mut self, f_c: &Vec2, acc: &Vec2, tau_f: &Vec2, tau_a: [f64; 2], n_contacts: usize) {
+    fn update_truth(&mut self, tau_a: [f64; 2]) {
+        let SubstepResult {
+            contact_force: f_c,
+            tip_acc: acc,
+            friction: tau_f,
+            contacts: n_contacts,
+        } = self.last;
         let q = [self.q.x, self.q.y];
-        let tip = self.model.tip(&q);
+        let terms = self.model.terms(&q, &[self.qd.x, self.qd.y]);
+        let tip = terms.tip;
         let (s_m, normal_rad) = if n_contacts > 0 {
             let fc = f_c.norm();
             let ang = if fc > 1e-9 {
@@ -242,14 +296,80 @@ impl Plant {
             q_rad: q,
             qd_rad_s: [self.qd.x, self.qd.y],
             tip_m: tip,
-            tip_vel_m_s: self.model.jacobian(&q) * self.qd,
-            tip_acc_m_s2: *acc,
-            contact_force_n: *f_c,
+            tip_vel_m_s: terms.jacobian * self.qd,
+            tip_acc_m_s2: acc,
+            contact_force_n: f_c,
             contacts: n_contacts as u32,
             s_m,
             normal_rad,
             tau_applied_nm: tau_a,
             friction_nm: [tau_f.x, tau_f.y],
         };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Workpiece;
+
+    fn frictionless() -> PlantParams {
+        let mut p = PlantParams::default();
+        p.friction.static_nm = [0.0; 2];
+        p.friction.coulomb_nm = [0.0; 2];
+        p.friction.viscous_nm_s_rad = [0.0; 2];
+        p
+    }
+
+    /// Without friction, contact and input, (2.2) conserves ½ q̇ᵀ D q̇; semi-implicit Euler at
+    /// 0.25 ms keeps it within 0.1% over 2 s of fast free motion (Coriolis terms fully active).
+    #[test]
+    fn energy_is_conserved_without_friction_and_input() {
+        let mut plant = Plant::new(frictionless(), Workpiece::thesis().contour, 1e-3, 1);
+        plant.set_state([-1.0, 1.5], [0.8, -1.2]); // tip far below the workpiece
+        let e0 = plant.kinetic_energy_j();
+        let mut worst: f64 = 0.0;
+        for _ in 0..2000 {
+            plant.step(&DriveCommand::default());
+            assert_eq!(plant.truth().contacts, 0);
+            worst = worst.max((plant.kinetic_energy_j() - e0).abs() / e0);
+        }
+        assert!(worst < 1e-3, "relative energy drift {worst}");
+        // And friction does take energy out (so the check above could fail).
+        let mut rough = Plant::new(PlantParams::default(), Workpiece::thesis().contour, 1e-3, 1);
+        rough.set_state([-1.0, 1.5], [0.8, -1.2]);
+        for _ in 0..200 {
+            rough.step(&DriveCommand::default());
+        }
+        assert!(rough.kinetic_energy_j() < 0.9 * e0);
+    }
+
+    /// Stiction holds the arm against torques below breakaway and lets go above it.
+    #[test]
+    fn stiction_must_be_broken_before_motion() {
+        let p = PlantParams::default();
+        let mut plant = Plant::new(p, Workpiece::thesis().contour, 1e-3, 1);
+        let below = DriveLimits::default().command_for([0.8 * p.friction.static_nm[0], 0.0]);
+        for _ in 0..500 {
+            plant.step(&below);
+        }
+        assert_eq!(plant.truth().qd_rad_s[0], 0.0, "moved below breakaway");
+        let above = DriveLimits::default().command_for([1.2 * p.friction.static_nm[0], 0.0]);
+        for _ in 0..100 {
+            plant.step(&above);
+        }
+        assert!(plant.truth().qd_rad_s[0] > 0.0, "did not break away");
+    }
+
+    #[test]
+    fn encoders_are_quantised_to_the_thesis_resolution() {
+        let mut p = PlantParams::default();
+        p.sensor.encoder_noise_counts = 0.0;
+        let mut plant = Plant::new(p, Workpiece::thesis().contour, 1e-3, 1);
+        plant.set_state([0.123456789, 1.0], [0.0; 2]);
+        let r = plant.sense();
+        let res = 2.0 * core::f64::consts::PI / 1_024_000.0;
+        let counts = r.q_rad[0] / res;
+        assert!((counts - counts.round()).abs() < 1e-6 && (r.q_rad[0] - 0.123456789).abs() < res);
     }
 }

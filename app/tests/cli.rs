@@ -1,0 +1,156 @@
+//! The command line as a user meets it: bad files and values give a clear error naming the
+//! file, key or value, a non-zero exit, and nothing run.
+
+use std::process::Command;
+
+fn contourlab(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_contourlab"))
+        .args(args)
+        .output()
+        .expect("run contourlab");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn temp(name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("contourlab-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let p = dir.join(name);
+    std::fs::write(&p, text).expect("temp file");
+    p
+}
+
+#[test]
+fn unknown_key_in_params_names_file_line_and_key() {
+    let p = temp("bad-key.toml", "[velocity]\nk_v = 10.0\ng_dob = 200.0\n");
+    let (code, out, err) = contourlab(&["run", "--params", p.to_str().unwrap(), "--json"]);
+    assert_ne!(code, 0);
+    assert!(out.is_empty(), "something ran: {out}");
+    assert!(
+        err.contains("bad-key.toml") && err.contains("g_dob") && err.contains("line 3"),
+        "{err}"
+    );
+}
+
+#[test]
+fn wrong_type_and_out_of_range_values_are_refused() {
+    let p = temp("bad-type.toml", "[force]\nf_c_n = \"ten\"\n");
+    let (code, _, err) = contourlab(&["run", "--params", p.to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("bad-type.toml") && err.contains("f_c_n"),
+        "{err}"
+    );
+    let p = temp("bad-range.toml", "[estimation]\nk_theta = -0.5\n");
+    let (code, _, err) = contourlab(&["run", "--params", p.to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("estimation.k_theta") && err.contains("-0.5"),
+        "{err}"
+    );
+    let p = temp("bad-nan.toml", "[velocity]\nv_c_mm_s = nan\n");
+    let (code, _, err) = contourlab(&["run", "--params", p.to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("velocity.v_c_mm_s") && err.contains("NaN"),
+        "{err}"
+    );
+}
+
+#[test]
+fn workpiece_with_a_gap_or_out_of_reach_is_refused() {
+    let good = include_str!("../../assets/workpieces/thesis.toml");
+    let p = temp(
+        "gap.toml",
+        &good.replace(
+            "from_mm = [-184.9660, 487.0803]",
+            "from_mm = [-180.0, 487.0803]",
+        ),
+    );
+    let (code, out, err) = contourlab(&["run", "--workpiece", p.to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(out.is_empty());
+    assert!(
+        err.contains("gap.toml") && err.contains("segment 4") && err.contains("join"),
+        "{err}"
+    );
+    let p = temp(
+        "far.toml",
+        &good.replace(
+            "to_mm = [-228.2673, 462.0803]",
+            "to_mm = [-900.0, 462.0803]",
+        ),
+    );
+    let (code, _, err) = contourlab(&["run", "--workpiece", p.to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(err.contains("far.toml") && err.contains("reach"), "{err}");
+}
+
+#[test]
+fn bad_command_line_values_are_refused() {
+    for args in [
+        &["run", "--duration", "-3"][..],
+        &["run", "--duration", "abc"],
+        &["run", "--seed", "x"],
+        &["run", "--preset", "nope"],
+        &["experiment", "nope"],
+    ] {
+        let (code, out, err) = contourlab(args);
+        assert_ne!(code, 0, "{args:?} was accepted");
+        assert!(out.is_empty(), "{args:?} ran: {out}");
+        assert!(!err.is_empty());
+    }
+    let (_, _, err) = contourlab(&["run", "--duration", "-3"]);
+    assert!(err.contains("-3") && err.contains("duration"), "{err}");
+}
+
+#[test]
+fn missing_file_is_named() {
+    let (code, _, err) = contourlab(&["run", "--params", "/nonexistent/p.toml"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("/nonexistent/p.toml"), "{err}");
+}
+
+#[test]
+fn short_run_writes_csv_with_header_and_every_tick() {
+    let dir = std::env::temp_dir().join(format!("contourlab-csv-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let csv = dir.join("run.csv");
+    let (code, out, err) = contourlab(&[
+        "run",
+        "--duration",
+        "12",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    assert!(header.starts_with("time_s [s],phase_code [1],"), "{header}");
+    assert_eq!(lines.count() as u64, v["ticks"].as_u64().unwrap());
+    for key in [
+        "mean_tangent_velocity_mm_s",
+        "rms_velocity_error_mm_s",
+        "mean_normal_force_n",
+        "rms_force_error_n",
+        "mean_abs_tangent_force_n",
+        "max_abs_tangent_disturbance_n",
+        "velocity_overshoot_mm_s",
+        "torque_chatter_nm",
+        "jam_time_s",
+        "contact_loss_time_s",
+        "distance_mm",
+        "end_reached",
+        "safety_stop",
+        "tracking_start_s",
+    ] {
+        assert!(v["metrics"].get(key).is_some(), "metric {key} missing");
+    }
+    assert_eq!(v["metrics"].as_object().unwrap().len(), 14);
+}
