@@ -203,6 +203,25 @@ impl RunConfig {
     }
 }
 
+/// A parameter set as the text of a parameter file (the `[sequence]` fixture fields, which come
+/// from the workpiece, are not written).
+pub fn to_toml(label: &str, p: &ControllerParams) -> Result<String, toml::ser::Error> {
+    #[derive(Serialize)]
+    struct Out<'a> {
+        preset: PresetMeta,
+        #[serde(flatten)]
+        params: &'a ControllerParams,
+    }
+    let out = Out {
+        preset: PresetMeta {
+            label: label.to_string(),
+            description: "saved from the contourlab workbench".into(),
+        },
+        params: p,
+    };
+    toml::to_string(&out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -238,6 +257,18 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("velocity.k_v") && e.contains("NaN"), "{e}");
+        let e = RunConfig::preset("nope").unwrap_err().to_string();
+        assert!(e.contains("table-3.2-p-dob"), "{e}");
+    }
+
+    #[test]
+    fn saved_files_load_back_to_the_same_set() {
+        let mut p = RunConfig::preset("table-3.2-dynamics-pi").unwrap().params;
+        p.velocity.k_v = 123.25;
+        let text = to_toml("x", &p).unwrap();
+        let back = RunConfig::from_toml("saved.toml", &text).unwrap();
+        assert_eq!(back.params, p);
+        assert_eq!(back.meta.label, "x");
         let e = RunConfig::preset("nope").unwrap_err().to_string();
         assert!(e.contains("table-3.2-p-dob"), "{e}");
     }

@@ -5,12 +5,15 @@
 //! presets and the five experiment sets of Section 3.3 ([`experiments`]), and writes CSV
 //! recordings. The binary `contourlab` is its command line.
 
+pub mod alloc_count;
 pub mod bench;
 pub mod config;
 pub mod csv;
 pub mod experiments;
+pub mod gui;
 mod metrics;
 mod rig;
+pub mod rt;
 
 pub use config::{ConfigError, RunConfig};
 pub use metrics::{Metrics, MetricsAccumulator};

@@ -38,6 +38,27 @@ enum Command {
     },
     /// Lists the shipped presets.
     Presets,
+    /// Runs the 1 kHz loop without the GUI and prints its own timing measurements.
+    RtCheck {
+        /// Wall-clock seconds to run.
+        #[arg(long, default_value_t = 10.0, value_parser = parse_duration, allow_negative_numbers = true)]
+        seconds: f64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Opens the workbench window (the default without a subcommand).
+    Gui {
+        /// Print frame rate and loop health to stdout every SECS seconds.
+        #[arg(long, value_name = "SECS")]
+        report: Option<f64>,
+        /// Plot window at start, s.
+        #[arg(long, default_value_t = 30.0)]
+        window: f64,
+        /// Time scale at start (simulated s per real s, 0.1 to 20).
+        #[arg(long, default_value_t = 1.0)]
+        time_scale: f64,
+    },
 }
 
 #[derive(clap::Args)]
@@ -119,20 +140,49 @@ fn main() {
 fn real_main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
-        None => {
-            eprintln!(
-                "contourlab: the GUI is not built yet; running the default headless run (see --help)."
-            );
-            run_cmd(RunArgs {
-                preset: None,
-                params: None,
-                workpiece: None,
-                rig: None,
-                duration: 150.0,
-                seed: 1,
-                csv: None,
-                json: false,
-            })
+        None => contourlab::gui::run_window(None, 30.0, 1.0)
+            .context("no window (for a headless run: contourlab run)"),
+        Some(Command::Gui {
+            report,
+            window,
+            time_scale,
+        }) => {
+            if !(0.1..=20.0).contains(&time_scale) {
+                bail!("--time-scale {time_scale}: must be in [0.1, 20]");
+            }
+            contourlab::gui::run_window(report, window, time_scale)
+                .context("no window (for a headless run: contourlab run)")
+        }
+        Some(Command::RtCheck { seconds, json }) => {
+            let wp = Workpiece::thesis();
+            let params = RunConfig::preset(DEFAULT_PRESET)?.params_for(&wp);
+            let cfg = contourlab::rt::RtConfig::new(params, PlantParams::default(), wp);
+            let st = contourlab::rt::rt_check(cfg, seconds)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&st)?);
+            } else {
+                println!(
+                    "1 kHz loop, {seconds} s, Table 3.2 P+DOB run, scheduler {}",
+                    st.scheduler
+                );
+                println!(
+                    "  ticks            {:>10}   ({:.1} Hz over the last 0.1 s)",
+                    st.ticks, st.achieved_rate_hz
+                );
+                println!(
+                    "  wake lateness    p50 {:>6.0} µs  p99 {:>6.0} µs  max {:>8.1} µs",
+                    st.wake_lateness_p50_us, st.wake_lateness_p99_us, st.wake_lateness_max_us
+                );
+                println!(
+                    "  tick compute     p50 {:>6.0} µs  p99 {:>6.0} µs  max {:>8.1} µs",
+                    st.tick_compute_p50_us, st.tick_compute_p99_us, st.tick_compute_max_us
+                );
+                println!(
+                    "  overruns {}  missed ticks {}  telemetry drops {}  allocations in ticks {}",
+                    st.overruns, st.missed_ticks, st.telemetry_drops, st.tick_allocations
+                );
+            }
+            Ok(())
         }
         Some(Command::Run(a)) => run_cmd(a),
         Some(Command::Experiment(a)) => experiment_cmd(a),

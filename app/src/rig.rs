@@ -60,6 +60,15 @@ impl Rig {
         tel
     }
 
+    /// Back to the state of a new rig with these parameters and seed, in place (no allocation),
+    /// but idle: [`Supervisor::start`] begins the sequence.
+    pub fn reset(&mut self, params: &ControllerParams, seed: u64) {
+        self.plant.reset(seed);
+        let arm = self.plant.params().arm;
+        self.supervisor = Supervisor::new(*params, arm, self.plant.drives(), CONTROL_DT_SECS);
+        self.end_reached = false;
+    }
+
     /// Whether the tool has reached the end of the contour while tracking.
     pub fn end_reached(&self) -> bool {
         self.end_reached

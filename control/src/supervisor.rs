@@ -86,6 +86,10 @@ pub enum SafetyStop {
     Unreachable,
     /// Stopped by the operator.
     Operator,
+    /// Emergency stop by the operator: drives off at once.
+    Emergency,
+    /// The run ended at the end of the contour (not a fault).
+    EndOfContour,
 }
 
 impl core::fmt::Display for SafetyStop {
@@ -108,6 +112,8 @@ impl core::fmt::Display for SafetyStop {
             Self::NoContact => write!(f, "approach ended without contact"),
             Self::Unreachable => write!(f, "start pose out of reach"),
             Self::Operator => write!(f, "stopped by operator"),
+            Self::Emergency => write!(f, "emergency stop: drives off"),
+            Self::EndOfContour => write!(f, "end of contour reached"),
         }
     }
 }
@@ -310,6 +316,21 @@ impl Supervisor {
             self.stop = Some(SafetyStop::Operator);
             self.enter(Phase::Stopped);
         }
+    }
+
+    /// Ends the run normally (the end of the contour): brake to rest, reason
+    /// [`SafetyStop::EndOfContour`].
+    pub fn finish(&mut self) {
+        if self.phase != Phase::Stopped {
+            self.stop = Some(SafetyStop::EndOfContour);
+            self.enter(Phase::Stopped);
+        }
+    }
+
+    /// Emergency stop: drives off from this tick on (no braking torque), whatever the phase.
+    pub fn emergency_stop(&mut self) {
+        self.stop = Some(SafetyStop::Emergency);
+        self.enter(Phase::Stopped);
     }
 
     /// Applies a whole, already validated parameter set at this tick boundary. Gains take effect
@@ -561,7 +582,11 @@ impl Supervisor {
             tel.v_c_m_s = self.v_c_now;
         }
         if self.phase == Phase::Stopped {
-            tau = -qd * self.params.motion.brake_nm_s_rad;
+            tau = if self.stop == Some(SafetyStop::Emergency) {
+                Vec2::zeros()
+            } else {
+                -qd * self.params.motion.brake_nm_s_rad
+            };
         }
         if !(tau.x.is_finite() && tau.y.is_finite()) {
             self.fail(SafetyStop::NonFinite {

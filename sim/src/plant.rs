@@ -95,6 +95,14 @@ impl Plant {
         p
     }
 
+    /// Back to rest at the home pose with the noise generator reseeded: the state of a new
+    /// plant, without allocating.
+    pub fn reset(&mut self, seed: u64) {
+        self.rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let h = self.params.home_deg;
+        self.set_state([h[0].to_radians(), h[1].to_radians()], [0.0; 2]);
+    }
+
     /// Puts the arm in a given state (joint angles rad, velocities rad/s), e.g. for tests.
     pub fn set_state(&mut self, q_rad: [f64; 2], qd_rad_s: [f64; 2]) {
         self.q = Vec2::new(q_rad[0], q_rad[1]);

@@ -1,0 +1,194 @@
+//! The workbench driven through its UI with egui_kittest, the 1 kHz loop running behind it.
+
+use contourlab::RunConfig;
+use contourlab::gui::Workbench;
+use control::Phase;
+use egui::accesskit::Role;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use sim::{PlantParams, Workpiece};
+use std::time::{Duration, Instant};
+
+fn bench() -> Workbench {
+    let cfg = RunConfig::preset("table-3.2-p-dob").expect("preset");
+    Workbench::with(cfg, PlantParams::default(), Workpiece::thesis(), false).expect("loop starts")
+}
+
+fn harness(b: Workbench) -> Harness<'static, Workbench> {
+    Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .build_ui_state(
+            |ui, b: &mut Workbench| {
+                b.poll();
+                b.ui(ui);
+            },
+            b,
+        )
+}
+
+/// Steps the UI (real time passes for the loop) until `done` holds, at most 15 s.
+fn step_until(h: &mut Harness<'static, Workbench>, what: &str, done: impl Fn(&Workbench) -> bool) {
+    let end = Instant::now() + Duration::from_secs(15);
+    while Instant::now() < end {
+        h.step();
+        if done(h.state()) {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    panic!("timed out waiting for {what}");
+}
+
+fn type_into(h: &mut Harness<'static, Workbench>, label: &str, text: &str) {
+    h.get_by_role_and_label(Role::TextInput, label).focus();
+    h.step();
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.step();
+    h.get_by_role_and_label(Role::TextInput, label)
+        .type_text(text);
+    h.step();
+    h.key_press(egui::Key::Enter);
+    h.step();
+}
+
+#[test]
+fn k_v_typed_in_the_panel_reaches_the_controller_whole() {
+    let mut h = harness(bench());
+    step_until(&mut h, "first samples", |b| b.last.is_some());
+    type_into(&mut h, "K_v", "13.5");
+    assert_eq!(h.state().edited.velocity.k_v, 13.5);
+    assert!(h.state().sent_version >= 1);
+    step_until(&mut h, "the set in force", |b| !b.pending());
+    let b = h.state();
+    assert_eq!(b.applied.velocity.k_v, 13.5);
+    assert_eq!(b.applied_version, b.sent_version);
+    // The rest of the set is the one that was on the panel, whole.
+    assert_eq!(b.applied, b.edited);
+    assert!(b.last.is_some_and(|s| s.params_version == b.sent_version));
+    // The other fields, through the same path.
+    for (label, text, get) in [
+        (
+            "f_c",
+            "12",
+            (|b: &Workbench| b.applied.force.f_c_n) as fn(&Workbench) -> f64,
+        ),
+        ("g_DOB", "150", |b| b.applied.velocity.g_dob_rad_s),
+        ("K_theta", "0.01", |b| b.applied.estimation.k_theta),
+        ("v_c", "5", |b| b.applied.velocity.v_c_mm_s),
+    ] {
+        type_into(&mut h, label, text);
+        step_until(&mut h, label, |b| !b.pending());
+        assert_eq!(get(h.state()), text.parse::<f64>().unwrap(), "{label}");
+    }
+    assert!(
+        h.state().differences().len() >= 5,
+        "{:?}",
+        h.state().differences()
+    );
+}
+
+#[test]
+fn a_refused_value_says_why_and_changes_nothing() {
+    let mut h = harness(bench());
+    step_until(&mut h, "first samples", |b| b.last.is_some());
+    let before = (h.state().edited, h.state().sent_version);
+    for bad in ["NaN", "ten", "-4", "1e9"] {
+        type_into(&mut h, "K_v", bad);
+        assert_eq!(
+            (h.state().edited, h.state().sent_version),
+            before,
+            "{bad} was applied"
+        );
+        assert!(
+            h.query_by_label_contains("refused:").is_some(),
+            "no reason shown for {bad}"
+        );
+    }
+    assert!(
+        h.query_by_label_contains("NaN").is_some()
+            || h.query_by_label_contains("outside").is_some()
+    );
+}
+
+#[test]
+fn start_stop_and_reset_buttons_drive_the_run() {
+    let mut h = harness(bench());
+    step_until(&mut h, "idle", |b| {
+        b.last.is_some_and(|s| s.tel.phase == Phase::Idle)
+    });
+    h.get_by_label("Start").click();
+    step_until(&mut h, "the sequence to start", |b| {
+        b.last.is_some_and(|s| s.tel.phase != Phase::Idle)
+    });
+    h.get_by_label("Stop").click();
+    step_until(&mut h, "stopped", |b| {
+        b.last.is_some_and(|s| s.tel.phase == Phase::Stopped)
+    });
+    assert!(
+        h.query_by_label_contains("STOPPED: stopped by operator")
+            .is_some()
+    );
+    h.get_by_label("Reset").click();
+    step_until(&mut h, "idle again", |b| {
+        b.last
+            .is_some_and(|s| s.tel.phase == Phase::Idle && s.tel.stop.is_none())
+    });
+    h.get_by_label("Start").click();
+    step_until(&mut h, "restart", |b| {
+        b.last.is_some_and(|s| s.tel.phase != Phase::Idle)
+    });
+    h.get_by_label("EMERGENCY STOP").click();
+    step_until(&mut h, "emergency stop", |b| {
+        b.last.is_some_and(|s| {
+            s.tel
+                .stop
+                .is_some_and(|x| x.to_string().contains("emergency"))
+                && s.tel.command.u == [0.0, 0.0]
+        })
+    });
+}
+
+#[test]
+fn a_bad_parameter_file_shows_its_error_and_changes_nothing() {
+    let dir = std::env::temp_dir().join(format!("contourlab-gui-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("foreign.toml");
+    std::fs::write(&bad, "[velocity]\nk_v = 10.0\nspeed = 3.0\n").unwrap();
+    let mut h = harness(bench());
+    step_until(&mut h, "first samples", |b| b.last.is_some());
+    let before = (
+        h.state().edited,
+        h.state().sent_version,
+        h.state().loaded.clone(),
+    );
+    type_into(&mut h, "file", bad.to_str().unwrap());
+    h.get_by_label("Load").click();
+    h.step();
+    h.step();
+    let b = h.state();
+    assert_eq!((b.edited, b.sent_version, b.loaded.clone()), before);
+    let msg = match &b.file_message {
+        Some(Err(e)) => e.clone(),
+        other => panic!("no error shown: {other:?}"),
+    };
+    assert!(
+        msg.contains("foreign.toml") && msg.contains("speed") && msg.contains("line 3"),
+        "{msg}"
+    );
+    assert!(h.query_by_label_contains("error: ").is_some());
+    // A good file saved from the panel loads back.
+    let good = dir.join("saved.toml");
+    let _ = std::fs::remove_file(&good);
+    type_into(&mut h, "K_v", "11");
+    type_into(&mut h, "file", good.to_str().unwrap());
+    h.get_by_label("Save").click();
+    h.step();
+    h.get_by_label("Load").click();
+    h.step();
+    assert!(
+        matches!(h.state().file_message, Some(Ok(_))),
+        "{:?}",
+        h.state().file_message
+    );
+    assert_eq!(h.state().edited.velocity.k_v, 11.0);
+}
