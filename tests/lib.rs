@@ -59,3 +59,55 @@ pub fn run_preset(name: &str, seed: u64, duration_secs: f64) -> Observed {
         corner_jam_s: jam_max,
     }
 }
+
+/// Reads one scalar series of an `.rrd` file back with rerun's own decoder: every
+/// `(sim_time in ns, value)` row of `entity`, sorted by time.
+pub fn rrd_series(path: &std::path::Path, entity: &str) -> Vec<(i64, f64)> {
+    use rerun::external::re_log_encoding::DecoderApp;
+    use rerun::log::{Chunk, LogMsg};
+    let file = std::io::BufReader::new(std::fs::File::open(path).expect("open rrd"));
+    let mut rows = Vec::new();
+    for msg in DecoderApp::decode_eager(file).expect("rrd header") {
+        let LogMsg::ArrowMsg(store_id, arrow_msg) = msg.expect("decodable message") else {
+            continue;
+        };
+        if store_id.kind() != rerun::StoreKind::Recording {
+            continue;
+        }
+        let chunk = Chunk::from_arrow_msg(&arrow_msg).expect("chunk");
+        if chunk.entity_path().to_string() != entity
+            && chunk.entity_path().to_string() != format!("/{entity}")
+        {
+            continue;
+        }
+        let Some(times) = chunk
+            .timelines()
+            .get(&rerun::TimelineName::from("sim_time"))
+        else {
+            continue;
+        };
+        let values: Vec<f64> = chunk
+            .iter_slices::<f64>(rerun::Scalars::descriptor_scalars().component)
+            .flat_map(|s| s.to_vec())
+            .collect();
+        assert_eq!(values.len(), times.times_raw().len(), "one scalar per row");
+        rows.extend(times.times_raw().iter().copied().zip(values));
+    }
+    rows.sort_by_key(|r| r.0);
+    rows
+}
+
+/// Rows of a CSV recording (header excluded), split into fields.
+pub fn csv_rows(path: &std::path::Path) -> (String, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).expect("read csv");
+    let mut lines = text.lines();
+    let header = lines.next().expect("header").to_string();
+    let rows = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse::<f64>().expect("number"))
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}

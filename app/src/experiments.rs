@@ -1,8 +1,8 @@
 //! The five experiment sets of Section 3.3, each a list of shipped presets.
 
-use crate::config::{ConfigError, RunConfig};
+use crate::config::RunConfig;
 use crate::metrics::Metrics;
-use crate::rig::{RunOutcome, run};
+use crate::rig::RunOutcome;
 use control::ControllerParams;
 use serde::Serialize;
 use sim::{PlantParams, Workpiece};
@@ -91,21 +91,61 @@ pub fn run_experiment(
     workpiece: &Workpiece,
     duration_secs: f64,
     seed: u64,
-) -> Result<Vec<(VariantResult, RunOutcome)>, ConfigError> {
+    save_dir: Option<&std::path::Path>,
+) -> anyhow::Result<Vec<(VariantResult, RunOutcome)>> {
     let configs = exp
         .presets
         .iter()
         .map(|p| RunConfig::preset(p))
         .collect::<Result<Vec<_>, _>>()?;
-    let outcomes: Vec<RunOutcome> = std::thread::scope(|scope| {
+    // With --save, every file is checked before anything runs.
+    let mut loggers: Vec<Option<crate::record::RerunLogger>> = Vec::new();
+    for name in exp.presets {
+        loggers.push(match save_dir {
+            None => None,
+            Some(dir) => {
+                if !dir.is_dir() {
+                    anyhow::bail!("{}: not a folder", dir.display());
+                }
+                let path = dir.join(format!("{name}.rrd"));
+                crate::record::check_new_file(&path).map_err(anyhow::Error::msg)?;
+                let rec =
+                    crate::record::file_stream(&path, &format!("{}-{name}-seed-{seed}", exp.id))?;
+                Some(crate::record::RerunLogger::new(
+                    rec, workpiece, &plant, 50.0,
+                )?)
+            }
+        });
+    }
+    let outcomes: Vec<(RunOutcome, Option<anyhow::Error>)> = std::thread::scope(|scope| {
         let handles: Vec<_> = configs
             .iter()
-            .map(|cfg| {
+            .zip(loggers.iter_mut())
+            .map(|(cfg, logger)| {
                 let params = cfg.params_for(workpiece);
                 std::thread::Builder::new()
                     .name(format!("experiment-{}", cfg.meta.label))
                     .spawn_scoped(scope, move || {
-                        run(&params, plant, workpiece, duration_secs, seed, |_, _| {})
+                        let mut tick = 0u64;
+                        let mut err: Option<anyhow::Error> = None;
+                        let out = crate::rig::run_until(
+                            &params,
+                            plant,
+                            workpiece,
+                            duration_secs,
+                            seed,
+                            crate::interrupted,
+                            |t, truth| {
+                                if let (Some(l), None) = (logger.as_mut(), err.as_ref())
+                                    && let Err(e) = l.push(tick, t, truth)
+                                {
+                                    err = Some(e);
+                                }
+                                tick += 1;
+                            },
+                        );
+                        let done = logger.as_mut().map(|l| l.finish());
+                        (out, err.or(done.and_then(Result::err)))
                     })
             })
             .collect();
@@ -117,10 +157,17 @@ pub fn run_experiment(
             })
             .collect()
     });
+    let mut ok = Vec::with_capacity(outcomes.len());
+    for ((out, err), name) in outcomes.into_iter().zip(exp.presets) {
+        if let Some(e) = err {
+            anyhow::bail!("{name}: recording failed: {e:#}");
+        }
+        ok.push(out);
+    }
     Ok(configs
         .iter()
         .zip(exp.presets)
-        .zip(outcomes)
+        .zip(ok)
         .map(|((cfg, name), out)| {
             (
                 VariantResult {

@@ -12,9 +12,24 @@ pub mod csv;
 pub mod experiments;
 pub mod gui;
 mod metrics;
+pub mod record;
 mod rig;
 pub mod rt;
+pub mod telemetry;
 
 pub use config::{ConfigError, RunConfig};
 pub use metrics::{Metrics, MetricsAccumulator};
-pub use rig::{CONTROL_DT_SECS, Rig, RunOutcome, run};
+pub use rig::{CONTROL_DT_SECS, Rig, RunOutcome, run, run_until};
+
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Installs a Ctrl+C handler that sets [`interrupted`] (runs and the window then end cleanly,
+/// completing their files). Safe to call more than once.
+pub fn install_interrupt_handler() {
+    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, std::sync::atomic::Ordering::Release));
+}
+
+/// Whether Ctrl+C was pressed.
+pub fn interrupted() -> bool {
+    INTERRUPTED.load(std::sync::atomic::Ordering::Acquire)
+}

@@ -4,7 +4,8 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use contourlab::config::{DEFAULT_PRESET, PRESETS};
 use contourlab::experiments::{self, EXPERIMENTS, VariantResult};
-use contourlab::{Metrics, RunConfig, csv};
+use contourlab::telemetry::ViewerTarget;
+use contourlab::{Metrics, RunConfig, csv, record};
 use serde_json::json;
 use sim::{PlantParams, Workpiece};
 use std::io::{BufWriter, Write};
@@ -47,6 +48,31 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Runs loop and telemetry without a window, streaming and/or recording, and reports the
+    /// telemetry thread's cost and the process's memory.
+    StreamCheck {
+        /// Wall-clock seconds to run.
+        #[arg(long, default_value_t = 60.0, value_parser = parse_duration, allow_negative_numbers = true)]
+        seconds: f64,
+        /// Print a line every SECS seconds.
+        #[arg(long, default_value_t = 10.0)]
+        report: f64,
+        /// Record into this folder.
+        #[arg(long)]
+        record: Option<PathBuf>,
+        /// Stream to a viewer at this URL.
+        #[arg(long, conflicts_with = "spawn_viewer")]
+        connect: Option<String>,
+        /// Spawn a viewer from PATH.
+        #[arg(long)]
+        spawn_viewer: bool,
+        /// Geometry rate, Hz.
+        #[arg(long, default_value_t = 50.0)]
+        geometry_hz: f64,
+        /// Time scale (simulated s per real s).
+        #[arg(long, default_value_t = 1.0)]
+        time_scale: f64,
+    },
     /// Opens the workbench window (the default without a subcommand).
     Gui {
         /// Print frame rate and loop health to stdout every SECS seconds.
@@ -58,6 +84,12 @@ enum Command {
         /// Time scale at start (simulated s per real s, 0.1 to 20).
         #[arg(long, default_value_t = 1.0)]
         time_scale: f64,
+        /// Stream live to a running Rerun viewer at this URL (e.g. rerun+http://127.0.0.1:9876/proxy).
+        #[arg(long, conflicts_with = "no_viewer")]
+        connect: Option<String>,
+        /// Stream nowhere (by default a viewer is spawned when `rerun` is on PATH).
+        #[arg(long)]
+        no_viewer: bool,
     },
 }
 
@@ -84,6 +116,12 @@ struct RunArgs {
     /// Write every 1 ms sample of every signal to this CSV file.
     #[arg(long)]
     csv: Option<PathBuf>,
+    /// Write a Rerun recording (.rrd) of every tick to this file (must not exist).
+    #[arg(long)]
+    save: Option<PathBuf>,
+    /// Geometry rate of the recording, Hz (time series are always at 1 kHz).
+    #[arg(long, default_value_t = 50.0)]
+    geometry_hz: f64,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
@@ -102,6 +140,9 @@ struct ExperimentArgs {
     /// Noise seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Write one Rerun recording per variant into this folder (`<preset>.rrd`).
+    #[arg(long)]
+    save: Option<PathBuf>,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -130,7 +171,20 @@ fn load_workpiece(path: Option<&Path>, plant: &PlantParams) -> Result<Workpiece>
     }
 }
 
+/// Spawn a viewer when `rerun` is on PATH, else stream nowhere.
+fn default_viewer() -> ViewerTarget {
+    let on_path = std::env::var_os("PATH")
+        .map(|p| std::env::split_paths(&p).any(|d| d.join("rerun").is_file()))
+        .unwrap_or(false);
+    if on_path {
+        ViewerTarget::Spawn
+    } else {
+        ViewerTarget::None
+    }
+}
+
 fn main() {
+    contourlab::install_interrupt_handler();
     if let Err(e) = real_main() {
         eprintln!("error: {e:#}");
         std::process::exit(1);
@@ -140,18 +194,64 @@ fn main() {
 fn real_main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
-        None => contourlab::gui::run_window(None, 30.0, 1.0)
+        None => contourlab::gui::run_window(None, 30.0, 1.0, default_viewer())
             .context("no window (for a headless run: contourlab run)"),
         Some(Command::Gui {
             report,
             window,
             time_scale,
+            connect,
+            no_viewer,
         }) => {
             if !(0.1..=20.0).contains(&time_scale) {
                 bail!("--time-scale {time_scale}: must be in [0.1, 20]");
             }
-            contourlab::gui::run_window(report, window, time_scale)
+            let viewer = match (connect, no_viewer) {
+                (Some(url), _) => ViewerTarget::Connect(url),
+                (None, true) => ViewerTarget::None,
+                (None, false) => default_viewer(),
+            };
+            contourlab::gui::run_window(report, window, time_scale, viewer)
                 .context("no window (for a headless run: contourlab run)")
+        }
+        Some(Command::StreamCheck {
+            seconds,
+            report,
+            record,
+            connect,
+            spawn_viewer,
+            geometry_hz,
+            time_scale,
+        }) => {
+            let wp = Workpiece::thesis();
+            let params = RunConfig::preset(DEFAULT_PRESET)?.params_for(&wp);
+            let cfg = contourlab::rt::RtConfig {
+                time_scale,
+                ..contourlab::rt::RtConfig::new(params, PlantParams::default(), wp)
+            };
+            let viewer = match (connect, spawn_viewer) {
+                (Some(u), _) => ViewerTarget::Connect(u),
+                (None, true) => ViewerTarget::Spawn,
+                (None, false) => ViewerTarget::None,
+            };
+            let (last, st) = contourlab::telemetry::stream_check(
+                cfg,
+                viewer,
+                record,
+                geometry_hz,
+                seconds,
+                report.max(0.5),
+                |r| {
+                    println!("{}", serde_json::to_string(r).unwrap_or_default());
+                },
+            )?;
+            println!("{}", serde_json::to_string(&last)?);
+            match st.message {
+                Some(Ok(m)) => println!("{m}"),
+                Some(Err(e)) => bail!("{e}"),
+                None => {}
+            }
+            Ok(())
         }
         Some(Command::RtCheck { seconds, json }) => {
             let wp = Workpiece::thesis();
@@ -235,14 +335,46 @@ fn run_cmd(a: RunArgs) -> Result<()> {
             Some(w)
         }
     };
-    let mut write_err: Option<std::io::Error> = None;
-    let out = contourlab::run(&params, plant, &wp, a.duration, a.seed, |t, truth| {
-        if let (Some(w), None) = (writer.as_mut(), write_err.as_ref())
-            && let Err(e) = csv::write_row(w, t, truth)
-        {
-            write_err = Some(e);
+    let mut logger = match &a.save {
+        None => None,
+        Some(path) => {
+            let rec = record::file_stream(path, &format!("run-seed-{}", a.seed))?;
+            Some(record::RerunLogger::new(rec, &wp, &plant, a.geometry_hz)?)
         }
-    });
+    };
+    let mut write_err: Option<std::io::Error> = None;
+    let mut rrd_err: Option<anyhow::Error> = None;
+    let mut tick = 0u64;
+    let out = contourlab::run_until(
+        &params,
+        plant,
+        &wp,
+        a.duration,
+        a.seed,
+        contourlab::interrupted,
+        |t, truth| {
+            if let (Some(w), None) = (writer.as_mut(), write_err.as_ref())
+                && let Err(e) = csv::write_row(w, t, truth)
+            {
+                write_err = Some(e);
+            }
+            if let (Some(l), None) = (logger.as_mut(), rrd_err.as_ref())
+                && let Err(e) = l.push(tick, t, truth)
+            {
+                rrd_err = Some(e);
+            }
+            tick += 1;
+        },
+    );
+    if let (Some(l), Some(path)) = (logger.as_mut(), a.save.as_ref()) {
+        let done = l.finish();
+        if let Some(e) = rrd_err.or(done.err()) {
+            bail!(
+                "{}: recording failed: {e:#}; what was written before stays readable",
+                path.display()
+            );
+        }
+    }
     if let Some(w) = writer.as_mut() {
         let path = a
             .csv
@@ -275,6 +407,19 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         print_metrics(&out.metrics);
         if let Some(p) = &a.csv {
             println!("wrote {} samples to {}", out.ticks, p.display());
+        }
+        if let Some(p) = &a.save {
+            println!(
+                "wrote a Rerun recording of {} ticks to {}",
+                out.ticks,
+                p.display()
+            );
+        }
+        if contourlab::interrupted() {
+            println!(
+                "interrupted (Ctrl+C) after {} ticks; the files hold every tick run",
+                out.ticks
+            );
         }
     }
     Ok(())
@@ -312,8 +457,12 @@ fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
         );
     };
     let wp = Workpiece::thesis();
+    let plant = match &a.rig {
+        Some(p) => PlantParams::load(p)?,
+        None => PlantParams::default(),
+    };
     let results =
-        experiments::run_experiment(exp, PlantParams::default(), &wp, a.duration, a.seed)?;
+        experiments::run_experiment(exp, plant, &wp, a.duration, a.seed, a.save.as_deref())?;
     let runs: Vec<&VariantResult> = results.iter().map(|(r, _)| r).collect();
     if a.json {
         let runs: Vec<_> = runs.iter().map(|r| json!({"label": r.label, "preset": r.preset, "params": r.params, "metrics": r.metrics})).collect();

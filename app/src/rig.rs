@@ -94,6 +94,27 @@ pub fn run(
     workpiece: &Workpiece,
     duration_secs: f64,
     seed: u64,
+    sample: impl FnMut(&Telemetry, &PlantTruth),
+) -> RunOutcome {
+    run_until(
+        params,
+        plant_params,
+        workpiece,
+        duration_secs,
+        seed,
+        || false,
+        sample,
+    )
+}
+
+/// As [`run`], also ending early (after a whole tick) when `cancelled` returns true.
+pub fn run_until(
+    params: &ControllerParams,
+    plant_params: PlantParams,
+    workpiece: &Workpiece,
+    duration_secs: f64,
+    seed: u64,
+    cancelled: impl Fn() -> bool,
     mut sample: impl FnMut(&Telemetry, &PlantTruth),
 ) -> RunOutcome {
     let mut rig = Rig::new(params, plant_params, workpiece, seed);
@@ -110,7 +131,7 @@ pub fn run(
         if tel.phase == Phase::Tracking {
             max_s = max_s.max(truth.s_m);
         }
-        if rig.end_reached() || tel.phase == Phase::Stopped {
+        if rig.end_reached() || tel.phase == Phase::Stopped || cancelled() {
             break;
         }
     }

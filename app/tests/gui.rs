@@ -36,7 +36,11 @@ fn step_until(h: &mut Harness<'static, Workbench>, what: &str, done: impl Fn(&Wo
         }
         std::thread::sleep(Duration::from_millis(10));
     }
-    panic!("timed out waiting for {what}");
+    panic!(
+        "timed out waiting for {what}; streaming {:?}; events {:?}",
+        h.state().streaming,
+        h.state().events.iter().rev().take(5).collect::<Vec<_>>()
+    );
 }
 
 fn type_into(h: &mut Harness<'static, Workbench>, label: &str, text: &str) {
@@ -191,4 +195,41 @@ fn a_bad_parameter_file_shows_its_error_and_changes_nothing() {
         h.state().file_message
     );
     assert_eq!(h.state().edited.velocity.k_v, 11.0);
+}
+
+#[test]
+fn record_and_stop_recording_write_complete_files() {
+    let dir = std::env::temp_dir().join(format!("contourlab-gui-rec-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut h = harness(bench());
+    h.get_by_label("Start").click();
+    step_until(&mut h, "running", |b| {
+        b.last.is_some_and(|s| s.tel.phase != Phase::Idle)
+    });
+    type_into(&mut h, "record to folder", dir.to_str().unwrap());
+    h.get_by_label("Record").click();
+    step_until(&mut h, "recording", |b| b.streaming.recording.is_some());
+    std::thread::sleep(Duration::from_millis(500));
+    h.get_by_label("Stop recording").click();
+    step_until(&mut h, "stopped recording", |b| {
+        b.streaming.recording.is_none() && b.streaming.recorded_ticks > 100
+    });
+    let ticks = h.state().streaming.recorded_ticks;
+    assert_eq!(h.state().streaming.recording_gaps, 0);
+    let csv = std::fs::read_to_string(dir.join("contourlab-001.csv")).unwrap();
+    assert_eq!(
+        csv.lines().count() as u64,
+        ticks + 1,
+        "CSV rows (plus header)"
+    );
+    assert!(dir.join("contourlab-001.rrd").metadata().unwrap().len() > 0);
+    // A second recording goes to a new file, never over the first.
+    h.get_by_label("Record").click();
+    step_until(&mut h, "second recording", |b| {
+        b.streaming
+            .recording
+            .as_ref()
+            .is_some_and(|(r, _)| r.ends_with("contourlab-002.rrd"))
+    });
 }

@@ -13,6 +13,7 @@ pub use history::History;
 
 use crate::config::{PRESETS, RunConfig};
 use crate::rt::{self, Command, LoopStats, RtConfig, RtHandle, Sample};
+use crate::telemetry::{self, TelemetryCommand, TelemetryHandle, TelemetryStatus, ViewerTarget};
 use control::{ControllerParams, TangentController};
 use fields::FieldState;
 use sim::{PlantParams, Workpiece};
@@ -30,6 +31,15 @@ pub struct Event {
 /// The workbench's state: the loop's handle, the parameter sets, the recorded history.
 pub struct Workbench {
     rt: RtHandle,
+    telemetry: TelemetryHandle,
+    /// Streaming and recording status, refreshed every frame.
+    pub streaming: TelemetryStatus,
+    /// The viewer URL field.
+    pub viewer_url: String,
+    /// The recording folder field.
+    pub record_dir: String,
+    /// Geometry rate of the Rerun streams, Hz.
+    pub geometry_hz: f64,
     /// The workpiece on the rig.
     pub workpiece: Workpiece,
     /// The rig's parameters.
@@ -93,15 +103,39 @@ impl Workbench {
         workpiece: Workpiece,
         realtime: bool,
     ) -> std::io::Result<Self> {
+        Self::with_viewer(loaded, plant, workpiece, realtime, ViewerTarget::None)
+    }
+
+    /// As [`Workbench::with`], streaming live to `viewer`.
+    pub fn with_viewer(
+        loaded: RunConfig,
+        plant: PlantParams,
+        workpiece: Workpiece,
+        realtime: bool,
+        viewer: ViewerTarget,
+    ) -> std::io::Result<Self> {
         let params = loaded.params_for(&workpiece);
         let cfg = RtConfig {
             realtime,
             telemetry_capacity: 1 << 14,
             ..RtConfig::new(params, plant, workpiece.clone())
         };
-        let rt = rt::spawn(cfg)?;
+        let mut rt = rt::spawn(cfg)?;
+        let (_, placeholder) = rtrb::RingBuffer::new(1);
+        let samples = std::mem::replace(&mut rt.samples, placeholder);
+        let geometry_hz = 50.0;
+        let viewer_url = match &viewer {
+            ViewerTarget::Connect(u) => u.clone(),
+            _ => "rerun+http://127.0.0.1:9876/proxy".to_string(),
+        };
+        let telemetry = telemetry::spawn(samples, workpiece.clone(), plant, viewer, geometry_hz)?;
         Ok(Self {
             rt,
+            telemetry,
+            streaming: TelemetryStatus::default(),
+            viewer_url,
+            record_dir: ".".to_string(),
+            geometry_hz,
             workpiece,
             plant,
             loaded,
@@ -130,9 +164,18 @@ impl Workbench {
 
     /// Drains the loop's rings (never blocks). Call once per frame.
     pub fn poll(&mut self) {
-        while let Ok(s) = self.rt.samples.pop() {
+        while let Ok(s) = self.telemetry.window.pop() {
             self.take(s);
         }
+        let st = self.telemetry.status();
+        if let Some(m) = &self.telemetry.take_message() {
+            let text = match m {
+                Ok(t) => t.clone(),
+                Err(e) => format!("error: {e}"),
+            };
+            self.log(self.now_s(), text);
+        }
+        self.streaming = st;
         while let Ok(st) = self.rt.stats.pop() {
             self.stats = st;
         }
@@ -312,9 +355,33 @@ impl Workbench {
         self.fps = self.frame_times.len() as f64;
     }
 
-    /// Ends the loop (also on drop).
+    /// Ends the loop, then the telemetry thread, which completes an open recording with every
+    /// tick the loop produced (also on drop).
     pub fn shutdown(&mut self) {
         self.rt.shutdown();
+        self.telemetry.shutdown();
+    }
+
+    /// Starts recording into the folder field's folder.
+    pub fn start_recording(&mut self) {
+        let dir = PathBuf::from(self.record_dir.trim());
+        self.telemetry.send(TelemetryCommand::StartRecording(dir));
+    }
+
+    /// Stops the recording (files complete on return of the telemetry thread's next pass).
+    pub fn stop_recording(&mut self) {
+        self.telemetry.send(TelemetryCommand::StopRecording);
+    }
+
+    /// Changes the live viewer target.
+    pub fn set_viewer(&mut self, target: ViewerTarget) {
+        self.telemetry.send(TelemetryCommand::SetViewer(target));
+    }
+
+    /// Changes the geometry rate of the Rerun streams.
+    pub fn set_geometry_hz(&mut self, hz: f64) {
+        self.geometry_hz = hz;
+        self.telemetry.send(TelemetryCommand::SetGeometryHz(hz));
     }
 
     /// Names of the shipped presets.
@@ -342,6 +409,10 @@ pub struct WorkbenchApp {
 
 impl eframe::App for WorkbenchApp {
     fn logic(&mut self, ctx: &egui::Context, _frame: &mut eframe::Frame) {
+        if crate::interrupted() {
+            // Ctrl+C in the terminal: close the window like the close button would.
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
         self.bench.poll();
         let t = ctx.input(|i| i.time);
         self.bench.frame(t);
@@ -379,13 +450,21 @@ impl eframe::App for WorkbenchApp {
 
 /// Opens the window (blocks until it is closed; the loop ends with it). With `report_every_s`,
 /// prints the frame rate and the loop's health to stdout that often; `window_s` and
-/// `time_scale` set the plot window and the pacing at start.
+/// `time_scale` set the plot window and the pacing at start; `viewer` is the live Rerun target.
 pub fn run_window(
     report_every_s: Option<f64>,
     window_s: f64,
     time_scale: f64,
+    viewer: ViewerTarget,
 ) -> anyhow::Result<()> {
-    let mut bench = Workbench::new()?;
+    let loaded = RunConfig::preset(crate::config::DEFAULT_PRESET)?;
+    let mut bench = Workbench::with_viewer(
+        loaded,
+        PlantParams::default(),
+        Workpiece::thesis(),
+        true,
+        viewer,
+    )?;
     bench.window_s = window_s.clamp(1.0, HISTORY_SECS);
     if time_scale != 1.0 {
         bench.command(Command::SetTimeScale(time_scale));

@@ -72,6 +72,23 @@ impl Workbench {
                 self.command(Command::Reset);
             }
             ui.separator();
+            if self.streaming.recording.is_some() {
+                if ui
+                    .add(egui::Button::new(
+                        RichText::new("Stop recording").color(RED),
+                    ))
+                    .clicked()
+                {
+                    self.stop_recording();
+                }
+            } else if ui
+                .button("Record")
+                .on_hover_text("write .rrd and .csv of every tick into the folder of the Rerun box")
+                .clicked()
+            {
+                self.start_recording();
+            }
+            ui.separator();
             let scale_label = ui.label("time scale");
             let mut scale = self.time_scale;
             egui::ComboBox::from_id_salt("time scale")
@@ -254,6 +271,8 @@ impl Workbench {
             None => {}
         }
         ui.separator();
+        self.rerun_ui(ui);
+        ui.separator();
         ui.label(RichText::new(format!("differs from \"{}\":", self.loaded.meta.label)).strong());
         let diffs = self.differences();
         if diffs.is_empty() {
@@ -266,6 +285,100 @@ impl Workbench {
                     ui.end_row();
                 }
             });
+        }
+    }
+
+    fn rerun_ui(&mut self, ui: &mut egui::Ui) {
+        use crate::telemetry::ViewerTarget;
+        ui.heading("Rerun");
+        let st = self.streaming.clone();
+        ui.horizontal(|ui| {
+            if ui.button("No viewer").clicked() {
+                self.set_viewer(ViewerTarget::None);
+            }
+            if ui
+                .button("Spawn viewer")
+                .on_hover_text("starts `rerun` from PATH (pip install rerun-sdk==0.36.3)")
+                .clicked()
+            {
+                self.set_viewer(ViewerTarget::Spawn);
+            }
+        });
+        ui.horizontal(|ui| {
+            let l = ui.label("viewer URL");
+            ui.add(egui::TextEdit::singleline(&mut self.viewer_url).desired_width(150.0))
+                .labelled_by(l.id);
+            if ui.button("Connect").clicked() {
+                let url = self.viewer_url.trim().to_string();
+                self.set_viewer(ViewerTarget::Connect(url));
+            }
+        });
+        let live = if st.viewer.is_empty() || st.viewer == "none" {
+            RichText::new("live: none").color(Color32::GRAY)
+        } else if st.connected {
+            RichText::new(format!("live: {} (connected)", st.viewer)).color(GREEN)
+        } else {
+            RichText::new(format!("live: {} (not connected, retrying)", st.viewer)).color(AMBER)
+        };
+        ui.label(live);
+        ui.label(format!(
+            "live ticks sent {}, dropped {}; window drops {}; telemetry thread {:.1}% of a core",
+            st.live_sent,
+            st.live_drops,
+            st.window_drops,
+            st.busy_fraction * 100.0
+        ));
+        ui.horizontal(|ui| {
+            let l = ui.label("geometry rate");
+            let mut hz = self.geometry_hz;
+            if ui
+                .add(
+                    egui::Slider::new(&mut hz, 1.0..=1000.0)
+                        .logarithmic(true)
+                        .suffix(" Hz"),
+                )
+                .labelled_by(l.id)
+                .drag_stopped()
+            {
+                self.set_geometry_hz(hz);
+            }
+            self.geometry_hz = hz;
+        });
+        ui.horizontal(|ui| {
+            let l = ui.label("record to folder");
+            ui.add(egui::TextEdit::singleline(&mut self.record_dir).desired_width(150.0))
+                .labelled_by(l.id);
+        });
+        if let Some((rrd, _)) = &st.recording {
+            ui.label(
+                RichText::new(format!(
+                    "REC {} ({} ticks)",
+                    rrd.display(),
+                    st.recorded_ticks
+                ))
+                .color(RED),
+            );
+        }
+        if st.recording_gaps > 0 {
+            ui.label(
+                RichText::new(format!(
+                    "recording has {} gaps in its tick sequence",
+                    st.recording_gaps
+                ))
+                .color(RED),
+            );
+        }
+        if let Some(e) = self.events.iter().rev().find(|e| {
+            e.text.starts_with("error:")
+                || e.text.starts_with("recorded")
+                || e.text.starts_with("recording")
+        }) {
+            let color = if e.text.starts_with("error:") {
+                RED
+            } else {
+                GREEN
+            };
+            ui.label(RichText::new(&e.text).color(color));
         }
     }
 
