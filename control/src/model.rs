@@ -70,17 +70,10 @@ impl ArmModel {
         let (s2, c2) = libm::sincos(q[1]);
         let s12 = s1 * c2 + c1 * s2;
         let c12 = c1 * c2 - s1 * s2;
-        let d11 = self.m1 * self.lc1 * self.lc1
-            + self.m2 * (self.l1 * self.l1 + self.lc2 * self.lc2 + 2.0 * self.l1 * self.lc2 * c2)
-            + self.i1
-            + self.i2
-            + self.j1;
-        let d12 = self.m2 * (self.lc2 * self.lc2 + self.l1 * self.lc2 * c2) + self.i2;
-        let d22 = self.m2 * self.lc2 * self.lc2 + self.i2 + self.j2;
         let h = self.m2 * self.l1 * self.lc2 * s2;
         let w12 = qd[0] + qd[1];
         ArmTerms {
-            inertia: Matrix2::new(d11, d12, d12, d22),
+            inertia: self.inertia_at_cos_q2(c2),
             coriolis: Matrix2::new(-h * qd[1], -h * w12, h * qd[0], 0.0),
             jacobian: Matrix2::new(
                 -self.l1 * s1 - self.l2 * s12,
@@ -117,7 +110,11 @@ impl ArmModel {
 
     /// Inertia matrix D(q), (2.3), including rotor inertias.
     pub fn inertia(&self, q: &[f64; 2]) -> Matrix2<f64> {
-        let c2 = cos(q[1]);
+        self.inertia_at_cos_q2(cos(q[1]))
+    }
+
+    /// D(q) of (2.3) given cos q2 (it depends on q only through it).
+    fn inertia_at_cos_q2(&self, c2: f64) -> Matrix2<f64> {
         let d11 = self.m1 * self.lc1 * self.lc1
             + self.m2 * (self.l1 * self.l1 + self.lc2 * self.lc2 + 2.0 * self.l1 * self.lc2 * c2)
             + self.i1

@@ -481,13 +481,6 @@ impl Workbench {
             .num_columns(4)
             .striped(true)
             .show(ui, |ui| {
-                let row = |ui: &mut egui::Ui, a: &str, b: String, c: &str, d: String| {
-                    ui.label(a);
-                    ui.label(RichText::new(b).monospace());
-                    ui.label(c);
-                    ui.label(RichText::new(d).monospace());
-                    ui.end_row();
-                };
                 row(
                     ui,
                     "normal force",
@@ -556,13 +549,6 @@ impl Workbench {
             .num_columns(4)
             .striped(true)
             .show(ui, |ui| {
-                let row = |ui: &mut egui::Ui, a: &str, b: String, c: &str, d: String| {
-                    ui.label(a);
-                    ui.label(RichText::new(b).monospace());
-                    ui.label(c);
-                    ui.label(RichText::new(d).monospace());
-                    ui.end_row();
-                };
                 row(
                     ui,
                     "rate",
@@ -708,4 +694,13 @@ fn contour_points_mm(w: &sim::Workpiece) -> Vec<[f64; 2]> {
         .map(|k| c.point_at(c.length_m() * k as f64 / n as f64))
         .map(|p| [p.x * 1e3, p.y * 1e3])
         .collect()
+}
+
+/// One row of a four-column display grid: name, value, name, value.
+fn row(ui: &mut egui::Ui, a: &str, b: String, c: &str, d: String) {
+    ui.label(a);
+    ui.label(RichText::new(b).monospace());
+    ui.label(c);
+    ui.label(RichText::new(d).monospace());
+    ui.end_row();
 }
