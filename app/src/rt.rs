@@ -521,6 +521,32 @@ mod tests {
         );
     }
 
+    /// The time scale changes only the pacing: the same ticks give the same numbers.
+    #[test]
+    fn results_do_not_depend_on_the_time_scale() {
+        let mut runs = Vec::new();
+        for scale in [2.0, 20.0] {
+            let mut h = spawn(RtConfig {
+                autostart: true,
+                time_scale: scale,
+                ..cfg()
+            })
+            .unwrap();
+            let got = drain_until(&mut h, |s| s.tick >= 1500);
+            runs.push(
+                got.into_iter()
+                    .take(1500)
+                    .map(|s| s.tel.values())
+                    .collect::<Vec<_>>(),
+            );
+        }
+        assert_eq!(runs[0].len(), 1500);
+        assert!(
+            runs[0] == runs[1],
+            "a time scale changed the simulated numbers"
+        );
+    }
+
     #[test]
     fn the_loop_stops_on_request_and_on_drop() {
         let mut h = spawn(cfg()).unwrap();
