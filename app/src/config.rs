@@ -75,12 +75,12 @@ pub enum ConfigError {
         known: String,
     },
     /// The file could not be read.
-    #[error("{file}: cannot read: {source}")]
+    #[error("{file}: cannot read: {cause}")]
     Io {
         /// The file.
         file: String,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// Not TOML, an unknown key or a wrong type (with line and column).
     #[error("{file}: {message}")]
@@ -91,12 +91,12 @@ pub enum ConfigError {
         message: String,
     },
     /// A value out of its range.
-    #[error("{file}: {source}")]
+    #[error("{file}: {cause}")]
     Invalid {
         /// The file.
         file: String,
         /// What is wrong.
-        source: control::ParamError,
+        cause: control::ParamError,
     },
 }
 
@@ -155,9 +155,9 @@ impl RunConfig {
             motion: f.motion,
             safety: f.safety,
         };
-        params.validate().map_err(|source| ConfigError::Invalid {
+        params.validate().map_err(|cause| ConfigError::Invalid {
             file: file.to_string(),
-            source,
+            cause,
         })?;
         let meta = f.preset.unwrap_or_else(|| PresetMeta {
             label: file.to_string(),
@@ -186,9 +186,9 @@ impl RunConfig {
     /// A parameter file.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        let text = std::fs::read_to_string(path).map_err(|cause| ConfigError::Io {
             file: file.clone(),
-            source,
+            cause,
         })?;
         Self::from_toml(&file, &text)
     }

@@ -104,15 +104,8 @@ struct RunArgs {
     /// A workpiece file (TOML, see assets/workpieces/thesis.toml).
     #[arg(long)]
     workpiece: Option<PathBuf>,
-    /// A rig file (TOML) replacing the shipped assets/rig.toml: friction, sensors, contact.
-    #[arg(long)]
-    rig: Option<PathBuf>,
-    /// Simulated duration, s.
-    #[arg(long, default_value_t = 150.0, value_parser = parse_duration, allow_negative_numbers = true)]
-    duration: f64,
-    /// Noise seed.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
+    #[command(flatten)]
+    sim: SimArgs,
     /// Write every 1 ms sample of every signal to this CSV file.
     #[arg(long)]
     csv: Option<PathBuf>,
@@ -127,19 +120,36 @@ struct RunArgs {
     json: bool,
 }
 
+/// The options every simulated run takes.
 #[derive(clap::Args)]
-struct ExperimentArgs {
-    /// `list`, or an experiment id: cutoff, dob-gain, learning-rate, controllers, force-speed.
-    id: String,
-    /// A rig file (TOML) replacing the shipped assets/rig.toml.
+struct SimArgs {
+    /// A rig file (TOML) replacing the shipped assets/rig.toml: friction, sensors, contact.
     #[arg(long)]
     rig: Option<PathBuf>,
-    /// Simulated duration of each run, s.
+    /// Simulated duration (of each run), s.
     #[arg(long, default_value_t = 150.0, value_parser = parse_duration, allow_negative_numbers = true)]
     duration: f64,
     /// Noise seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+}
+
+impl SimArgs {
+    /// The rig: `--rig` or the shipped one.
+    fn plant(&self) -> Result<PlantParams> {
+        Ok(match &self.rig {
+            Some(p) => PlantParams::load(p)?,
+            None => PlantParams::default(),
+        })
+    }
+}
+
+#[derive(clap::Args)]
+struct ExperimentArgs {
+    /// `list`, or an experiment id: cutoff, dob-gain, learning-rate, controllers, force-speed.
+    id: String,
+    #[command(flatten)]
+    sim: SimArgs,
     /// Write one Rerun recording per variant into this folder (`<preset>.rrd`).
     #[arg(long)]
     save: Option<PathBuf>,
@@ -318,10 +328,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         (Some(name), None) => RunConfig::preset(name)?,
         (None, None) => RunConfig::preset(DEFAULT_PRESET)?,
     };
-    let plant = match &a.rig {
-        Some(p) => PlantParams::load(p)?,
-        None => PlantParams::default(),
-    };
+    let plant = a.sim.plant()?;
     let wp = load_workpiece(a.workpiece.as_deref(), &plant)?;
     let params = cfg.params_for(&wp);
     let mut writer = match &a.csv {
@@ -338,7 +345,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
     let mut logger = match &a.save {
         None => None,
         Some(path) => {
-            let rec = record::file_stream(path, &format!("run-seed-{}", a.seed))?;
+            let rec = record::file_stream(path, &format!("run-seed-{}", a.sim.seed))?;
             Some(record::RerunLogger::new(rec, &wp, &plant, a.geometry_hz)?)
         }
     };
@@ -349,8 +356,8 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         &params,
         plant,
         &wp,
-        a.duration,
-        a.seed,
+        a.sim.duration,
+        a.sim.seed,
         contourlab::interrupted,
         |t, truth| {
             if let (Some(w), None) = (writer.as_mut(), write_err.as_ref())
@@ -392,7 +399,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         println!(
             "{}",
             serde_json::to_string_pretty(&json!({
-                "label": cfg.meta.label, "workpiece": wp.name, "seed": a.seed, "ticks": out.ticks,
+                "label": cfg.meta.label, "workpiece": wp.name, "seed": a.sim.seed, "ticks": out.ticks,
                 "params": params, "metrics": out.metrics,
             }))?
         );
@@ -401,7 +408,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
             "{} on {} (seed {}, {:.3} s simulated)",
             cfg.meta.label,
             wp.name,
-            a.seed,
+            a.sim.seed,
             out.ticks as f64 * 1e-3
         );
         print_metrics(&out.metrics);
@@ -457,12 +464,15 @@ fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
         );
     };
     let wp = Workpiece::thesis();
-    let plant = match &a.rig {
-        Some(p) => PlantParams::load(p)?,
-        None => PlantParams::default(),
-    };
-    let results =
-        experiments::run_experiment(exp, plant, &wp, a.duration, a.seed, a.save.as_deref())?;
+    let plant = a.sim.plant()?;
+    let results = experiments::run_experiment(
+        exp,
+        plant,
+        &wp,
+        a.sim.duration,
+        a.sim.seed,
+        a.save.as_deref(),
+    )?;
     let runs: Vec<&VariantResult> = results.iter().map(|(r, _)| r).collect();
     if a.json {
         let runs: Vec<_> = runs.iter().map(|r| json!({"label": r.label, "preset": r.preset, "params": r.params, "metrics": r.metrics})).collect();

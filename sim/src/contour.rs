@@ -305,9 +305,9 @@ impl Workpiece {
         reach_min_m: f64,
     ) -> Result<Self, FileError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| FileError::Io {
+        let text = std::fs::read_to_string(path).map_err(|cause| FileError::Io {
             file: file.clone(),
-            source,
+            cause,
         })?;
         Self::from_toml(&file, &text, reach_max_m, reach_min_m)
     }

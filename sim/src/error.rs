@@ -5,12 +5,12 @@
 #[non_exhaustive]
 pub enum FileError {
     /// The file could not be read.
-    #[error("{file}: cannot read: {source}")]
+    #[error("{file}: cannot read: {cause}")]
     Io {
         /// The file.
         file: String,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// Not valid TOML, an unknown key or a wrong type (the message carries line and column).
     #[error("{file}: {message}")]

@@ -192,9 +192,9 @@ impl PlantParams {
     /// Reads and validates a rig file.
     pub fn load(path: &std::path::Path) -> Result<Self, FileError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| FileError::Io {
+        let text = std::fs::read_to_string(path).map_err(|cause| FileError::Io {
             file: file.clone(),
-            source,
+            cause,
         })?;
         Self::from_toml(&file, &text)
     }
