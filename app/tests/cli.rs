@@ -148,9 +148,92 @@ fn short_run_writes_csv_with_header_and_every_tick() {
         "distance_mm",
         "end_reached",
         "safety_stop",
+        "stop",
         "tracking_start_s",
     ] {
         assert!(v["metrics"].get(key).is_some(), "metric {key} missing");
     }
-    assert_eq!(v["metrics"].as_object().unwrap().len(), 14);
+    assert_eq!(v["metrics"].as_object().unwrap().len(), 15);
+    // A second run never overwrites the first one's file.
+    let (code, out, err) = contourlab(&["run", "--duration", "1", "--csv", csv.to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(out.is_empty(), "something ran: {out}");
+    assert!(
+        err.contains("run.csv") && err.contains("already exists"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(&csv).unwrap(),
+        text,
+        "the first file was touched"
+    );
+}
+
+/// `contourlab ... | head`: the reader goes away early; the program ends quietly, without a
+/// broken-pipe panic.
+#[test]
+fn a_closed_pipe_ends_the_output_quietly() {
+    use std::io::Read;
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_contourlab"))
+        .args(["experiment", "controllers", "--duration", "20"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run contourlab");
+    drop(child.stdout.take()); // the reader is gone before the first line
+    let status = child.wait().expect("wait");
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .expect("stderr")
+        .read_to_string(&mut err)
+        .expect("read");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(err.is_empty(), "{err}");
+    assert_eq!(status.code(), Some(0));
+}
+
+/// A recording folder that does not exist is reported at once, before anything runs.
+#[test]
+fn stream_check_into_a_missing_folder_fails_at_once() {
+    let start = std::time::Instant::now();
+    let (code, out, err) = contourlab(&[
+        "stream-check",
+        "--seconds",
+        "30",
+        "--record",
+        "/nonexistent/recordings",
+    ]);
+    assert_ne!(code, 0);
+    assert!(out.is_empty(), "{out}");
+    assert!(
+        err.contains("/nonexistent/recordings") && err.contains("not a folder"),
+        "{err}"
+    );
+    assert!(
+        start.elapsed().as_secs_f64() < 10.0,
+        "took {:?}",
+        start.elapsed()
+    );
+}
+
+/// The README's parameter table is what `contourlab params` prints from the one table in the
+/// code, so the two cannot drift apart.
+#[test]
+fn the_readme_parameter_table_is_the_generated_one() {
+    let (code, out, err) = contourlab(&["params"]);
+    assert_eq!(code, 0, "{err}");
+    let readme = include_str!("../../README.md");
+    let start = readme
+        .find("<!-- params:start -->\n")
+        .expect("start marker")
+        + 22;
+    let end = readme.find("<!-- params:end -->").expect("end marker");
+    assert_eq!(
+        &readme[start..end],
+        out,
+        "README table differs from `contourlab params`; paste its output between the markers"
+    );
 }

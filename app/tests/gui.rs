@@ -1,17 +1,19 @@
 //! The workbench driven through its UI with egui_kittest, the 1 kHz loop running behind it.
 
-use contourlab::RunConfig;
 use contourlab::gui::Workbench;
+use contourlab::telemetry::NoticeLevel;
 use control::Phase;
 use egui::accesskit::Role;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use sim::{PlantParams, Workpiece};
+use sim::{PlantParams, RunConfig, Workpiece};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 fn bench() -> Workbench {
     let cfg = RunConfig::preset("table-3.2-p-dob").expect("preset");
-    Workbench::with(cfg, PlantParams::default(), Workpiece::thesis(), false).expect("loop starts")
+    let wp = Arc::new(Workpiece::thesis().expect("workpiece").clone());
+    Workbench::with(cfg, PlantParams::shipped().expect("rig"), wp, false).expect("loop starts")
 }
 
 fn harness(b: Workbench) -> Harness<'static, Workbench> {
@@ -172,7 +174,7 @@ fn a_bad_parameter_file_shows_its_error_and_changes_nothing() {
     let b = h.state();
     assert_eq!((b.edited, b.sent_version, b.loaded.clone()), before);
     let msg = match &b.file_message {
-        Some(Err(e)) => e.clone(),
+        Some(m) if m.level == NoticeLevel::Error => m.text.clone(),
         other => panic!("no error shown: {other:?}"),
     };
     assert!(
@@ -190,7 +192,10 @@ fn a_bad_parameter_file_shows_its_error_and_changes_nothing() {
     h.get_by_label("Load").click();
     h.step();
     assert!(
-        matches!(h.state().file_message, Some(Ok(_))),
+        h.state()
+            .file_message
+            .as_ref()
+            .is_some_and(|m| m.level == NoticeLevel::Info),
         "{:?}",
         h.state().file_message
     );
@@ -209,14 +214,17 @@ fn record_and_stop_recording_write_complete_files() {
     });
     type_into(&mut h, "record to folder", dir.to_str().unwrap());
     h.get_by_label("Record").click();
-    step_until(&mut h, "recording", |b| b.streaming.recording.is_some());
+    step_until(&mut h, "recording", |b| {
+        b.streaming.recording.active().is_some()
+    });
     std::thread::sleep(Duration::from_millis(500));
     h.get_by_label("Stop recording").click();
     step_until(&mut h, "stopped recording", |b| {
-        b.streaming.recording.is_none() && b.streaming.recorded_ticks > 100
+        b.streaming.recording.active().is_none() && b.streaming.recording.ticks() > 100
     });
-    let ticks = h.state().streaming.recorded_ticks;
-    assert_eq!(h.state().streaming.recording_gaps, 0);
+    let ticks = h.state().streaming.recording.ticks();
+    assert_eq!(h.state().streaming.recording.gaps(), 0);
+    assert!(h.query_all_by_label_contains("recorded ").next().is_some());
     let csv = std::fs::read_to_string(dir.join("contourlab-001.csv")).unwrap();
     assert_eq!(
         csv.lines().count() as u64,
@@ -229,7 +237,40 @@ fn record_and_stop_recording_write_complete_files() {
     step_until(&mut h, "second recording", |b| {
         b.streaming
             .recording
-            .as_ref()
-            .is_some_and(|(r, _)| r.ends_with("contourlab-002.rrd"))
+            .active()
+            .is_some_and(|p| p.rrd.ends_with("contourlab-002.rrd"))
     });
+}
+
+/// A loaded value beyond its slider's range (K_v 1000; slider 0-500, accepted 0-10000)
+/// survives frames of the panel untouched: the slider never changes a value the user did not
+/// touch, and the loop receives 1000.
+#[test]
+fn a_loaded_value_beyond_the_slider_range_reaches_the_loop_unchanged() {
+    let dir = std::env::temp_dir().join(format!("contourlab-gui-kv-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("kv1000.toml");
+    std::fs::write(
+        &file,
+        "[preset]\nlabel = \"stiff\"\n[velocity]\nk_v = 1000.0\nk_i = 5000.0\n",
+    )
+    .unwrap();
+    let mut h = harness(bench());
+    step_until(&mut h, "first samples", |b| b.last.is_some());
+    type_into(&mut h, "file", file.to_str().unwrap());
+    h.get_by_label("Load").click();
+    h.step();
+    step_until(&mut h, "the loaded set in force", |b| !b.pending());
+    let loaded_version = h.state().sent_version;
+    for _ in 0..30 {
+        h.step();
+    }
+    let b = h.state();
+    assert_eq!(b.sent_version, loaded_version, "a frame sent another set");
+    assert_eq!(b.edited.velocity.k_v, 1000.0, "the panel changed K_v");
+    assert_eq!(b.applied.velocity.k_v, 1000.0);
+    assert_eq!(b.applied.velocity.k_i, 5000.0);
+    assert!(!b.pending(), "a frame sent another set");
+    let version = b.sent_version;
+    assert!(b.last.is_some_and(|s| s.params_version == version));
 }

@@ -4,8 +4,8 @@ use crate::types::Vec2;
 
 /// Forward-Euler first-order low-pass filter (3.5): `x[k+1] = (1 - gT) x[k] + gT u[k]`.
 ///
-/// The output is the state *before* the update, so a step passes with one tick of delay, as the
-/// discretisation implies. `gT` must lie in `(0, 1]` for a stable, non-oscillating filter.
+/// [`LowPass::step`] returns the updated state `x[k+1]`, so an input step shows at once, scaled
+/// by `gT`. `gT` must lie in `(0, 1]` for a stable, non-oscillating filter (it is clamped there).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LowPass {
     /// `g T`: cut-off in rad/s times the period in s.

@@ -56,9 +56,9 @@ pub struct HybridOutput {
     pub tangent_velocity_m_s: f64,
 }
 
-/// The hybrid velocity/force controller of Section 2.3.1 and its two PI alternatives (3.3.4).
+/// Gains of the hybrid controller, SI units (built by [`crate::ControllerParams::to_si`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HybridController {
+pub struct HybridGains {
     /// Force integral gain K_f, 1/s (Table 3.2: 0.9).
     pub k_f: f64,
     /// Velocity gain K_v: 1/s for P+DOB and dynamics PI, N s/m for conventional PI.
@@ -73,6 +73,12 @@ pub struct HybridController {
     pub f_integral_limit_n: f64,
     /// Which law drives the tangent direction.
     pub mode: TangentController,
+}
+
+/// The hybrid velocity/force controller of Section 2.3.1 and its two PI alternatives (3.3.4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HybridController {
+    gains: HybridGains,
     dt_secs: f64,
     force_integral: f64,
     velocity_integral: Vec2,
@@ -87,49 +93,27 @@ pub(crate) fn contour_frame(theta: f64) -> Matrix2<f64> {
 }
 
 impl HybridController {
-    /// A controller at rest; `dt_secs` is the control period.
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        k_f: f64,
-        k_v: f64,
-        k_i: f64,
-        g_dob_rad_s: f64,
-        f_t_limit_n: f64,
-        f_integral_limit_n: f64,
-        mode: TangentController,
-        dt_secs: f64,
-    ) -> Self {
+    /// A controller at rest with these gains; `dt_secs` is the control period.
+    pub fn new(gains: &HybridGains, dt_secs: f64) -> Self {
         Self {
-            k_f,
-            k_v,
-            k_i,
-            g_dob_rad_s,
-            f_t_limit_n,
-            f_integral_limit_n,
-            mode,
+            gains: *gains,
             dt_secs,
             force_integral: 0.0,
             velocity_integral: Vec2::zeros(),
-            dob: LowPass2::new(g_dob_rad_s, dt_secs, Vec2::zeros()),
+            dob: LowPass2::new(gains.g_dob_rad_s, dt_secs, Vec2::zeros()),
             last_tangent_force: Vec2::zeros(),
         }
     }
 
-    /// Changes gains while running (bumpless: integrals and observer state are kept).
-    pub fn set_gains(
-        &mut self,
-        k_f: f64,
-        k_v: f64,
-        k_i: f64,
-        g_dob_rad_s: f64,
-        mode: TangentController,
-    ) {
-        self.k_f = k_f;
-        self.k_v = k_v;
-        self.k_i = k_i;
-        self.g_dob_rad_s = g_dob_rad_s;
-        self.dob.set_cutoff(g_dob_rad_s, self.dt_secs);
-        self.mode = mode;
+    /// Changes the gains while running; bumpless: integrals and observer state are kept.
+    pub fn set_gains(&mut self, gains: &HybridGains) {
+        self.gains = *gains;
+        self.dob.set_cutoff(gains.g_dob_rad_s, self.dt_secs);
+    }
+
+    /// The gains in force.
+    pub fn gains(&self) -> &HybridGains {
+        &self.gains
     }
 
     /// Restarts integrals and observer for a new contact; the observer's filter starts at
@@ -137,11 +121,8 @@ impl HybridController {
     pub fn reset(&mut self, lambda: &Matrix2<f64>, xd: &Vec2) {
         self.force_integral = 0.0;
         self.velocity_integral = Vec2::zeros();
-        self.dob = LowPass2::new(
-            self.g_dob_rad_s,
-            self.dt_secs,
-            lambda * xd * self.g_dob_rad_s,
-        );
+        let g = self.gains.g_dob_rad_s;
+        self.dob = LowPass2::new(g, self.dt_secs, lambda * xd * g);
         self.last_tangent_force = Vec2::zeros();
     }
 
@@ -159,6 +140,7 @@ impl HybridController {
         lambda: &Matrix2<f64>,
         inp: &HybridInputs,
     ) -> HybridOutput {
+        let g = &self.gains;
         let r = contour_frame(inp.theta_n_rad);
         let n = Vec2::new(r[(0, 0)], r[(1, 0)]);
         let t = Vec2::new(r[(0, 1)], r[(1, 1)]);
@@ -168,9 +150,9 @@ impl HybridController {
 
         // Normal direction (2.35): feedforward plus integral force feedback.
         self.force_integral += (inp.f_ref_n - force_normal) * self.dt_secs;
-        let lim = self.f_integral_limit_n / self.k_f.max(1e-12);
+        let lim = g.f_integral_limit_n / g.k_f.max(1e-12);
         self.force_integral = self.force_integral.clamp(-lim, lim);
-        let f_n_integral = self.k_f * self.force_integral;
+        let f_n_integral = g.k_f * self.force_integral;
         let f_n = inp.f_ref_n + f_n_integral;
 
         // Tangent direction: v_ref = R_c [0 v_c]^T (2.38), e_v = v_ref - ẋ (2.37).
@@ -179,27 +161,27 @@ impl HybridController {
         // because θ̇ from (2.46) carries the force noise (documented in README).
         let v_ref_dot = t * inp.v_c_dot_m_s2;
         let e_v = v_ref - xd;
-        let (f_t_feedback, f_t_disturbance) = match self.mode {
+        let (f_t_feedback, f_t_disturbance) = match g.mode {
             TangentController::PDob => {
-                let xdd_des = v_ref_dot + e_v * self.k_v; // (2.41)
+                let xdd_des = v_ref_dot + e_v * g.k_v; // (2.41)
                 // Observer (2.44), blind to f_n: only the tangent command of the last tick enters.
-                let lgx = lambda * xd * self.g_dob_rad_s;
+                let lgx = lambda * xd * g.g_dob_rad_s;
                 let dis = self.dob.step(self.last_tangent_force + lgx) - lgx;
                 (t.dot(&(lambda * xdd_des)), t.dot(&dis))
             }
             TangentController::DynamicsPi => {
                 self.velocity_integral += e_v * self.dt_secs;
-                let xdd_des = v_ref_dot + e_v * self.k_v + self.velocity_integral * self.k_i; // (3.6)
+                let xdd_des = v_ref_dot + e_v * g.k_v + self.velocity_integral * g.k_i; // (3.6)
                 (t.dot(&(lambda * xdd_des)), 0.0)
             }
             TangentController::ConventionalPi => {
                 self.velocity_integral += e_v * self.dt_secs;
-                let u_pi = e_v * self.k_v + self.velocity_integral * self.k_i; // (3.7)
+                let u_pi = e_v * g.k_v + self.velocity_integral * g.k_i; // (3.7)
                 (t.dot(&u_pi), 0.0) // (3.8)
             }
         };
         let f_t_unsat = f_t_feedback + f_t_disturbance; // (2.36)
-        let f_t = f_t_unsat.clamp(-self.f_t_limit_n, self.f_t_limit_n);
+        let f_t = f_t_unsat.clamp(-g.f_t_limit_n, g.f_t_limit_n);
         self.last_tangent_force = t * f_t;
         let tau = j.transpose() * (n * f_n + t * f_t); // (2.45)
         HybridOutput {

@@ -8,7 +8,12 @@
 //! structs: [`SensorReadings`] (what the encoders and the wrist force sensor report) and
 //! [`DriveCommand`] (what the motor drives receive). [`Supervisor`] sequences a whole run;
 //! the pieces it is built from ([`LowPass`], [`VelocityEstimator`], [`JointSpaceController`],
-//! [`TaskSpaceController`], [`HybridController`], [`NormalEstimator`]) are usable on their own.
+//! [`TaskSpaceController`], [`HybridController`], [`NormalEstimator`], [`Sequencer`],
+//! [`safety::check`]) are usable on their own.
+//!
+//! Parameters come from one table, [`PARAMS`]: the structs of [`ControllerParams`], their
+//! defaults, validation and the workbench's instrument panel are generated from it, and
+//! [`ControllerParams::to_si`] converts a set to SI once, when it is applied.
 //!
 //! Every step is allocation-free and the crate builds `no_std` (disable the default `std`
 //! feature); all transcendental functions go through `libm`, so results are bit-identical with
@@ -26,21 +31,30 @@ pub mod math;
 mod model;
 mod normal;
 mod params;
+mod phase;
+pub mod safety;
+mod sequencer;
 mod supervisor;
 mod task;
+mod telemetry;
 mod trajectory;
 mod types;
 
 pub use filter::{LowPass, LowPass2, VelocityEstimator};
-pub use hybrid::{HybridController, HybridInputs, HybridOutput};
-pub use joint::{JointOutput, JointSpaceController};
+pub use hybrid::{HybridController, HybridGains, HybridInputs, HybridOutput};
+pub use joint::{JointGains, JointOutput, JointSpaceController};
 pub use model::{ArmModel, ArmTerms};
-pub use normal::{NormalEstimator, NormalEstimatorOutput};
+pub use normal::{NormalEstimator, NormalEstimatorOutput, NormalGains};
 pub use params::{
-    ControllerParams, EstimationParams, ForceParams, MotionParams, ParamError, SafetyParams,
-    SequenceParams, TangentController, VelocityParams,
+    ControllerParams, EstimationParams, ForceParams, MotionParams, ORDERED, PARAMS, Panel,
+    ParamError, ParamSpec, SafetyParams, SequenceParams, SiParams, Source, TangentController,
+    VelocityParams, param,
 };
-pub use supervisor::{Phase, SafetyStop, Supervisor, Telemetry};
+pub use phase::{Phase, StopReason};
+pub use safety::SafetyLimits;
+pub use sequencer::{Fixture, Reference, SequenceTiming, Sequencer};
+pub use supervisor::Supervisor;
 pub use task::{TaskOutput, TaskSpaceController};
+pub use telemetry::Telemetry;
 pub use trajectory::{Trapezoid, TrapezoidSample};
 pub use types::{DriveCommand, DriveLimits, SensorReadings, Vec2};

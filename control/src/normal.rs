@@ -15,27 +15,32 @@ pub struct NormalEstimatorOutput {
     pub updating: bool,
 }
 
-/// Iterative contact-normal estimator (2.46):
-/// `θ(k+1) = sat(θ(k) + sgn(v_c) K_θ (t·F_m - f_bias), π)`.
+/// Gains of the normal estimator, SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct NormalEstimator {
+pub struct NormalGains {
     /// Learning parameter K_θ, rad per newton per control period (thesis: 0.005).
     pub k_theta: f64,
     /// Tangent bias force f_bias, N (thesis: 0).
     pub f_bias_n: f64,
     /// Tangent speed in the commanded direction that ends the hold-off, m/s.
     pub holdoff_speed_m_s: f64,
+}
+
+/// Iterative contact-normal estimator (2.46):
+/// `θ(k+1) = sat(θ(k) + sgn(v_c) K_θ (t·F_m - f_bias), π)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NormalEstimator {
+    /// The gains in force (they may change at any tick).
+    pub gains: NormalGains,
     theta: f64,
     armed: bool,
 }
 
 impl NormalEstimator {
-    /// An estimator with the given parameters and θ_n = 0, in hold-off.
-    pub fn new(k_theta: f64, f_bias_n: f64, holdoff_speed_m_s: f64) -> Self {
+    /// An estimator with the given gains and θ_n = 0, in hold-off.
+    pub fn new(gains: &NormalGains) -> Self {
         Self {
-            k_theta,
-            f_bias_n,
-            holdoff_speed_m_s,
+            gains: *gains,
             theta: 0.0,
             armed: false,
         }
@@ -71,12 +76,12 @@ impl NormalEstimator {
         let tangent_speed_m_s = t.dot(xd_m_s);
         let f_t = t.dot(force_n);
         // Hold-off: blind until the tool moves in the commanded direction (Section 3.2).
-        if !self.armed && sgn(v_c_m_s) * tangent_speed_m_s > self.holdoff_speed_m_s {
+        if !self.armed && sgn(v_c_m_s) * tangent_speed_m_s > self.gains.holdoff_speed_m_s {
             self.armed = true;
         }
         let updating = self.armed && in_contact;
         if updating {
-            let next = self.theta + sgn(v_c_m_s) * self.k_theta * (f_t - self.f_bias_n);
+            let next = self.theta + sgn(v_c_m_s) * self.gains.k_theta * (f_t - self.gains.f_bias_n);
             self.theta = next.clamp(-PI, PI);
         }
         NormalEstimatorOutput {
@@ -92,13 +97,21 @@ mod tests {
     use super::*;
     use crate::math::{cos, sin};
 
+    fn gains(holdoff_speed_m_s: f64) -> NormalGains {
+        NormalGains {
+            k_theta: 0.005,
+            f_bias_n: 0.0,
+            holdoff_speed_m_s,
+        }
+    }
+
     /// A tool pressed on a straight frictionless edge at an unknown angle: the measured force is
     /// along the true normal, so the update drives θ_n to it from a wrong initial value.
     #[test]
     fn converges_on_a_straight_edge_at_an_unknown_angle() {
         for &true_deg in &[20.0f64, 60.0, 95.0, 150.0, -40.0] {
             let th = true_deg.to_radians();
-            let mut est = NormalEstimator::new(0.005, 0.0, 1e-4);
+            let mut est = NormalEstimator::new(&gains(1e-4));
             let noisy_first = Vec2::new(cos(th + 0.3), sin(th + 0.3)) * 3.0;
             est.initialise(&noisy_first);
             let mut out = NormalEstimatorOutput::default();
@@ -116,7 +129,7 @@ mod tests {
 
     #[test]
     fn holds_off_until_moving_in_the_commanded_direction() {
-        let mut est = NormalEstimator::new(0.005, 0.0, 0.5e-3);
+        let mut est = NormalEstimator::new(&gains(0.5e-3));
         est.initialise(&Vec2::new(0.0, 1.0));
         let f = Vec2::new(1.0, 1.0);
         let o = est.step(&f, 0.003, &Vec2::new(0.002, 0.0), true); // sliding backwards (t = -x)

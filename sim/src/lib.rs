@@ -1,22 +1,51 @@
 //! # contourlab-sim
 //!
-//! The simulated rig of Özdamar (2016): a two-link direct-drive planar arm (Table 3.1 plus the
-//! tool's mass), joint friction with stiction, torque-limited drives (3.1)-(3.2), quantised
-//! encoders, a biased and noisy wrist force sensor that also feels the tool's inertia, a
-//! circular rolling tool with small contact friction, and a stiff workpiece with rough edges
-//! whose contour is read from a file of line and arc segments.
+//! Everything headless about a simulated run of the rig of Özdamar (2016):
 //!
-//! The plant meets the controller only through [`control::SensorReadings`] and
-//! [`control::DriveCommand`]; its true state ([`Plant::truth`]) is for telemetry and tests.
-//! Every value the thesis leaves open lives in [`PlantParams`], loaded from `assets/rig.toml`.
-//! Noise is drawn from a seeded xoshiro256++ generator: same inputs and seed, same bits.
+//! - the plant ([`Plant`]): a two-link direct-drive planar arm (Table 3.1 plus the tool's
+//!   mass), joint friction with stiction, torque-limited drives (3.1)-(3.2), quantised
+//!   encoders, a biased and noisy wrist force sensor that also feels the tool's inertia, a
+//!   circular rolling tool with small contact friction;
+//! - the workpiece ([`Workpiece`]): a contour of line and arc segments read from a file, with
+//!   rough edges, and the fixture that goes with it;
+//! - the rig ([`Rig`]): the controller of `contourlab-control` driving the plant, one
+//!   [`Rig::step`] per tick, which also decides the end of the contour;
+//! - a run ([`RunSetup`]: parameters, rig, workpiece, fixture, seed) and its [`Metrics`];
+//! - the shipped presets ([`RunConfig`]) and the experiment sets of Section 3.3
+//!   ([`experiments`]);
+//! - where ticks go ([`TickSink`], [`CsvSink`], [`Recording`]), the one table of signals
+//!   ([`signals`]) and the workspace [`Scene`] that the window and Rerun draw.
+//!
+//! Nothing here knows of a GUI or of Rerun. The plant meets the controller only through
+//! [`control::SensorReadings`] and [`control::DriveCommand`]; its true state
+//! ([`PlantTruth`]) is for telemetry, metrics and tests. Every value the thesis leaves open
+//! lives in [`PlantParams`] (`assets/rig.toml`). Noise is drawn from a seeded xoshiro256++
+//! generator: same setup and seed, same bits.
 
-mod contour;
+pub mod bench;
 mod error;
-mod params;
+pub mod experiments;
+mod metrics;
 mod plant;
+mod presets;
+mod rig;
+mod rig_params;
+pub mod scene;
+mod setup;
+pub mod signals;
+pub mod sink;
+mod workpiece;
 
-pub use contour::{Contact, Contour, Fixture, Roughness, Segment, Workpiece};
-pub use error::FileError;
-pub use params::{ContactParams, FrictionParams, PlantParams, SensorParams};
+pub use error::{FileError, RecordError, report};
+pub use metrics::{Metrics, MetricsAccumulator};
 pub use plant::{Plant, PlantTruth};
+pub use presets::{ConfigError, DEFAULT_PRESET, PRESETS, PresetMeta, RunConfig, to_toml};
+pub use rig::{CONTROL_DT_SECS, END_MARGIN_M, Rig, Sample};
+pub use rig_params::{ContactParams, FrictionParams, PlantParams, RIG_TOML, SensorParams};
+pub use scene::{PathTrace, Scene};
+pub use setup::{RunOutcome, RunSetup};
+pub use sink::{CsvSink, Recording, RecordingSummary, Tee, TickSink};
+pub use workpiece::{
+    Contact, Contour, Fixture, ROUGHNESS_TABLE_STEP_M, Roughness, Segment, THESIS_WORKPIECE_TOML,
+    Workpiece,
+};

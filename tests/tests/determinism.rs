@@ -1,26 +1,20 @@
 //! Same parameters and seed, same numbers bit for bit: two runs write identical CSV bytes, and
 //! another seed changes them (so the test could fail).
 
-use contourlab::{RunConfig, csv, run};
-use sim::{PlantParams, Workpiece};
+use contourlab_tests::setup;
+use sim::{CsvSink, TickSink};
+use std::path::Path;
 
 fn csv_bytes(seed: u64) -> Vec<u8> {
-    let wp = Workpiece::thesis();
-    let params = RunConfig::preset("table-3.2-p-dob")
-        .expect("shipped preset")
-        .params_for(&wp);
-    let mut out = Vec::new();
-    out.extend_from_slice(csv::header().as_bytes());
-    out.push(b'\n');
-    run(
-        &params,
-        PlantParams::default(),
-        &wp,
+    let mut sink = CsvSink::new(Vec::new(), Path::new("memory.csv")).expect("header");
+    setup("table-3.2-p-dob", seed).run(
         30.0,
-        seed,
-        |t, truth| csv::write_row(&mut out, t, truth).expect("write to memory"),
+        || false,
+        |s| {
+            sink.push(s).expect("write to memory");
+        },
     );
-    out
+    sink.into_inner()
 }
 
 #[test]

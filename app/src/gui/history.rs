@@ -1,31 +1,17 @@
 //! The recorded signals behind the plots, with min/max decimation for drawing.
 
-use crate::rt::Sample;
+use sim::Sample;
+use sim::signals::{PLOTTED_LEN, plotted_row};
 use std::collections::VecDeque;
 
-/// Plotted signals of one tick (f32 to keep a 120 s history small).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// One tick's plotted signals (f32 to keep a 120 s history small), in `signals::plotted`
+/// order and the plots' units.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Row {
     /// Simulated time, s.
     pub t: f64,
-    /// Measured normal force, N.
-    pub force_n: f32,
-    /// Normal force reference, N.
-    pub f_ref_n: f32,
-    /// Tangent velocity, mm/s.
-    pub vel_mm_s: f32,
-    /// Ramped velocity command, mm/s.
-    pub v_c_mm_s: f32,
-    /// Estimated normal angle, deg.
-    pub theta_deg: f32,
-    /// True normal angle, deg.
-    pub theta_true_deg: f32,
-    /// Tangent disturbance estimate, N.
-    pub dis_n: f32,
-    /// Shoulder torque, N m.
-    pub tau1: f32,
-    /// Elbow torque, N m.
-    pub tau2: f32,
+    /// The plotted values.
+    pub values: [f32; PLOTTED_LEN],
 }
 
 /// A bounded history of [`Row`]s.
@@ -48,18 +34,13 @@ impl History {
         if self.rows.len() == self.cap {
             self.rows.pop_front();
         }
-        let t = &s.tel;
+        let mut values = [0.0f32; PLOTTED_LEN];
+        for (v, x) in values.iter_mut().zip(plotted_row(s)) {
+            *v = x as f32;
+        }
         self.rows.push_back(Row {
-            t: t.time_s,
-            force_n: t.force_normal_n as f32,
-            f_ref_n: t.f_ref_n as f32,
-            vel_mm_s: (t.tangent_velocity_m_s * 1e3) as f32,
-            v_c_mm_s: (t.v_c_m_s * 1e3) as f32,
-            theta_deg: t.theta_n_rad.to_degrees() as f32,
-            theta_true_deg: s.truth.normal_rad.to_degrees() as f32,
-            dis_n: t.tangent_disturbance_n as f32,
-            tau1: t.tau1_nm as f32,
-            tau2: t.tau2_nm as f32,
+            t: s.tel.time_s,
+            values,
         });
     }
 
@@ -83,22 +64,21 @@ impl History {
         self.rows.back().map(|r| r.t)
     }
 
-    /// The signal `f` over `[t0, t1]`, decimated to at most `2 * buckets` points by keeping
-    /// each bucket's minimum and maximum (so spikes survive), as plot points.
-    pub fn decimated(
-        &self,
-        t0: f64,
-        t1: f64,
-        buckets: usize,
-        f: impl Fn(&Row) -> f32,
-    ) -> Vec<[f64; 2]> {
+    /// Plotted signal number `signal` over `[t0, t1]`, decimated to at most `2 * buckets`
+    /// points by keeping each bucket's minimum and maximum (so spikes survive).
+    pub fn decimated(&self, t0: f64, t1: f64, buckets: usize, signal: usize) -> Vec<[f64; 2]> {
+        let value = |r: &Row| r.values.get(signal).copied().unwrap_or(f32::NAN);
         let start = self.rows.partition_point(|r| r.t < t0);
         let end = self.rows.partition_point(|r| r.t <= t1);
         let n = end.saturating_sub(start);
         let buckets = buckets.max(1);
         let mut out = Vec::with_capacity((2 * buckets).min(n));
         if n <= 2 * buckets {
-            out.extend(self.rows.range(start..end).map(|r| [r.t, f64::from(f(r))]));
+            out.extend(
+                self.rows
+                    .range(start..end)
+                    .map(|r| [r.t, f64::from(value(r))]),
+            );
             return out;
         }
         let per = n.div_ceil(buckets);
@@ -107,7 +87,7 @@ impl History {
             let j = (i + per).min(end);
             let (mut lo, mut hi) = ((0usize, f32::INFINITY), (0usize, f32::NEG_INFINITY));
             for k in i..j {
-                let v = f(&self.rows[k]);
+                let v = value(&self.rows[k]);
                 if v < lo.1 {
                     lo = (k, v);
                 }
@@ -130,6 +110,13 @@ impl History {
 mod tests {
     use super::*;
 
+    /// Index of the normal force among the plotted signals.
+    fn normal_force() -> usize {
+        sim::signals::plotted()
+            .position(|(s, _)| s.name == "force_normal_n")
+            .unwrap()
+    }
+
     #[test]
     fn decimation_keeps_spikes_and_bounds_points() {
         let mut h = History::new(100_000);
@@ -139,7 +126,7 @@ mod tests {
             s.tel.force_normal_n = if k == 31_337 { 99.0 } else { 10.0 };
             h.push(&s);
         }
-        let pts = h.decimated(0.0, 60.0, 500, |r| r.force_n);
+        let pts = h.decimated(0.0, 60.0, 500, normal_force());
         assert!(pts.len() <= 1000, "{}", pts.len());
         assert!(pts.iter().any(|p| p[1] == 99.0), "spike lost");
         assert!(pts.windows(2).all(|w| w[0][0] <= w[1][0]));

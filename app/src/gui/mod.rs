@@ -2,30 +2,103 @@
 //!
 //! [`Workbench`] holds everything the window shows and does; it never waits on the loop: it
 //! drains the loop's rings each frame and sends commands and whole parameter sets through the
-//! command ring. [`WorkbenchApp`] wraps it for eframe.
+//! command ring. [`WorkbenchApp`] wraps it for eframe. The drawing is split by area:
+//! [`panel`] (instrument panel and parameter sets, generated from `control::PARAMS`),
+//! `plots`, `workspace`, `top_bar`, `rerun_box` and `displays`.
 
-mod fields;
+mod displays;
 mod history;
-mod view;
+pub mod panel;
+mod plots;
+mod rerun_box;
+mod top_bar;
+mod workspace;
 
-pub use fields::{FIELDS, FieldSpec};
 pub use history::History;
 
-use crate::config::{PRESETS, RunConfig};
-use crate::rt::{self, Command, LoopStats, RtConfig, RtHandle, Sample};
-use crate::telemetry::{self, TelemetryCommand, TelemetryHandle, TelemetryStatus, ViewerTarget};
-use control::{ControllerParams, TangentController};
-use fields::FieldState;
-use sim::{PlantParams, Workpiece};
+use crate::rt::{self, Command, LoopStats, RtConfig, RtHandle};
+use crate::telemetry::{
+    self, NoticeLevel, TelemetryCommand, TelemetryHandle, TelemetryStatus, ViewerTarget,
+};
+use control::{ControllerParams, PARAMS, ParamError, Phase};
+use panel::FieldState;
+use sim::signals::PlotGroup;
+use sim::{ConfigError, PRESETS, PathTrace, PlantParams, RunConfig, RunSetup, Sample, Workpiece};
 use std::path::PathBuf;
+use std::sync::Arc;
 
 /// One line of the event log.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Event {
     /// Simulated time, s.
     pub time_s: f64,
+    /// How much it matters (its colour).
+    pub level: NoticeLevel,
     /// What happened.
     pub text: String,
+}
+
+/// A one-line result shown under a box (loaded, saved, refused).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct StatusLine {
+    /// How much it matters (its colour).
+    pub level: NoticeLevel,
+    /// What to show.
+    pub text: String,
+}
+
+impl StatusLine {
+    /// A success line.
+    pub fn ok(text: impl Into<String>) -> Self {
+        Self {
+            level: NoticeLevel::Info,
+            text: text.into(),
+        }
+    }
+
+    /// An error line, with the error's causes.
+    pub fn error(e: &(dyn std::error::Error + 'static)) -> Self {
+        Self {
+            level: NoticeLevel::Error,
+            text: sim::report(e),
+        }
+    }
+}
+
+/// Why an operator action was refused or failed. Nothing is sent or changed when it is.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ActionError {
+    /// A value out of its range.
+    #[error(transparent)]
+    Refused(#[from] ParamError),
+    /// A preset or parameter file that cannot be used.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// Save would overwrite a file.
+    #[error("{path}: exists; tick \"overwrite\" to replace it")]
+    Exists {
+        /// The file.
+        path: String,
+    },
+    /// Save failed.
+    #[error("{path}: cannot write")]
+    Write {
+        /// The file.
+        path: String,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The set could not be written as TOML.
+    #[error("{path}: cannot write the set as TOML")]
+    Serialise {
+        /// The file.
+        path: String,
+        /// The cause.
+        #[source]
+        source: toml::ser::Error,
+    },
 }
 
 /// The workbench's state: the loop's handle, the parameter sets, the recorded history.
@@ -41,7 +114,7 @@ pub struct Workbench {
     /// Geometry rate of the Rerun streams, Hz.
     pub geometry_hz: f64,
     /// The workpiece on the rig.
-    pub workpiece: Workpiece,
+    pub workpiece: Arc<Workpiece>,
     /// The rig's parameters.
     pub plant: PlantParams,
     /// The set loaded from a preset or file (what "differs" compares against).
@@ -69,15 +142,19 @@ pub struct Workbench {
     pub window_s: f64,
     /// Plots frozen (data still recorded).
     pub frozen: bool,
+    /// Which plots are shown, in [`PlotGroup::ALL`] order.
+    pub shown_plots: [bool; PlotGroup::ALL.len()],
     /// Path field of the parameter-file box.
     pub file_path: String,
-    /// Result of the last load/save.
-    pub file_message: Option<Result<String, String>>,
-    /// Event log (phase changes, stops, edits, file operations).
+    /// Result of the last load/save or refused panel action.
+    pub file_message: Option<StatusLine>,
+    /// Event log (phase changes, stops, edits, file and recording operations).
     pub events: Vec<Event>,
-    /// Traversed tip path (decimated), m.
-    pub path: Vec<[f64; 2]>,
-    last_phase: Option<control::Phase>,
+    /// Traversed tip path.
+    pub path: PathTrace,
+    /// The workpiece's edge, mm (computed once).
+    outline_mm: Vec<[f64; 2]>,
+    last_phase: Option<Phase>,
     frame_times: std::collections::VecDeque<f64>,
     /// Frames per second over the last second, as measured by the window.
     pub fps: f64,
@@ -88,19 +165,15 @@ pub struct Workbench {
 /// Seconds of history kept (the longest plot window).
 pub const HISTORY_SECS: f64 = 120.0;
 
-impl Workbench {
-    /// Starts the loop with the default preset on the thesis workpiece.
-    pub fn new() -> std::io::Result<Self> {
-        let loaded =
-            RunConfig::preset(crate::config::DEFAULT_PRESET).map_err(std::io::Error::other)?;
-        Self::with(loaded, PlantParams::default(), Workpiece::thesis(), true)
-    }
+/// Lines kept in the event log.
+const MAX_EVENTS: usize = 500;
 
+impl Workbench {
     /// Starts the loop with the given set, rig and workpiece; `realtime` asks for SCHED_FIFO.
     pub fn with(
         loaded: RunConfig,
         plant: PlantParams,
-        workpiece: Workpiece,
+        workpiece: Arc<Workpiece>,
         realtime: bool,
     ) -> std::io::Result<Self> {
         Self::with_viewer(loaded, plant, workpiece, realtime, ViewerTarget::None)
@@ -110,25 +183,28 @@ impl Workbench {
     pub fn with_viewer(
         loaded: RunConfig,
         plant: PlantParams,
-        workpiece: Workpiece,
+        workpiece: Arc<Workpiece>,
         realtime: bool,
         viewer: ViewerTarget,
     ) -> std::io::Result<Self> {
-        let params = loaded.params_for(&workpiece);
+        let params = loaded.params;
+        let setup = RunSetup::new(params, plant, workpiece.clone(), 1);
         let cfg = RtConfig {
             realtime,
             telemetry_capacity: 1 << 14,
-            ..RtConfig::new(params, plant, workpiece.clone())
+            ..RtConfig::new(setup)
         };
         let mut rt = rt::spawn(cfg)?;
-        let (_, placeholder) = rtrb::RingBuffer::new(1);
-        let samples = std::mem::replace(&mut rt.samples, placeholder);
+        let samples = rt.take_samples();
         let geometry_hz = 50.0;
         let viewer_url = match &viewer {
             ViewerTarget::Connect(u) => u.clone(),
             _ => "rerun+http://127.0.0.1:9876/proxy".to_string(),
         };
-        let telemetry = telemetry::spawn(samples, workpiece.clone(), plant, viewer, geometry_hz)?;
+        let telemetry =
+            telemetry::spawn(samples, (*workpiece).clone(), plant, viewer, geometry_hz)?;
+        let shown_plots = PlotGroup::ALL.map(PlotGroup::shown_by_default);
+        let outline_mm = sim::scene::outline_mm(&workpiece.contour);
         Ok(Self {
             rt,
             telemetry,
@@ -143,18 +219,20 @@ impl Workbench {
             applied: params,
             sent_version: 0,
             applied_version: 0,
-            fields: FIELDS.iter().map(|f| FieldState::new(f, &params)).collect(),
-            history: History::new((HISTORY_SECS / crate::CONTROL_DT_SECS) as usize),
+            fields: PARAMS.iter().map(|f| FieldState::new(f, &params)).collect(),
+            history: History::new((HISTORY_SECS / sim::CONTROL_DT_SECS) as usize),
             last: None,
             stats: LoopStats::default(),
             paused: false,
             time_scale: 1.0,
             window_s: 30.0,
             frozen: false,
+            shown_plots,
             file_path: String::from("params.toml"),
             file_message: None,
             events: Vec::new(),
-            path: Vec::new(),
+            path: PathTrace::new(),
+            outline_mm,
             last_phase: None,
             frame_times: std::collections::VecDeque::new(),
             fps: 0.0,
@@ -167,15 +245,10 @@ impl Workbench {
         while let Ok(s) = self.telemetry.window.pop() {
             self.take(s);
         }
-        let st = self.telemetry.status();
-        if let Some(m) = &self.telemetry.take_message() {
-            let text = match m {
-                Ok(t) => t.clone(),
-                Err(e) => format!("error: {e}"),
-            };
-            self.log(self.now_s(), text);
+        for n in self.telemetry.take_notices() {
+            self.log_level(self.now_s(), n.level, n.text);
         }
-        self.streaming = st;
+        self.streaming = self.telemetry.status();
         while let Ok(st) = self.rt.stats.pop() {
             self.stats = st;
         }
@@ -200,25 +273,36 @@ impl Workbench {
             );
         }
         if self.last_phase != Some(s.tel.phase) {
-            let text = match s.tel.stop {
-                Some(stop) if s.tel.phase == control::Phase::Stopped => {
-                    format!("phase: stopped ({stop})")
-                }
-                _ => format!("phase: {}", s.tel.phase.label()),
+            let (level, text) = match s.tel.stop {
+                Some(stop) if s.tel.phase == Phase::Stopped => (
+                    if stop.is_fault() {
+                        NoticeLevel::Error
+                    } else {
+                        NoticeLevel::Info
+                    },
+                    format!("phase: stopped ({stop})"),
+                ),
+                _ => (NoticeLevel::Info, format!("phase: {}", s.tel.phase.label())),
             };
-            self.log(s.tel.time_s, text);
+            self.log_level(s.tel.time_s, level, text);
             self.last_phase = Some(s.tel.phase);
         }
-        if s.tel.phase == control::Phase::Tracking && s.tick.is_multiple_of(50) {
-            self.path.push([s.tel.tip_x_m, s.tel.tip_y_m]);
-        }
+        self.path.push(&s);
         self.history.push(&s);
         self.last = Some(s);
     }
 
     fn log(&mut self, time_s: f64, text: String) {
-        self.events.push(Event { time_s, text });
-        if self.events.len() > 500 {
+        self.log_level(time_s, NoticeLevel::Info, text);
+    }
+
+    fn log_level(&mut self, time_s: f64, level: NoticeLevel, text: String) {
+        self.events.push(Event {
+            time_s,
+            level,
+            text,
+        });
+        if self.events.len() > MAX_EVENTS {
             self.events.remove(0);
         }
     }
@@ -230,8 +314,9 @@ impl Workbench {
     /// Sends a command to the loop; logs if the ring is full.
     pub fn command(&mut self, c: Command) {
         if !self.rt.send(c) {
-            self.log(
+            self.log_level(
                 self.now_s(),
+                NoticeLevel::Error,
                 "command ring full: the loop is not taking commands".into(),
             );
         }
@@ -252,40 +337,42 @@ impl Workbench {
         }
     }
 
-    /// Validates the panel's set as a whole and sends it; on error nothing is sent and the
-    /// reason is returned.
-    pub fn apply(&mut self, candidate: ControllerParams) -> Result<(), String> {
-        candidate.validate().map_err(|e| e.to_string())?;
+    /// Validates a whole set and sends it; on error nothing is sent and the reason is
+    /// returned. The edits (old → new) go to the event log now and to Rerun at the tick the
+    /// set takes effect.
+    pub fn apply(&mut self, candidate: ControllerParams) -> Result<(), ParamError> {
+        candidate.validate()?;
         let before = self.edited;
         self.edited = candidate;
         self.sent_version += 1;
         let version = self.sent_version;
+        let mut edits = Vec::new();
+        for (spec, st) in PARAMS.iter().zip(self.fields.iter_mut()) {
+            let (old, new) = ((spec.get)(&before), (spec.get)(&candidate));
+            if old != new {
+                st.reset(spec, &candidate);
+                edits.push(format!("{}: {old} -> {new} {}", spec.symbol, spec.unit));
+            }
+        }
+        let (old_c, new_c) = (before.velocity.controller, candidate.velocity.controller);
+        if old_c != new_c {
+            edits.push(format!(
+                "tangent controller: {} -> {}",
+                old_c.label(),
+                new_c.label()
+            ));
+        }
+        for e in &edits {
+            self.log(self.now_s(), format!("edit {e}"));
+        }
+        // The edits go to the telemetry thread before the set goes to the loop, so that they
+        // are waiting there when the first tick with the new set arrives.
+        self.telemetry
+            .send(TelemetryCommand::ParamEdits { version, edits });
         self.command(Command::Apply {
             version,
             params: candidate,
         });
-        for (f, st) in FIELDS.iter().zip(self.fields.iter_mut()) {
-            let (old, new) = ((f.get)(&before), (f.get)(&candidate));
-            if old != new {
-                st.reset(f, &candidate);
-                let text = format!("edit {}: {} -> {} {}", f.label, old, new, f.unit);
-                self.events.push(Event {
-                    time_s: self.last.map_or(0.0, |s| s.tel.time_s),
-                    text,
-                });
-            }
-        }
-        if before.velocity.controller != candidate.velocity.controller {
-            let text = format!(
-                "edit tangent controller: {} -> {}",
-                before.velocity.controller.label(),
-                candidate.velocity.controller.label()
-            );
-            self.events.push(Event {
-                time_s: self.now_s(),
-                text,
-            });
-        }
         Ok(())
     }
 
@@ -295,52 +382,65 @@ impl Workbench {
     }
 
     /// Loads a shipped preset and sends it.
-    pub fn load_preset(&mut self, name: &str) -> Result<(), String> {
-        let cfg = RunConfig::preset(name).map_err(|e| e.to_string())?;
+    pub fn load_preset(&mut self, name: &str) -> Result<(), ActionError> {
+        let cfg = RunConfig::preset(name)?;
         self.load(cfg, format!("preset {name}"))
     }
 
     /// Loads a parameter file and sends it; a bad file changes nothing and says why.
-    pub fn load_file(&mut self, path: &str) -> Result<(), String> {
-        let cfg = RunConfig::load(&PathBuf::from(path)).map_err(|e| e.to_string())?;
+    pub fn load_file(&mut self, path: &str) -> Result<(), ActionError> {
+        let cfg = RunConfig::load(&PathBuf::from(path))?;
         self.load(cfg, format!("file {path}"))
     }
 
-    fn load(&mut self, cfg: RunConfig, what: String) -> Result<(), String> {
-        let params = cfg.params_for(&self.workpiece);
-        self.apply(params)?;
+    fn load(&mut self, cfg: RunConfig, what: String) -> Result<(), ActionError> {
+        self.apply(cfg.params)?;
         self.loaded = cfg;
         self.log(self.now_s(), format!("loaded {what}"));
         Ok(())
     }
 
     /// Saves the panel's set as a parameter file (refuses to overwrite unless `overwrite`).
-    pub fn save_file(&mut self, path: &str, overwrite: bool) -> Result<(), String> {
+    pub fn save_file(&mut self, path: &str, overwrite: bool) -> Result<(), ActionError> {
         let p = PathBuf::from(path);
         if p.exists() && !overwrite {
-            return Err(format!("{path}: exists; tick \"overwrite\" to replace it"));
+            return Err(ActionError::Exists { path: path.into() });
         }
-        let text = crate::config::to_toml(&self.loaded.meta.label, &self.edited)
-            .map_err(|e| format!("{path}: {e}"))?;
-        std::fs::write(&p, text).map_err(|e| format!("{path}: cannot write: {e}"))?;
+        let text = sim::to_toml(&self.loaded.meta.label, &self.edited).map_err(|source| {
+            ActionError::Serialise {
+                path: path.into(),
+                source,
+            }
+        })?;
+        std::fs::write(&p, text).map_err(|source| ActionError::Write {
+            path: path.into(),
+            source,
+        })?;
         self.log(self.now_s(), format!("saved {path}"));
         Ok(())
     }
 
-    /// Fields whose panel value differs from the loaded set: (label, loaded, panel, unit).
-    pub fn differences(&self) -> Vec<(&'static str, f64, f64, &'static str)> {
-        let base = self.loaded.params_for(&self.workpiece);
-        let mut d: Vec<_> = FIELDS
+    /// Values on the panel that differ from the loaded set: (symbol, loaded, panel, unit), and
+    /// the tangent law if it differs.
+    pub fn differences(&self) -> Vec<(String, String, String)> {
+        let base = self.loaded.params;
+        let mut d: Vec<_> = PARAMS
             .iter()
             .filter(|f| (f.get)(&base) != (f.get)(&self.edited))
-            .map(|f| (f.label, (f.get)(&base), (f.get)(&self.edited), f.unit))
+            .map(|f| {
+                (
+                    f.symbol.to_string(),
+                    format!("{}", (f.get)(&base)),
+                    format!("{} {}", (f.get)(&self.edited), f.unit),
+                )
+            })
             .collect();
-        if base.velocity.controller != self.edited.velocity.controller {
+        let (a, b) = (base.velocity.controller, self.edited.velocity.controller);
+        if a != b {
             d.push((
-                "tangent controller",
-                controller_code(base.velocity.controller),
-                controller_code(self.edited.velocity.controller),
-                "",
+                "tangent controller".into(),
+                a.label().into(),
+                b.label().into(),
             ));
         }
         d
@@ -368,7 +468,7 @@ impl Workbench {
         self.telemetry.send(TelemetryCommand::StartRecording(dir));
     }
 
-    /// Stops the recording (files complete on return of the telemetry thread's next pass).
+    /// Stops the recording (files complete on the telemetry thread's next pass).
     pub fn stop_recording(&mut self) {
         self.telemetry.send(TelemetryCommand::StopRecording);
     }
@@ -378,7 +478,7 @@ impl Workbench {
         self.telemetry.send(TelemetryCommand::SetViewer(target));
     }
 
-    /// Changes the geometry rate of the Rerun streams.
+    /// Changes the geometry rate of the Rerun streams (running ones too).
     pub fn set_geometry_hz(&mut self, hz: f64) {
         self.geometry_hz = hz;
         self.telemetry.send(TelemetryCommand::SetGeometryHz(hz));
@@ -388,13 +488,10 @@ impl Workbench {
     pub fn preset_names() -> impl Iterator<Item = &'static str> {
         PRESETS.iter().map(|(n, _)| *n)
     }
-}
 
-fn controller_code(c: TangentController) -> f64 {
-    match c {
-        TangentController::PDob => 0.0,
-        TangentController::DynamicsPi => 1.0,
-        TangentController::ConventionalPi => 2.0,
+    /// The panel's state of the parameter at `index` of [`PARAMS`].
+    pub(crate) fn field_mut(&mut self, index: usize) -> &mut FieldState {
+        &mut self.fields[index]
     }
 }
 
@@ -433,6 +530,7 @@ impl eframe::App for WorkbenchApp {
                 st.missed_ticks,
                 st.telemetry_drops,
                 st.tick_allocations
+                    .map_or_else(|| "not counted".to_string(), |n| n.to_string())
             );
         }
         // The loop runs on; redraw continuously so the plots move.
@@ -448,26 +546,28 @@ impl eframe::App for WorkbenchApp {
     }
 }
 
-/// Opens the window (blocks until it is closed; the loop ends with it). With `report_every_s`,
-/// prints the frame rate and the loop's health to stdout that often; `window_s` and
-/// `time_scale` set the plot window and the pacing at start; `viewer` is the live Rerun target.
-pub fn run_window(
-    report_every_s: Option<f64>,
-    window_s: f64,
-    time_scale: f64,
-    viewer: ViewerTarget,
-) -> anyhow::Result<()> {
-    let loaded = RunConfig::preset(crate::config::DEFAULT_PRESET)?;
-    let mut bench = Workbench::with_viewer(
-        loaded,
-        PlantParams::default(),
-        Workpiece::thesis(),
-        true,
-        viewer,
-    )?;
-    bench.window_s = window_s.clamp(1.0, HISTORY_SECS);
-    if time_scale != 1.0 {
-        bench.command(Command::SetTimeScale(time_scale));
+/// How the window opens.
+pub struct WindowOptions {
+    /// Print the frame rate and the loop's health to stdout this often, s.
+    pub report_every_s: Option<f64>,
+    /// Plot window at start, s.
+    pub window_s: f64,
+    /// Pacing at start.
+    pub time_scale: f64,
+    /// The live Rerun target.
+    pub viewer: ViewerTarget,
+}
+
+/// Opens the window on the default preset, the shipped rig and the thesis workpiece (blocks
+/// until it is closed; the loop ends with it).
+pub fn run_window(opts: WindowOptions) -> anyhow::Result<()> {
+    let loaded = RunConfig::preset(sim::DEFAULT_PRESET)?;
+    let plant = PlantParams::shipped()?;
+    let workpiece = Arc::new(Workpiece::thesis()?.clone());
+    let mut bench = Workbench::with_viewer(loaded, plant, workpiece, true, opts.viewer)?;
+    bench.window_s = opts.window_s.clamp(1.0, HISTORY_SECS);
+    if opts.time_scale != 1.0 {
+        bench.command(Command::SetTimeScale(opts.time_scale));
     }
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
@@ -475,6 +575,7 @@ pub fn run_window(
             .with_title("contourlab"),
         ..Default::default()
     };
+    let report_every_s = opts.report_every_s;
     eframe::run_native(
         "contourlab",
         options,

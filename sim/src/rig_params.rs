@@ -1,9 +1,10 @@
 //! Parameters of the simulated rig. Every value the thesis leaves open is here, with the file
 //! `assets/rig.toml` giving the value in use and the reason for it.
 
-use crate::error::{FileError, invalid, parse};
+use crate::error::{FileError, invalid, parse, read};
 use control::ArmModel;
 use serde::{Deserialize, Serialize};
+use std::sync::LazyLock;
 
 /// Joint friction: static, Coulomb and viscous, per joint (NOTES.md: large enough that slow
 /// motion must first break stiction).
@@ -78,17 +79,17 @@ pub struct PlantParams {
 /// The shipped `assets/rig.toml`, compiled in so that the binary runs from anywhere.
 pub const RIG_TOML: &str = include_str!("../../assets/rig.toml");
 
-impl Default for PlantParams {
-    /// The shipped rig file. It is checked by a unit test, so this cannot fail in a release.
-    fn default() -> Self {
-        match Self::from_toml("assets/rig.toml", RIG_TOML) {
-            Ok(p) => p,
-            Err(e) => panic!("the shipped rig file is invalid: {e}"),
-        }
-    }
-}
+/// The shipped rig, parsed once.
+static SHIPPED: LazyLock<Result<PlantParams, FileError>> =
+    LazyLock::new(|| PlantParams::from_toml("assets/rig.toml", RIG_TOML));
 
 impl PlantParams {
+    /// The shipped rig (`assets/rig.toml`, compiled in), parsed and validated once. A unit test
+    /// checks that it is valid; the error is there so that nothing can panic.
+    pub fn shipped() -> Result<Self, &'static FileError> {
+        SHIPPED.as_ref().copied()
+    }
+
     /// Parses and validates a rig file's text; `file` names it in errors.
     pub fn from_toml(file: &str, text: &str) -> Result<Self, FileError> {
         let p: Self = parse(file, text)?;
@@ -191,11 +192,7 @@ impl PlantParams {
 
     /// Reads and validates a rig file.
     pub fn load(path: &std::path::Path) -> Result<Self, FileError> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|cause| FileError::Io {
-            file: file.clone(),
-            cause,
-        })?;
+        let (file, text) = read(path)?;
         Self::from_toml(&file, &text)
     }
 }
@@ -207,14 +204,13 @@ mod tests {
     #[test]
     fn shipped_rig_file_is_valid() {
         PlantParams::from_toml("rig.toml", RIG_TOML).unwrap();
+        assert!(PlantParams::shipped().is_ok());
     }
 
     #[test]
     fn unknown_key_is_named_with_its_line() {
         let bad = RIG_TOML.replace("substeps_per_tick", "substeps_per_tik");
-        let e = PlantParams::from_toml("rig.toml", &bad)
-            .unwrap_err()
-            .to_string();
+        let e = crate::error::report(&PlantParams::from_toml("rig.toml", &bad).unwrap_err());
         assert!(
             e.contains("rig.toml") && e.contains("substeps_per_tik") && e.contains("line"),
             "{e}"

@@ -1,11 +1,11 @@
 //! Parameter sets: the shipped presets and user parameter files.
 
+use crate::error::{FileError, parse, read};
 use control::{
     ControllerParams, EstimationParams, ForceParams, MotionParams, SafetyParams, SequenceParams,
     VelocityParams,
 };
 use serde::{Deserialize, Serialize};
-use sim::Workpiece;
 use std::path::Path;
 
 /// Name and text of every shipped preset (`assets/presets/*.toml`), compiled in.
@@ -65,6 +65,7 @@ pub const DEFAULT_PRESET: &str = "table-3.2-p-dob";
 
 /// A parameter file or preset that cannot be used.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum ConfigError {
     /// No shipped preset has this name.
     #[error("unknown preset {name:?}; the shipped presets are: {known}")]
@@ -74,29 +75,17 @@ pub enum ConfigError {
         /// The names there are.
         known: String,
     },
-    /// The file could not be read.
-    #[error("{file}: cannot read: {cause}")]
-    Io {
-        /// The file.
-        file: String,
-        /// The cause.
-        cause: std::io::Error,
-    },
-    /// Not TOML, an unknown key or a wrong type (with line and column).
-    #[error("{file}: {message}")]
-    Parse {
-        /// The file.
-        file: String,
-        /// The parser's message.
-        message: String,
-    },
+    /// The file cannot be read or parsed.
+    #[error(transparent)]
+    File(#[from] FileError),
     /// A value out of its range.
-    #[error("{file}: {cause}")]
+    #[error("{file}")]
     Invalid {
         /// The file.
         file: String,
         /// What is wrong.
-        cause: control::ParamError,
+        #[source]
+        source: control::ParamError,
     },
 }
 
@@ -143,10 +132,7 @@ pub struct RunConfig {
 impl RunConfig {
     /// Parses and validates a parameter file's text; `file` names it in errors.
     pub fn from_toml(file: &str, text: &str) -> Result<Self, ConfigError> {
-        let f: ParamsFile = toml::from_str(text).map_err(|e| ConfigError::Parse {
-            file: file.to_string(),
-            message: e.to_string().trim_end().replace('\n', "\n    "),
-        })?;
+        let f: ParamsFile = parse(file, text)?;
         let params = ControllerParams {
             force: f.force,
             velocity: f.velocity,
@@ -155,9 +141,9 @@ impl RunConfig {
             motion: f.motion,
             safety: f.safety,
         };
-        params.validate().map_err(|cause| ConfigError::Invalid {
+        params.validate().map_err(|source| ConfigError::Invalid {
             file: file.to_string(),
-            cause,
+            source,
         })?;
         let meta = f.preset.unwrap_or_else(|| PresetMeta {
             label: file.to_string(),
@@ -185,26 +171,12 @@ impl RunConfig {
 
     /// A parameter file.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|cause| ConfigError::Io {
-            file: file.clone(),
-            cause,
-        })?;
+        let (file, text) = read(path)?;
         Self::from_toml(&file, &text)
-    }
-
-    /// The parameters with the workpiece's fixture (start pose, approach) filled in.
-    pub fn params_for(&self, workpiece: &Workpiece) -> ControllerParams {
-        let mut p = self.params;
-        p.sequence.start_tip_mm = workpiece.fixture.start_tip_mm;
-        p.sequence.approach_target_mm = workpiece.fixture.approach_target_mm;
-        p.sequence.elbow_sign = workpiece.fixture.elbow_sign;
-        p
     }
 }
 
-/// A parameter set as the text of a parameter file (the `[sequence]` fixture fields, which come
-/// from the workpiece, are not written).
+/// A parameter set as the text of a parameter file, with a `[preset]` label.
 pub fn to_toml(label: &str, p: &ControllerParams) -> Result<String, toml::ser::Error> {
     #[derive(Serialize)]
     struct Out<'a> {
@@ -225,6 +197,7 @@ pub fn to_toml(label: &str, p: &ControllerParams) -> Result<String, toml::ser::E
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::report;
 
     #[test]
     fn every_shipped_preset_loads() {
@@ -235,29 +208,28 @@ mod tests {
 
     #[test]
     fn bad_files_name_file_key_and_reason() {
-        let e = RunConfig::from_toml("p.toml", "[velocity]\nk_vv = 3.0\n")
-            .unwrap_err()
-            .to_string();
+        let msg = |r: Result<RunConfig, ConfigError>| report(&r.unwrap_err());
+        let e = msg(RunConfig::from_toml("p.toml", "[velocity]\nk_vv = 3.0\n"));
         assert!(
             e.contains("p.toml") && e.contains("k_vv") && e.contains("line 2"),
             "{e}"
         );
-        let e = RunConfig::from_toml("p.toml", "[velocity]\nk_v = \"ten\"\n")
-            .unwrap_err()
-            .to_string();
+        let e = msg(RunConfig::from_toml(
+            "p.toml",
+            "[velocity]\nk_v = \"ten\"\n",
+        ));
         assert!(e.contains("p.toml") && e.contains("k_v"), "{e}");
-        let e = RunConfig::from_toml("p.toml", "[velocity]\ng_dob_rad_s = -5.0\n")
-            .unwrap_err()
-            .to_string();
+        let e = msg(RunConfig::from_toml(
+            "p.toml",
+            "[velocity]\ng_dob_rad_s = -5.0\n",
+        ));
         assert!(
             e.contains("velocity.g_dob_rad_s") && e.contains("-5"),
             "{e}"
         );
-        let e = RunConfig::from_toml("p.toml", "[velocity]\nk_v = nan\n")
-            .unwrap_err()
-            .to_string();
+        let e = msg(RunConfig::from_toml("p.toml", "[velocity]\nk_v = nan\n"));
         assert!(e.contains("velocity.k_v") && e.contains("NaN"), "{e}");
-        let e = RunConfig::preset("nope").unwrap_err().to_string();
+        let e = msg(RunConfig::preset("nope"));
         assert!(e.contains("table-3.2-p-dob"), "{e}");
     }
 

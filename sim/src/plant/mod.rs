@@ -1,11 +1,12 @@
 //! The plant: arm dynamics (2.2)-(2.4), friction, drives, sensors and contact, integrated at a
 //! finer step than the 1 ms control tick.
 
-use crate::contour::{Contact, Contour};
-use crate::params::PlantParams;
-use control::math::{exp, sgn, sqrt};
+mod friction;
+
+use crate::rig_params::PlantParams;
+use crate::workpiece::{Contact, Contour};
+use control::math::{sgn, sqrt};
 use control::{ArmModel, DriveCommand, DriveLimits, SensorReadings, Vec2};
-use nalgebra::Matrix2;
 use rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -203,7 +204,7 @@ impl Plant {
 
         // Everything but friction: τ - C q̇ - Jᵀ F_ext.
         let tau_net = tau - c * self.qd - j.transpose() * f_c;
-        let (qdd, tau_f, stuck) = self.friction_solve(&d, &tau_net);
+        let (qdd, tau_f, stuck) = friction::karnopp(&self.params.friction, &d, &tau_net, &self.qd);
         let mut qd_new = self.qd + qdd * self.dt_secs;
         for i in 0..2 {
             if stuck[i] {
@@ -222,59 +223,6 @@ impl Plant {
             friction: tau_f,
             contacts: n_contacts,
         };
-    }
-
-    /// Karnopp friction for two coupled joints: a joint inside the stick band stays stuck while
-    /// the torque needed to hold it is within its breakaway torque.
-    fn friction_solve(&self, d: &Matrix2<f64>, tau_net: &Vec2) -> (Vec2, Vec2, [bool; 2]) {
-        let fp = &self.params.friction;
-        let minv = d.try_inverse().unwrap_or_else(Matrix2::zeros);
-        // Stribeck curve: static at rest, falling to Coulomb over v_s (Gaussian shape).
-        let kinetic = |i: usize, v: f64| {
-            let dv = v / fp.stribeck_rad_s;
-            sgn(v) * (fp.coulomb_nm[i] + (fp.static_nm[i] - fp.coulomb_nm[i]) * exp(-dv * dv))
-                + fp.viscous_nm_s_rad[i] * v
-        };
-        let mut stuck = [
-            self.qd.x.abs() < fp.stick_band_rad_s,
-            self.qd.y.abs() < fp.stick_band_rad_s,
-        ];
-        let mut tau_f = Vec2::zeros();
-        for i in 0..2 {
-            if !stuck[i] {
-                tau_f[i] = kinetic(i, self.qd[i]);
-            }
-        }
-        if stuck[0] && stuck[1] {
-            for i in 0..2 {
-                if tau_net[i].abs() > fp.static_nm[i] {
-                    stuck[i] = false;
-                    tau_f[i] = fp.coulomb_nm[i] * sgn(tau_net[i]);
-                }
-            }
-            if stuck[0] && stuck[1] {
-                return (Vec2::zeros(), *tau_net, stuck);
-            }
-        }
-        for i in 0..2 {
-            let jn = 1 - i;
-            if stuck[i] && !stuck[jn] {
-                let hold = tau_net[i] + minv[(i, jn)] / minv[(i, i)] * (tau_net[jn] - tau_f[jn]);
-                if hold.abs() <= fp.static_nm[i] {
-                    tau_f[i] = hold;
-                } else {
-                    stuck[i] = false;
-                    tau_f[i] = fp.coulomb_nm[i] * sgn(hold);
-                }
-            }
-        }
-        let mut qdd = minv * (tau_net - tau_f);
-        for i in 0..2 {
-            if stuck[i] {
-                qdd[i] = 0.0;
-            }
-        }
-        (qdd, tau_f, stuck)
     }
 
     fn update_truth(&mut self, tau_a: [f64; 2]) {
@@ -321,8 +269,16 @@ mod tests {
     use super::*;
     use crate::Workpiece;
 
+    fn rig() -> PlantParams {
+        PlantParams::shipped().unwrap()
+    }
+
+    fn contour() -> crate::Contour {
+        Workpiece::thesis().unwrap().contour.clone()
+    }
+
     fn frictionless() -> PlantParams {
-        let mut p = PlantParams::default();
+        let mut p = rig();
         p.friction.static_nm = [0.0; 2];
         p.friction.coulomb_nm = [0.0; 2];
         p.friction.viscous_nm_s_rad = [0.0; 2];
@@ -333,7 +289,7 @@ mod tests {
     /// 0.25 ms keeps it within 0.1% over 2 s of fast free motion (Coriolis terms fully active).
     #[test]
     fn energy_is_conserved_without_friction_and_input() {
-        let mut plant = Plant::new(frictionless(), Workpiece::thesis().contour, 1e-3, 1);
+        let mut plant = Plant::new(frictionless(), contour(), 1e-3, 1);
         plant.set_state([-1.0, 1.5], [0.8, -1.2]); // tip far below the workpiece
         let e0 = plant.kinetic_energy_j();
         let mut worst: f64 = 0.0;
@@ -344,7 +300,7 @@ mod tests {
         }
         assert!(worst < 1e-3, "relative energy drift {worst}");
         // And friction does take energy out (so the check above could fail).
-        let mut rough = Plant::new(PlantParams::default(), Workpiece::thesis().contour, 1e-3, 1);
+        let mut rough = Plant::new(rig(), contour(), 1e-3, 1);
         rough.set_state([-1.0, 1.5], [0.8, -1.2]);
         for _ in 0..200 {
             rough.step(&DriveCommand::default());
@@ -355,8 +311,8 @@ mod tests {
     /// Stiction holds the arm against torques below breakaway and lets go above it.
     #[test]
     fn stiction_must_be_broken_before_motion() {
-        let p = PlantParams::default();
-        let mut plant = Plant::new(p, Workpiece::thesis().contour, 1e-3, 1);
+        let p = rig();
+        let mut plant = Plant::new(p, contour(), 1e-3, 1);
         let below = DriveLimits::default().command_for([0.8 * p.friction.static_nm[0], 0.0]);
         for _ in 0..500 {
             plant.step(&below);
@@ -371,9 +327,9 @@ mod tests {
 
     #[test]
     fn encoders_are_quantised_to_the_thesis_resolution() {
-        let mut p = PlantParams::default();
+        let mut p = rig();
         p.sensor.encoder_noise_counts = 0.0;
-        let mut plant = Plant::new(p, Workpiece::thesis().contour, 1e-3, 1);
+        let mut plant = Plant::new(p, contour(), 1e-3, 1);
         plant.set_state([0.123456789, 1.0], [0.0; 2]);
         let r = plant.sense();
         let res = 2.0 * core::f64::consts::PI / 1_024_000.0;

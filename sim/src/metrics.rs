@@ -1,6 +1,7 @@
 //! The metrics of Section 3.3, over the tracking phase, from the controller's own signals.
 
-use control::{ControllerParams, LowPass2, Phase, SafetyStop, Telemetry, Vec2};
+use crate::rig::CONTROL_DT_SECS;
+use control::{ControllerParams, LowPass2, Phase, StopReason, Telemetry, Vec2};
 use serde::Serialize;
 
 /// Cut-off of the low-pass whose residual counts as torque chatter, Hz.
@@ -38,8 +39,12 @@ pub struct Metrics {
     pub distance_mm: f64,
     /// Whether the tool reached the end of the contour.
     pub end_reached: bool,
-    /// Why the run stopped, if it did.
+    /// The fault that stopped the run, if one did (a safety stop: velocity limit, non-finite
+    /// value, workspace, singularity, no contact, unreachable start).
     pub safety_stop: Option<String>,
+    /// Why the run stopped, whatever the reason (end of contour, operator, fault); `None` if it
+    /// ran for its whole duration.
+    pub stop: Option<String>,
     /// When tracking began, s (None if it never did).
     pub tracking_start_s: Option<f64>,
 }
@@ -92,7 +97,7 @@ impl MetricsAccumulator {
     pub fn new(params: &ControllerParams) -> Self {
         Self {
             v_c: params.velocity.v_c_mm_s * 1e-3,
-            dt: crate::CONTROL_DT_SECS,
+            dt: CONTROL_DT_SECS,
             n: 0,
             sum_vt: 0.0,
             sum_ev2: 0.0,
@@ -134,7 +139,7 @@ impl MetricsAccumulator {
         let lpf = self.chatter_lpf.get_or_insert_with(|| {
             LowPass2::new(
                 2.0 * core::f64::consts::PI * CHATTER_CUTOFF_HZ,
-                crate::CONTROL_DT_SECS,
+                CONTROL_DT_SECS,
                 tau,
             )
         });
@@ -150,14 +155,14 @@ impl MetricsAccumulator {
         } else {
             self.jam_run = 0.0;
         }
-        if t.in_contact == 0.0 {
+        if !t.in_contact {
             self.loss += self.dt;
         }
         let raw_tip = Vec2::new(t.tip_x_m, t.tip_y_m);
         let tip_lpf = self.tip_lpf.get_or_insert_with(|| {
             LowPass2::new(
                 2.0 * core::f64::consts::PI * DISTANCE_FILTER_HZ,
-                crate::CONTROL_DT_SECS,
+                CONTROL_DT_SECS,
                 raw_tip,
             )
         });
@@ -171,12 +176,7 @@ impl MetricsAccumulator {
     }
 
     /// The metrics of what was pushed.
-    pub fn finish(
-        &self,
-        end_reached: bool,
-        stop: Option<SafetyStop>,
-        tracking_start_s: Option<f64>,
-    ) -> Metrics {
+    pub fn finish(&self, stop: Option<StopReason>, tracking_start_s: Option<f64>) -> Metrics {
         let n = self.n.max(1) as f64;
         Metrics {
             mean_tangent_velocity_mm_s: self.sum_vt / n * 1e3,
@@ -190,8 +190,9 @@ impl MetricsAccumulator {
             jam_time_s: self.jam_max,
             contact_loss_time_s: self.loss,
             distance_mm: self.distance * 1e3,
-            end_reached,
-            safety_stop: stop.map(|s| s.to_string()),
+            end_reached: stop == Some(StopReason::EndOfContour),
+            safety_stop: stop.filter(StopReason::is_fault).map(|s| s.to_string()),
+            stop: stop.map(|s| s.to_string()),
             tracking_start_s,
         }
     }

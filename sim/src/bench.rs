@@ -1,13 +1,32 @@
 //! `contourlab bench`: wall time of the 150 s Table 3.2 P+DOB run and the cost of one control
 //! tick and one plant step (medians over repeats).
 
-use crate::config::{DEFAULT_PRESET, RunConfig};
-use crate::rig::{CONTROL_DT_SECS, Rig, run};
+use crate::error::FileError;
+use crate::presets::{ConfigError, DEFAULT_PRESET, RunConfig};
+use crate::rig::CONTROL_DT_SECS;
+use crate::rig_params::PlantParams;
+use crate::setup::RunSetup;
+use crate::workpiece::Workpiece;
 use control::{Phase, SensorReadings};
 use serde::Serialize;
-use sim::{PlantParams, Workpiece};
 use std::hint::black_box;
+use std::sync::Arc;
 use std::time::Instant;
+
+/// Why the benchmark could not run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum BenchError {
+    /// The shipped preset did not load.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The shipped rig or workpiece did not load.
+    #[error(transparent)]
+    File(#[from] &'static FileError),
+    /// The run never reached tracking, so a tracking tick could not be timed.
+    #[error("the benchmark run never reached tracking")]
+    NoTracking,
+}
 
 /// Benchmark results; keys are the JSON keys of `contourlab bench --json`.
 #[derive(Clone, Debug, Serialize)]
@@ -34,27 +53,29 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 /// Runs the benchmark with `repeats` repeats of each measurement.
-pub fn bench(repeats: usize) -> anyhow::Result<BenchResult> {
+pub fn bench(repeats: usize) -> Result<BenchResult, BenchError> {
+    let repeats = repeats.max(1);
     let cfg = RunConfig::preset(DEFAULT_PRESET)?;
-    let wp = Workpiece::thesis();
-    let plant = PlantParams::default();
-    let params = cfg.params_for(&wp);
+    let plant = PlantParams::shipped()?;
+    let setup = RunSetup::new(cfg.params, plant, Arc::new(Workpiece::thesis()?.clone()), 1);
     let duration = 150.0;
     let mut walls = Vec::with_capacity(repeats);
     let mut simulated = 0.0;
     for _ in 0..repeats {
         let t0 = Instant::now();
-        let out = run(&params, plant, &wp, duration, 1, |_, _| {});
+        let out = setup.run(duration, || false, |_| {});
         walls.push(t0.elapsed().as_secs_f64());
         simulated = out.ticks as f64 * CONTROL_DT_SECS;
     }
     // Bring a rig into tracking, then time the two halves of a tick separately on copies.
-    let mut rig = Rig::new(&params, plant, &wp, 1);
+    let mut rig = setup.rig();
     let mut guard = 0;
-    while rig.supervisor.phase() != Phase::Tracking {
+    while rig.phase() != Phase::Tracking {
         rig.step();
         guard += 1;
-        anyhow::ensure!(guard < 200_000, "the benchmark run never reached tracking");
+        if guard >= 200_000 {
+            return Err(BenchError::NoTracking);
+        }
     }
     for _ in 0..10_000 {
         rig.step(); // 10 s into tracking: moving along the first line
@@ -62,24 +83,25 @@ pub fn bench(repeats: usize) -> anyhow::Result<BenchResult> {
     let n = 20_000;
     let mut readings: Vec<SensorReadings> = Vec::with_capacity(n);
     let mut commands = Vec::with_capacity(n);
-    let mut probe = rig.clone();
+    let mut probe_plant = rig.plant().clone();
+    let mut probe_supervisor = rig.supervisor().clone();
     for _ in 0..n {
-        let r = probe.plant.sense();
-        let t = probe.supervisor.step(&r);
-        probe.plant.step(&t.command);
+        let r = probe_plant.sense();
+        let t = probe_supervisor.step(&r);
+        probe_plant.step(&t.command);
         readings.push(r);
         commands.push(t.command);
     }
     let mut ticks = Vec::with_capacity(repeats);
     let mut steps = Vec::with_capacity(repeats);
     for _ in 0..repeats {
-        let mut sup = rig.supervisor.clone();
+        let mut sup = rig.supervisor().clone();
         let t0 = Instant::now();
         for r in &readings {
             black_box(sup.step(black_box(r)));
         }
         ticks.push(t0.elapsed().as_secs_f64() * 1e9 / n as f64);
-        let mut pl = rig.plant.clone();
+        let mut pl = rig.plant().clone();
         let t0 = Instant::now();
         for c in &commands {
             pl.step(black_box(c));

@@ -1,0 +1,186 @@
+//! The command line: argument parsing and dispatch. Output goes through [`out!`] so that a
+//! closed pipe (`contourlab ... | head`) ends the program quietly.
+
+mod checks;
+mod experiment;
+mod params;
+mod run;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use contourlab::telemetry::ViewerTarget;
+use sim::{PlantParams, Workpiece};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// `writeln!` to stdout, returning the error (a closed pipe among them) instead of panicking.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*)
+    }};
+}
+pub(crate) use out;
+
+#[derive(Parser)]
+#[command(
+    name = "contourlab",
+    version,
+    about = "Force-controlled robotic contour tracking workbench (Özdamar 2016)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// One headless run; prints its metrics.
+    Run(run::RunArgs),
+    /// The experiment sets of Section 3.3: `experiment list` or `experiment ID`.
+    Experiment(experiment::ExperimentArgs),
+    /// Wall time and real-time factor of the 150 s Table 3.2 P+DOB run; cost of a tick.
+    Bench {
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// Repeats behind each median.
+        #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=100))]
+        repeats: u32,
+    },
+    /// Lists the shipped presets.
+    Presets,
+    /// The parameter table: every key of a parameter file, its unit, range and default.
+    Params,
+    /// Runs the 1 kHz loop without the GUI and prints its own timing measurements.
+    RtCheck {
+        /// Wall-clock seconds to run.
+        #[arg(long, default_value_t = 10.0, value_parser = parse_duration, allow_negative_numbers = true)]
+        seconds: f64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Runs loop and telemetry without a window, streaming and/or recording, and reports the
+    /// telemetry thread's cost and the process's memory.
+    StreamCheck(checks::StreamCheckArgs),
+    /// Opens the workbench window (the default without a subcommand).
+    Gui {
+        /// Print frame rate and loop health to stdout every SECS seconds.
+        #[arg(long, value_name = "SECS")]
+        report: Option<f64>,
+        /// Plot window at start, s.
+        #[arg(long, default_value_t = 30.0)]
+        window: f64,
+        /// Time scale at start (simulated s per real s, 0.1 to 20).
+        #[arg(long, default_value_t = 1.0)]
+        time_scale: f64,
+        /// Stream live to a running Rerun viewer at this URL (e.g. rerun+http://127.0.0.1:9876/proxy).
+        #[arg(long, conflicts_with = "no_viewer")]
+        connect: Option<String>,
+        /// Stream nowhere (by default a viewer is spawned when `rerun` is on PATH).
+        #[arg(long)]
+        no_viewer: bool,
+    },
+}
+
+/// The options every simulated run takes.
+#[derive(clap::Args)]
+pub(crate) struct SimArgs {
+    /// A rig file (TOML) replacing the shipped assets/rig.toml: friction, sensors, contact.
+    #[arg(long)]
+    rig: Option<PathBuf>,
+    /// Simulated duration (of each run), s.
+    #[arg(long, default_value_t = 150.0, value_parser = parse_duration, allow_negative_numbers = true)]
+    pub(crate) duration: f64,
+    /// Noise seed.
+    #[arg(long, default_value_t = 1)]
+    pub(crate) seed: u64,
+}
+
+impl SimArgs {
+    /// The rig: `--rig` or the shipped one.
+    pub(crate) fn plant(&self) -> Result<PlantParams> {
+        Ok(match &self.rig {
+            Some(p) => PlantParams::load(p)?,
+            None => PlantParams::shipped()?,
+        })
+    }
+}
+
+fn parse_duration(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number of seconds"))?;
+    if v.is_finite() && v > 0.0 && v <= 3600.0 {
+        Ok(v)
+    } else {
+        Err(format!("{s} s: the duration must be in (0, 3600] s"))
+    }
+}
+
+/// The workpiece: a file (checked against the arm's reach with the tool) or the thesis's.
+pub(crate) fn load_workpiece(path: Option<&Path>, plant: &PlantParams) -> Result<Arc<Workpiece>> {
+    let arm = &plant.arm;
+    Ok(Arc::new(match path {
+        None => Workpiece::thesis()?.clone(),
+        Some(p) => Workpiece::load(
+            p,
+            arm.reach_max() - plant.contact.tool_radius_m,
+            arm.reach_min() + plant.contact.tool_radius_m,
+        )?,
+    }))
+}
+
+/// Spawn a viewer when `rerun` is on PATH, else stream nowhere.
+fn default_viewer() -> ViewerTarget {
+    let on_path = std::env::var_os("PATH")
+        .map(|p| std::env::split_paths(&p).any(|d| d.join("rerun").is_file()))
+        .unwrap_or(false);
+    if on_path {
+        ViewerTarget::Spawn
+    } else {
+        ViewerTarget::None
+    }
+}
+
+/// Parses the command line and runs the command.
+pub(crate) fn main() -> Result<()> {
+    let cli = Cli::parse();
+    let window = |report, window_s, time_scale, viewer| {
+        contourlab::gui::run_window(contourlab::gui::WindowOptions {
+            report_every_s: report,
+            window_s,
+            time_scale,
+            viewer,
+        })
+        .context("no window (for a headless run: contourlab run)")
+    };
+    match cli.command {
+        None => window(None, 30.0, 1.0, default_viewer()),
+        Some(Command::Gui {
+            report,
+            window: window_s,
+            time_scale,
+            connect,
+            no_viewer,
+        }) => {
+            if !(0.1..=20.0).contains(&time_scale) {
+                bail!("--time-scale {time_scale}: must be in [0.1, 20]");
+            }
+            let viewer = match (connect, no_viewer) {
+                (Some(url), _) => ViewerTarget::Connect(url),
+                (None, true) => ViewerTarget::None,
+                (None, false) => default_viewer(),
+            };
+            window(report, window_s, time_scale, viewer)
+        }
+        Some(Command::StreamCheck(a)) => checks::stream_check_cmd(a),
+        Some(Command::RtCheck { seconds, json }) => checks::rt_check_cmd(seconds, json),
+        Some(Command::Run(a)) => run::run_cmd(a),
+        Some(Command::Experiment(a)) => experiment::experiment_cmd(a),
+        Some(Command::Bench { json, repeats }) => checks::bench_cmd(json, repeats),
+        Some(Command::Presets) => checks::presets_cmd(),
+        Some(Command::Params) => params::params_cmd(),
+    }
+}

@@ -1,0 +1,47 @@
+//! `contourlab params`: the parameter table, as the README shows it.
+
+use super::out;
+use anyhow::Result;
+use control::{PARAMS, Panel};
+
+/// The table in Markdown: every parameter once, with its file path, symbol, unit, accepted
+/// range, default and where it comes from. The README's table is this output.
+pub(crate) fn markdown() -> String {
+    let mut s = String::from(
+        "| file key | panel | unit | accepted | default | source | eq. | meaning |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    for p in PARAMS {
+        let panel = match p.panel {
+            Panel::Main => format!("**{}**", p.symbol),
+            Panel::More => p.symbol.to_string(),
+        };
+        let note = if p.range_note.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", p.range_note)
+        };
+        s.push_str(&format!(
+            "| `{}` | {} | {} | {} to {}{} | {} | {} | {} | {} |\n",
+            p.path,
+            panel,
+            p.unit,
+            p.min,
+            p.max,
+            note,
+            p.default,
+            p.source.describe(),
+            p.equation,
+            p.doc.trim()
+        ));
+    }
+    s
+}
+
+pub(crate) fn params_cmd() -> Result<()> {
+    out!("{}", markdown().trim_end())?;
+    out!(
+        "\n`velocity.controller`: `p_dob` (default), `dynamics_pi` or `conventional_pi`. Bold: on the panel's main block."
+    )?;
+    Ok(())
+}

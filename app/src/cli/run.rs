@@ -1,0 +1,124 @@
+//! `contourlab run`: one headless run, its metrics, and optionally every tick to CSV and `.rrd`.
+
+use super::{SimArgs, load_workpiece, out};
+use anyhow::{Result, bail};
+use contourlab::rerun_log::RrdSink;
+use serde_json::json;
+use sim::{CsvSink, DEFAULT_PRESET, Metrics, Recording, RunConfig, RunSetup, Tee};
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub(crate) struct RunArgs {
+    /// A shipped preset (see `contourlab presets`).
+    #[arg(long, conflicts_with = "params")]
+    preset: Option<String>,
+    /// A parameter file (TOML, sections as in assets/presets/).
+    #[arg(long)]
+    params: Option<PathBuf>,
+    /// A workpiece file (TOML, see assets/workpieces/thesis.toml).
+    #[arg(long)]
+    workpiece: Option<PathBuf>,
+    #[command(flatten)]
+    sim: SimArgs,
+    /// Write every 1 ms sample of every signal to this CSV file (must not exist).
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Write a Rerun recording (.rrd) of every tick to this file (must not exist).
+    #[arg(long)]
+    save: Option<PathBuf>,
+    /// Geometry rate of the recording, Hz (time series are always at 1 kHz).
+    #[arg(long, default_value_t = 50.0)]
+    geometry_hz: f64,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
+    let cfg = match (&a.preset, &a.params) {
+        (_, Some(p)) => RunConfig::load(p)?,
+        (Some(name), None) => RunConfig::preset(name)?,
+        (None, None) => RunConfig::preset(DEFAULT_PRESET)?,
+    };
+    let plant = a.sim.plant()?;
+    let wp = load_workpiece(a.workpiece.as_deref(), &plant)?;
+    let setup = RunSetup::new(cfg.params, plant, wp.clone(), a.sim.seed);
+    // Both files are created (and checked) before anything runs.
+    let csv = a.csv.as_deref().map(CsvSink::create).transpose()?;
+    let rrd = match &a.save {
+        Some(path) => Some(RrdSink::create(
+            path,
+            &format!("run-seed-{}", a.sim.seed),
+            &wp,
+            &plant,
+            a.geometry_hz,
+        )?),
+        None => None,
+    };
+    let recording = (csv.is_some() || rrd.is_some()).then(|| Recording::new(Tee(csv, rrd)));
+    let mut recording = recording;
+    let out = setup.run(a.sim.duration, contourlab::interrupted, |s| {
+        if let Some(r) = recording.as_mut() {
+            r.push(s);
+        }
+    });
+    if let Some(r) = recording
+        && let Err((e, kept)) = r.finish()
+    {
+        bail!(
+            "{}; the {} ticks before it are in the file",
+            sim::report(&e),
+            kept.ticks
+        );
+    }
+    if a.json {
+        out!(
+            "{}",
+            serde_json::to_string_pretty(&json!({
+                "label": cfg.meta.label, "workpiece": wp.name, "seed": a.sim.seed,
+                "ticks": out.ticks, "params": setup.params, "metrics": out.metrics,
+            }))?
+        )?;
+        return Ok(());
+    }
+    out!(
+        "{} on {} (seed {}, {:.3} s simulated)",
+        cfg.meta.label,
+        wp.name,
+        a.sim.seed,
+        out.ticks as f64 * 1e-3
+    )?;
+    print_metrics(&out.metrics)?;
+    if let Some(p) = &a.csv {
+        out!("wrote {} samples to {}", out.ticks, p.display())?;
+    }
+    if let Some(p) = &a.save {
+        out!(
+            "wrote a Rerun recording of {} ticks to {}",
+            out.ticks,
+            p.display()
+        )?;
+    }
+    if contourlab::interrupted() {
+        out!(
+            "interrupted (Ctrl+C) after {} ticks; the files hold every tick run",
+            out.ticks
+        )?;
+    }
+    Ok(())
+}
+
+/// One line per metric: key and value (3 decimals).
+pub(crate) fn print_metrics(m: &Metrics) -> Result<()> {
+    let v = serde_json::to_value(m)?;
+    if let Some(obj) = v.as_object() {
+        for (k, v) in obj {
+            let s = match v.as_f64() {
+                Some(x) => format!("{x:.3}"),
+                None => v.to_string(),
+            };
+            out!("  {k:32} {s}")?;
+        }
+    }
+    Ok(())
+}

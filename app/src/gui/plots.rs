@@ -1,0 +1,65 @@
+//! The plotters: one plot per plot group of the signal table, over a moving window of the
+//! history, decimated to the plot's pixel width with minimum and maximum kept.
+
+use super::{HISTORY_SECS, Workbench};
+use egui::Color32;
+use egui_plot::{Legend, Line, Plot};
+use sim::signals::{self, PlotGroup};
+
+impl Workbench {
+    pub(super) fn plots_ui(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal_wrapped(|ui| {
+            let wl = ui.label("window");
+            ui.add(
+                egui::Slider::new(&mut self.window_s, 1.0..=HISTORY_SECS)
+                    .suffix(" s")
+                    .logarithmic(true),
+            )
+            .labelled_by(wl.id);
+            ui.checkbox(&mut self.frozen, "freeze");
+            ui.label(format!("{} samples", self.history.len()));
+            ui.separator();
+            for (g, shown) in PlotGroup::ALL.iter().zip(self.shown_plots.iter_mut()) {
+                ui.checkbox(shown, g.name()).on_hover_text(g.title());
+            }
+        });
+        let t1 = self.history.latest_t().unwrap_or(0.0);
+        let t0 = t1 - self.window_s;
+        let buckets = (ui.available_width() as usize).clamp(100, 2000);
+        let shown = self.shown_plots.iter().filter(|s| **s).count().max(1);
+        let h = ((ui.available_height() - 10.0) / shown as f32).max(60.0);
+        let link = ui.scope_id().with("time axis");
+        let frozen = self.frozen;
+        for (g, _) in PlotGroup::ALL
+            .iter()
+            .zip(self.shown_plots)
+            .filter(|(_, shown)| *shown)
+        {
+            let data: Vec<(&str, Color32, Vec<[f64; 2]>)> = signals::plotted()
+                .enumerate()
+                .filter(|(_, (_, p))| p.group == *g)
+                .map(|(i, (_, p))| {
+                    let [r, gr, b] = p.colour;
+                    (
+                        p.label,
+                        Color32::from_rgb(r, gr, b),
+                        self.history.decimated(t0, t1, buckets, i),
+                    )
+                })
+                .collect();
+            Plot::new(g.name())
+                .height(h)
+                .legend(Legend::default())
+                .link_axis(link, [true, false])
+                .y_axis_label(format!("{} [{}]", g.name(), g.unit()))
+                .show(ui, |p| {
+                    if !frozen {
+                        p.set_plot_bounds_x(t0..=t1.max(t0 + 1e-3));
+                    }
+                    for (label, colour, pts) in data {
+                        p.line(Line::new(label, pts).color(colour));
+                    }
+                });
+        }
+    }
+}

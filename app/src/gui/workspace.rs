@@ -1,0 +1,60 @@
+//! The workspace view: workpiece, arm, tool, contact, normals, velocity vectors, path, drawn
+//! from the same [`Scene`] that Rerun logs.
+
+use super::Workbench;
+use super::top_bar::{AMBER, GREEN, RED};
+use egui::Color32;
+use egui_plot::{Arrows, Legend, Line, Plot, Points};
+use sim::scene::{Arrow, Scene};
+
+impl Workbench {
+    pub(super) fn workspace_ui(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Workspace");
+        let scene = self
+            .last
+            .map(|s| Scene::of(&s, &self.plant.arm, self.plant.contact.tool_radius_m));
+        let outline = self.outline_mm.clone();
+        let path = self.path.points().to_vec();
+        Plot::new("xy")
+            .data_aspect(1.0)
+            .height(380.0)
+            .legend(Legend::default().position(egui_plot::Corner::LeftBottom))
+            .x_axis_label("x [mm]")
+            .y_axis_label("y [mm]")
+            .show(ui, |p| {
+                p.line(
+                    Line::new("workpiece", outline)
+                        .color(Color32::GRAY)
+                        .width(2.5),
+                );
+                p.line(Line::new("path", path).color(Color32::LIGHT_BLUE));
+                let Some(sc) = scene else { return };
+                p.line(
+                    Line::new("arm", sc.arm.to_vec())
+                        .color(Color32::WHITE)
+                        .width(4.0),
+                );
+                p.points(
+                    Points::new("joints", vec![sc.arm[0], sc.arm[1]])
+                        .radius(5.0)
+                        .color(AMBER),
+                );
+                p.line(Line::new("tool", sc.tool_outline(48)).color(Color32::YELLOW));
+                if let Some(c) = sc.contact {
+                    let arrows = [
+                        ("normal (estimated)", c.normal_estimated, RED),
+                        ("normal (true)", c.normal_true, GREEN),
+                        ("v_ref", c.velocity_reference, Color32::LIGHT_GREEN),
+                        ("v measured", c.velocity_measured, Color32::LIGHT_RED),
+                    ];
+                    for (name, a, colour) in arrows {
+                        p.arrows(arrow(name, &a).color(colour));
+                    }
+                }
+            });
+    }
+}
+
+fn arrow(name: &str, a: &Arrow) -> Arrows<'static> {
+    Arrows::new(name.to_string(), vec![a.origin], vec![a.tip()])
+}

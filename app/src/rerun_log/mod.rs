@@ -1,0 +1,363 @@
+//! Rerun logging: one [`RerunLogger`] per Rerun stream (live viewer or `.rrd` file), fed with
+//! every tick. Time series go out in batches of [`BATCH_TICKS`] with `send_columns`; geometry
+//! (the [`Scene`]) at a rate the user sets, changeable on a running stream; the traversed path
+//! incrementally, whatever the geometry rate.
+//!
+//! Entities, on the `sim_time` timeline (1 ms per tick):
+//! - `workspace/workpiece` (static), `workspace/arm`, `workspace/joints`, `workspace/tool`,
+//!   `workspace/contact`, `workspace/normal/estimated`, `workspace/normal/true`,
+//!   `workspace/velocity/reference`, `workspace/velocity/measured`, `workspace/force/measured`:
+//!   2D geometry in mm;
+//! - `workspace/path/NNN`: the traversed path in pieces of [`PATH_CHUNK_POINTS`] points, each
+//!   logged as it grows and then left alone;
+//! - `plots/<group>/<leaf>`: every plotted signal of `sim::signals` at 1 kHz, in its plot's
+//!   unit;
+//! - `events`: text for phase changes, parameter edits (old → new) and stops.
+
+mod blueprint;
+
+pub use blueprint::send_blueprint;
+
+use control::Phase;
+use rerun::RecordingStream;
+use sim::scene::{self, Arrow, PathTrace, Scene};
+use sim::signals::{self, PLOTTED_LEN};
+use sim::{PlantParams, RecordError, Sample, TickSink, Workpiece};
+use std::path::{Path, PathBuf};
+
+/// Application id of every contourlab recording.
+pub const APP_ID: &str = "contourlab";
+
+/// Batch size of `send_columns`, ticks (one second at 1 kHz).
+pub const BATCH_TICKS: usize = 1000;
+
+/// Points per piece of the logged path (10 s at 20 Hz).
+pub const PATH_CHUNK_POINTS: usize = 200;
+
+/// Simulated ticks between two updates of the growing piece of the path (4 per second).
+pub const PATH_LOG_EVERY_TICKS: u64 = 250;
+
+/// Any error of the Rerun SDK.
+pub type RerunError = Box<dyn std::error::Error + Send + Sync>;
+
+/// Feeds one Rerun stream.
+pub struct RerunLogger {
+    rec: RecordingStream,
+    arm: control::ArmModel,
+    tool_radius_m: f64,
+    geometry_every_ticks: u64,
+    times: Vec<f64>,
+    columns: Vec<Vec<f64>>,
+    path: PathTrace,
+    path_logged: usize,
+    last_phase: Option<Phase>,
+    stop_logged: bool,
+    pushed: u64,
+}
+
+/// Ticks between two geometry frames at `hz` (0.1 to 1000 Hz; 50 Hz if not finite).
+fn geometry_every_ticks(hz: f64) -> u64 {
+    let hz = if hz.is_finite() {
+        hz.clamp(0.1, 1000.0)
+    } else {
+        50.0
+    };
+    (1000.0 / hz).round().max(1.0) as u64
+}
+
+fn colour([r, g, b]: [u8; 3]) -> rerun::Color {
+    rerun::Color::from_rgb(r, g, b)
+}
+
+fn f32s(p: [f64; 2]) -> [f32; 2] {
+    [p[0] as f32, p[1] as f32]
+}
+
+impl RerunLogger {
+    /// A logger on `rec`: logs the static workpiece, the series' names and colours, and the
+    /// blueprint. Geometry is logged every `1000 / geometry_hz` ticks (1 kHz possible).
+    pub fn new(
+        rec: RecordingStream,
+        workpiece: &Workpiece,
+        plant: &PlantParams,
+        geometry_hz: f64,
+    ) -> Result<Self, RerunError> {
+        let outline: Vec<[f32; 2]> = scene::outline_mm(&workpiece.contour)
+            .into_iter()
+            .map(f32s)
+            .collect();
+        rec.log_static(
+            "workspace/workpiece",
+            &rerun::LineStrips2D::new([outline]).with_colors([colour([170, 170, 170])]),
+        )?;
+        for (_, p) in signals::plotted() {
+            rec.log_static(
+                series_path(p),
+                &rerun::SeriesLines::new()
+                    .with_names([p.label])
+                    .with_colors([colour(p.colour)]),
+            )?;
+        }
+        send_blueprint(&rec)?;
+        Ok(Self {
+            rec,
+            arm: plant.arm,
+            tool_radius_m: plant.contact.tool_radius_m,
+            geometry_every_ticks: geometry_every_ticks(geometry_hz),
+            times: Vec::with_capacity(BATCH_TICKS),
+            columns: (0..PLOTTED_LEN)
+                .map(|_| Vec::with_capacity(BATCH_TICKS))
+                .collect(),
+            path: PathTrace::new(),
+            path_logged: 0,
+            last_phase: None,
+            stop_logged: false,
+            pushed: 0,
+        })
+    }
+
+    /// The underlying stream.
+    pub fn stream(&self) -> &RecordingStream {
+        &self.rec
+    }
+
+    /// Ticks pushed so far.
+    pub fn pushed(&self) -> u64 {
+        self.pushed
+    }
+
+    /// Changes the geometry rate from the next tick on.
+    pub fn set_geometry_hz(&mut self, hz: f64) {
+        self.geometry_every_ticks = geometry_every_ticks(hz);
+    }
+
+    /// Takes one tick. Time series are buffered and sent every [`BATCH_TICKS`].
+    pub fn push(&mut self, s: &Sample) -> Result<(), RerunError> {
+        let t = &s.tel;
+        self.times.push(t.time_s);
+        for (col, v) in self.columns.iter_mut().zip(signals::plotted_row(s)) {
+            col.push(v);
+        }
+        self.pushed += 1;
+        if self.last_phase != Some(t.phase) {
+            self.last_phase = Some(t.phase);
+            let text = format!("phase: {}", t.phase.label());
+            self.event(t.time_s, &text, rerun::TextLogLevel::INFO)?;
+        }
+        if let (Some(stop), false) = (t.stop, self.stop_logged) {
+            self.stop_logged = true;
+            let level = if stop.is_fault() {
+                rerun::TextLogLevel::WARN
+            } else {
+                rerun::TextLogLevel::INFO
+            };
+            self.event(t.time_s, &format!("stop: {stop}"), level)?;
+        }
+        if s.tick.is_multiple_of(self.geometry_every_ticks) {
+            self.geometry(s)?;
+        }
+        self.path.push(s);
+        if s.tick.is_multiple_of(PATH_LOG_EVERY_TICKS) {
+            self.log_path(t.time_s)?;
+        }
+        if self.times.len() >= BATCH_TICKS {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// A text event at simulated time `time_s`.
+    pub fn event(&mut self, time_s: f64, text: &str, level: &str) -> Result<(), RerunError> {
+        self.rec.set_duration_secs("sim_time", time_s);
+        self.rec
+            .log("events", &rerun::TextLog::new(text).with_level(level))?;
+        Ok(())
+    }
+
+    fn geometry(&mut self, s: &Sample) -> Result<(), RerunError> {
+        let sc = Scene::of(s, &self.arm, self.tool_radius_m);
+        let rec = &self.rec;
+        rec.set_duration_secs("sim_time", s.tel.time_s);
+        let arm: Vec<[f32; 2]> = sc.arm.iter().copied().map(f32s).collect();
+        rec.log(
+            "workspace/arm",
+            &rerun::LineStrips2D::new([arm])
+                .with_colors([colour([240, 240, 240])])
+                .with_radii([3.0f32]),
+        )?;
+        rec.log(
+            "workspace/joints",
+            &rerun::Points2D::new([f32s(sc.arm[0]), f32s(sc.arm[1])])
+                .with_radii([6.0f32])
+                .with_colors([colour([230, 160, 30])]),
+        )?;
+        let tool: Vec<[f32; 2]> = sc.tool_outline(48).into_iter().map(f32s).collect();
+        rec.log(
+            "workspace/tool",
+            &rerun::LineStrips2D::new([tool]).with_colors([colour([240, 220, 60])]),
+        )?;
+        if let Some(c) = sc.contact {
+            rec.log(
+                "workspace/contact",
+                &rerun::Points2D::new([f32s(c.contact)]).with_radii([2.5f32]),
+            )?;
+            let arrows = [
+                (
+                    "workspace/normal/estimated",
+                    c.normal_estimated,
+                    [230, 60, 60],
+                ),
+                ("workspace/normal/true", c.normal_true, [60, 190, 90]),
+                (
+                    "workspace/velocity/reference",
+                    c.velocity_reference,
+                    [140, 230, 140],
+                ),
+                (
+                    "workspace/velocity/measured",
+                    c.velocity_measured,
+                    [255, 120, 120],
+                ),
+                ("workspace/force/measured", c.force_measured, [80, 160, 255]),
+            ];
+            for (path, a, rgb) in arrows {
+                rec.log(path, &arrow(&a, rgb))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Logs the growing piece of the path (and closes it when it is full).
+    fn log_path(&mut self, time_s: f64) -> Result<(), RerunError> {
+        let n = self.path.len();
+        if n == self.path_logged {
+            return Ok(());
+        }
+        self.rec.set_duration_secs("sim_time", time_s);
+        // Piece k holds points k*C..(k+1)*C plus the last point of piece k-1, so that the drawn
+        // path has no gaps; only the pieces with new points are logged.
+        for k in self.path_logged / PATH_CHUNK_POINTS..=(n - 1) / PATH_CHUNK_POINTS {
+            let from = (k * PATH_CHUNK_POINTS).saturating_sub(1);
+            let to = ((k + 1) * PATH_CHUNK_POINTS).min(n);
+            let pts: Vec<[f32; 2]> = self.path.points()[from..to]
+                .iter()
+                .copied()
+                .map(f32s)
+                .collect();
+            if pts.len() > 1 {
+                self.rec.log(
+                    format!("workspace/path/{k:03}"),
+                    &rerun::LineStrips2D::new([pts]).with_colors([colour([150, 200, 255])]),
+                )?;
+            }
+        }
+        self.path_logged = n;
+        Ok(())
+    }
+
+    /// Sends the buffered time series (one `send_columns` per series) and the path so far.
+    pub fn flush(&mut self) -> Result<(), RerunError> {
+        if let Some(&t) = self.times.last() {
+            self.log_path(t)?;
+        }
+        if self.times.is_empty() {
+            return Ok(());
+        }
+        let time = rerun::TimeColumn::new_duration_secs("sim_time", self.times.iter().copied());
+        for ((_, p), col) in signals::plotted().zip(self.columns.iter_mut()) {
+            self.rec.send_columns(
+                series_path(p),
+                [time.clone()],
+                rerun::Scalars::new(col.iter().copied()).columns_of_unit_batches()?,
+            )?;
+            col.clear();
+        }
+        self.times.clear();
+        Ok(())
+    }
+
+    /// Sends what is buffered and waits until the stream has written it.
+    pub fn finish(&mut self) -> Result<(), RerunError> {
+        self.flush()?;
+        self.rec.flush_blocking()?;
+        Ok(())
+    }
+}
+
+fn arrow(a: &Arrow, rgb: [u8; 3]) -> rerun::Arrows2D {
+    rerun::Arrows2D::from_vectors([f32s(a.vector)])
+        .with_origins([f32s(a.origin)])
+        .with_colors([colour(rgb)])
+}
+
+/// Entity path of a plotted signal: `plots/<group>/<leaf>`.
+pub fn series_path(p: &signals::Plot) -> String {
+    format!("plots/{}/{}", p.group.name(), p.leaf)
+}
+
+/// A stream that writes an `.rrd` file (refusing an existing one).
+pub fn file_stream(path: &Path, recording_id: &str) -> Result<RecordingStream, RecordError> {
+    sim::sink::check_new_file(path)?;
+    rerun::RecordingStreamBuilder::new(APP_ID)
+        .recording_id(recording_id)
+        .save(path)
+        .map_err(|e| RecordError::Rerun {
+            path: path.to_path_buf(),
+            source: Box::new(e),
+        })
+}
+
+/// A `.rrd` recording of every tick: a [`RerunLogger`] on a file stream.
+pub struct RrdSink {
+    logger: RerunLogger,
+    path: PathBuf,
+}
+
+impl RrdSink {
+    /// Creates `path` (never overwriting) for a run on `workpiece` with `plant`.
+    pub fn create(
+        path: &Path,
+        recording_id: &str,
+        workpiece: &Workpiece,
+        plant: &PlantParams,
+        geometry_hz: f64,
+    ) -> Result<Self, RecordError> {
+        let rec = file_stream(path, recording_id)?;
+        let logger = RerunLogger::new(rec, workpiece, plant, geometry_hz).map_err(|source| {
+            RecordError::Rerun {
+                path: path.to_path_buf(),
+                source,
+            }
+        })?;
+        Ok(Self {
+            logger,
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// The file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The logger (for events and the geometry rate).
+    pub fn logger_mut(&mut self) -> &mut RerunLogger {
+        &mut self.logger
+    }
+
+    fn error(&self, source: RerunError) -> RecordError {
+        RecordError::Rerun {
+            path: self.path.clone(),
+            source,
+        }
+    }
+}
+
+impl TickSink for RrdSink {
+    fn push(&mut self, s: &Sample) -> Result<(), RecordError> {
+        self.logger.push(s).map_err(|e| self.error(e))
+    }
+    fn finish(&mut self) -> Result<(), RecordError> {
+        self.logger.finish().map_err(|e| self.error(e))
+    }
+}

@@ -1,0 +1,124 @@
+//! `contourlab stream-check`: loop and telemetry without a window, streaming and/or recording,
+//! with the telemetry thread's cost and the process's memory reported as it runs.
+
+use super::{TelemetryCommand, TelemetryStatus, ViewerTarget, spawn};
+use sim::RecordError;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// Why a stream check could not run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum StreamCheckError {
+    /// The recording folder is missing or not a folder (checked before anything runs).
+    #[error(transparent)]
+    Record(#[from] RecordError),
+    /// A thread could not be started.
+    #[error("cannot start a thread")]
+    Thread(#[from] std::io::Error),
+}
+
+/// Resident memory of this process, bytes (Linux; 0 elsewhere).
+pub fn resident_bytes() -> u64 {
+    std::fs::read_to_string("/proc/self/statm")
+        .ok()
+        .and_then(|s| {
+            s.split_whitespace()
+                .nth(1)
+                .and_then(|p| p.parse::<u64>().ok())
+        })
+        .map_or(0, |pages| pages * 4096)
+}
+
+/// One line of `contourlab stream-check`.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct StreamCheckReport {
+    /// Wall seconds since start.
+    pub wall_s: f64,
+    /// Loop ticks.
+    pub ticks: u64,
+    /// Loop tick compute p99, µs.
+    pub tick_compute_p99_us: f64,
+    /// Loop telemetry-ring drops.
+    pub telemetry_drops: u64,
+    /// Fraction of one core the telemetry thread was busy.
+    pub telemetry_busy_fraction: f64,
+    /// Ticks sent live / dropped live.
+    pub live_sent: u64,
+    /// Ticks the live viewer lagged behind and lost.
+    pub live_drops: u64,
+    /// Whether the live viewer is connected.
+    pub connected: bool,
+    /// Ticks recorded.
+    pub recorded_ticks: u64,
+    /// Gaps in the recording.
+    pub recording_gaps: u64,
+    /// Resident memory, MiB.
+    pub rss_mib: f64,
+}
+
+/// Runs loop and telemetry without a window for `seconds`, optionally streaming and recording,
+/// calling `report` every `every_s` seconds; returns the last report. The recording (if any)
+/// is completed before returning.
+pub fn stream_check(
+    cfg: crate::rt::RtConfig,
+    viewer: ViewerTarget,
+    record_dir: Option<PathBuf>,
+    geometry_hz: f64,
+    seconds: f64,
+    every_s: f64,
+    mut report: impl FnMut(&StreamCheckReport),
+) -> Result<(StreamCheckReport, TelemetryStatus), StreamCheckError> {
+    let (wp, plant) = ((*cfg.setup.workpiece).clone(), cfg.setup.rig);
+    if let Some(d) = &record_dir {
+        sim::sink::check_folder(d)?;
+    }
+    let mut rt = crate::rt::spawn(crate::rt::RtConfig {
+        autostart: true,
+        ..cfg
+    })?;
+    let samples = rt.take_samples();
+    let mut tel = spawn(samples, wp, plant, viewer, geometry_hz)?;
+    if let Some(d) = record_dir {
+        tel.send(TelemetryCommand::StartRecording(d));
+    }
+    let start = Instant::now();
+    let mut next = every_s;
+    let mut loop_stats = crate::rt::LoopStats::default();
+    let mut last = None;
+    let make = |st: &TelemetryStatus, ls: &crate::rt::LoopStats| StreamCheckReport {
+        wall_s: start.elapsed().as_secs_f64(),
+        ticks: ls.ticks,
+        tick_compute_p99_us: ls.tick_compute_p99_us,
+        telemetry_drops: ls.telemetry_drops,
+        telemetry_busy_fraction: st.busy_fraction,
+        live_sent: st.live_sent,
+        live_drops: st.live_drops,
+        connected: st.connected,
+        recorded_ticks: st.recording.ticks(),
+        recording_gaps: st.recording.gaps(),
+        rss_mib: resident_bytes() as f64 / (1024.0 * 1024.0),
+    };
+    while start.elapsed().as_secs_f64() < seconds {
+        while tel.window.pop().is_ok() {}
+        while let Ok(s) = rt.stats.pop() {
+            loop_stats = s;
+        }
+        if start.elapsed().as_secs_f64() >= next {
+            next += every_s;
+            let r = make(&tel.status(), &loop_stats);
+            report(&r);
+            last = Some(r);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    rt.shutdown();
+    while let Ok(s) = rt.stats.pop() {
+        loop_stats = s;
+    }
+    tel.shutdown();
+    let st = tel.status();
+    let r = make(&st, &loop_stats);
+    let _ = last;
+    Ok((r, st))
+}

@@ -1,0 +1,400 @@
+//! Recordings hold every tick, none missing, none repeated, with the run's values, whatever the
+//! live viewer does; bad paths and existing files are refused with a clear error.
+
+use contourlab::rerun_log::{RrdSink, file_stream};
+use contourlab::rt::{RtConfig, spawn as spawn_loop};
+use contourlab::telemetry::{self, RecordingState, TelemetryCommand, ViewerTarget};
+use sim::{CsvSink, PlantParams, RecordError, Recording, RunConfig, RunSetup, Tee, Workpiece};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("contourlab-rec-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+fn setup(seed: u64) -> RunSetup {
+    let params = RunConfig::preset("table-3.2-p-dob").expect("preset").params;
+    let wp = Arc::new(Workpiece::thesis().expect("workpiece").clone());
+    RunSetup::new(params, PlantParams::shipped().expect("rig"), wp, seed)
+}
+
+/// Every chunk of the recording store of an `.rrd` file, decoded with rerun's own decoder.
+fn rrd_chunks(path: &Path) -> Vec<rerun::log::Chunk> {
+    use rerun::external::re_log_encoding::DecoderApp;
+    use rerun::log::{Chunk, LogMsg};
+    let file = std::io::BufReader::new(std::fs::File::open(path).expect("open rrd"));
+    let mut chunks = Vec::new();
+    for msg in DecoderApp::decode_eager(file).expect("rrd header") {
+        let LogMsg::ArrowMsg(store_id, arrow_msg) = msg.expect("decodable message") else {
+            continue;
+        };
+        if store_id.kind() == rerun::StoreKind::Recording {
+            chunks.push(Chunk::from_arrow_msg(&arrow_msg).expect("chunk"));
+        }
+    }
+    chunks
+}
+
+/// The entity path of a chunk without its leading slash.
+fn entity(chunk: &rerun::log::Chunk) -> String {
+    chunk
+        .entity_path()
+        .to_string()
+        .trim_start_matches('/')
+        .to_string()
+}
+
+/// The `sim_time` column of a chunk, ns (empty for static chunks).
+fn sim_times(chunk: &rerun::log::Chunk) -> Vec<i64> {
+    chunk
+        .timelines()
+        .get(&rerun::TimelineName::from("sim_time"))
+        .map(|t| t.times_raw().to_vec())
+        .unwrap_or_default()
+}
+
+/// One scalar series of an `.rrd` file: every `(sim_time in ns, value)` row of `name`, sorted.
+fn rrd_series(path: &Path, name: &str) -> Vec<(i64, f64)> {
+    let mut rows = Vec::new();
+    for chunk in rrd_chunks(path).iter().filter(|c| entity(c) == name) {
+        let times = sim_times(chunk);
+        let values: Vec<f64> = chunk
+            .iter_slices::<f64>(rerun::Scalars::descriptor_scalars().component)
+            .flat_map(|s| s.to_vec())
+            .collect();
+        assert_eq!(values.len(), times.len(), "one scalar per row");
+        rows.extend(times.into_iter().zip(values));
+    }
+    rows.sort_by_key(|r| r.0);
+    rows
+}
+
+/// Entities of an `.rrd` file whose path starts with `prefix`, sorted.
+fn rrd_entities(path: &Path, prefix: &str) -> Vec<String> {
+    let mut names: Vec<String> = rrd_chunks(path)
+        .iter()
+        .map(entity)
+        .filter(|n| n.starts_with(prefix))
+        .collect();
+    names.sort();
+    names.dedup();
+    names
+}
+
+/// The text events of an `.rrd` file: `(sim_time in ns, text)`, sorted by time.
+fn rrd_events(path: &Path) -> Vec<(i64, String)> {
+    let mut rows = Vec::new();
+    for chunk in rrd_chunks(path).iter().filter(|c| entity(c) == "events") {
+        let texts = chunk
+            .iter_slices::<String>(rerun::TextLog::descriptor_text().component)
+            .map(|v| v.iter().map(|t| t.as_str().to_owned()).collect::<String>());
+        rows.extend(sim_times(chunk).into_iter().zip(texts));
+    }
+    rows.sort();
+    rows
+}
+
+/// Rows of a CSV recording (header excluded), split into fields.
+fn csv_rows(path: &Path) -> (String, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).expect("read csv");
+    let mut lines = text.lines();
+    let header = lines.next().expect("header").to_string();
+    let rows = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse::<f64>().expect("number"))
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn a_headless_recording_reads_back_with_every_tick_and_value() {
+    let dir = temp_dir("headless");
+    let (rrd, csv_path) = (dir.join("run.rrd"), dir.join("run.csv"));
+    let setup = setup(3);
+    let plant = setup.rig;
+    let sink = Tee(
+        RrdSink::create(&rrd, "test", &setup.workpiece, &plant, 50.0).expect("rrd"),
+        CsvSink::create(&csv_path).expect("csv"),
+    );
+    let mut recording = Recording::new(sink);
+    let mut normal = Vec::new();
+    let res = setup.run(
+        20.0,
+        || false,
+        |s| {
+            assert!(recording.push(s));
+            normal.push(s.tel.force_normal_n);
+        },
+    );
+    let summary = recording.finish().expect("finish");
+    assert_eq!((summary.ticks, summary.gaps), (res.ticks, 0));
+    assert_eq!(res.ticks, 20_000);
+    let rows = rrd_series(&rrd, "plots/force/normal");
+    assert_eq!(rows.len() as u64, res.ticks, "rows in the .rrd");
+    for (k, (ns, v)) in rows.iter().enumerate() {
+        assert!(
+            (*ns - k as i64 * 1_000_000).abs() <= 1,
+            "tick {k} at {ns} ns"
+        );
+        assert_eq!(*v, normal[k], "value at tick {k}");
+    }
+    // The path is logged in pieces as it grows: 20 s with ~13 s of tracking at 20 Hz makes
+    // two pieces of 200 points.
+    let pieces = rrd_entities(&rrd, "workspace/path/");
+    assert_eq!(
+        pieces,
+        ["workspace/path/000", "workspace/path/001"],
+        "{pieces:?}"
+    );
+    let (header, csv) = csv_rows(&csv_path);
+    assert!(header.contains("force_normal_n [N]"));
+    assert_eq!(csv.len() as u64, res.ticks, "rows in the CSV");
+    let col = header
+        .split(',')
+        .position(|h| h.starts_with("force_normal_n "))
+        .expect("column");
+    assert!(
+        csv.iter().zip(&normal).all(|(r, v)| r[col] == *v),
+        "CSV values differ from the run's"
+    );
+}
+
+/// Runs the loop and the telemetry thread with a live target, records for about `secs` of
+/// wall time at 10x, stops, and returns the files.
+fn record_live(
+    name: &str,
+    viewer: ViewerTarget,
+    secs: f64,
+    during: impl FnOnce(),
+) -> (PathBuf, PathBuf, telemetry::TelemetryStatus) {
+    let dir = temp_dir(name);
+    let setup = setup(1);
+    let (wp, plant) = ((*setup.workpiece).clone(), setup.rig);
+    let cfg = RtConfig {
+        autostart: true,
+        realtime: false,
+        time_scale: 10.0,
+        ..RtConfig::new(setup)
+    };
+    let mut rt = spawn_loop(cfg).expect("loop");
+    let samples = rt.take_samples();
+    let mut tel = telemetry::spawn(samples, wp, plant, viewer, 50.0).expect("telemetry");
+    assert!(tel.send(TelemetryCommand::StartRecording(dir.clone())));
+    let end = Instant::now() + Duration::from_secs_f64(secs);
+    let mut during = Some(during);
+    while Instant::now() < end {
+        while tel.window.pop().is_ok() {}
+        if let Some(f) = during.take() {
+            std::thread::sleep(Duration::from_millis(300));
+            f();
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(tel.send(TelemetryCommand::StopRecording));
+    // The loop keeps running: the stop must not wait for it.
+    let wait = Instant::now() + Duration::from_secs(10);
+    while !matches!(tel.status().recording, RecordingState::Done { .. }) {
+        assert!(
+            Instant::now() < wait,
+            "recording did not stop: {:?}",
+            tel.status().recording
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let st = tel.status();
+    rt.shutdown();
+    tel.shutdown();
+    (
+        dir.join("contourlab-001.rrd"),
+        dir.join("contourlab-001.csv"),
+        st,
+    )
+}
+
+fn assert_complete(rrd: &Path, csv_path: &Path, st: &telemetry::TelemetryStatus) {
+    let ticks = st.recording.ticks();
+    assert_eq!(st.recording.gaps(), 0, "gaps in the tick sequence");
+    assert!(ticks > 1000, "only {ticks} ticks");
+    let (_, rows) = csv_rows(csv_path);
+    assert_eq!(rows.len() as u64, ticks, "CSV rows");
+    for w in rows.windows(2) {
+        let dt = w[1][0] - w[0][0];
+        assert!(
+            (dt - 1e-3).abs() < 1e-9,
+            "CSV ticks not consecutive: {} -> {}",
+            w[0][0],
+            w[1][0]
+        );
+    }
+    let series = rrd_series(rrd, "plots/velocity/tangent");
+    assert_eq!(series.len() as u64, ticks, ".rrd rows");
+    for w in series.windows(2) {
+        assert!(
+            (w[1].0 - w[0].0 - 1_000_000).abs() <= 1,
+            ".rrd ticks not consecutive"
+        );
+    }
+}
+
+#[test]
+fn the_recording_has_every_tick_when_the_viewer_is_absent() {
+    // Nothing listens on port 9 of the loopback (discard): the viewer never answers.
+    let (rrd, csv_path, st) = record_live(
+        "absent",
+        ViewerTarget::Connect("rerun+http://127.0.0.1:9/proxy".into()),
+        2.0,
+        || {},
+    );
+    assert!(!st.connected);
+    assert!(st.live_drops > 0, "live drops not counted");
+    assert_complete(&rrd, &csv_path, &st);
+}
+
+#[test]
+fn the_recording_has_every_tick_when_the_viewer_dies_mid_run() {
+    // A "viewer" that accepts connections and then goes away.
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+    let port = listener.local_addr().expect("addr").port();
+    listener.set_nonblocking(true).expect("nonblocking");
+    let (rrd, csv_path, st) = record_live(
+        "killed",
+        ViewerTarget::Connect(format!("rerun+http://127.0.0.1:{port}/proxy")),
+        2.0,
+        move || {
+            let _ = listener.accept();
+            drop(listener); // killed
+        },
+    );
+    assert_complete(&rrd, &csv_path, &st);
+}
+
+#[test]
+fn bad_folders_and_existing_files_are_refused() {
+    let dir = temp_dir("bad");
+    let existing = dir.join("x.rrd");
+    std::fs::write(&existing, b"keep me").expect("write");
+    let e = file_stream(&existing, "t").expect_err("refused");
+    assert!(matches!(e, RecordError::Exists { .. }), "{e}");
+    let text = sim::report(&e);
+    assert!(text.contains("x.rrd") && text.contains("exists"), "{text}");
+    assert_eq!(
+        std::fs::read(&existing).expect("read"),
+        b"keep me",
+        "existing file touched"
+    );
+    let e = file_stream(&dir.join("no/such/folder/y.rrd"), "t").expect_err("refused");
+    let text = sim::report(&e);
+    assert!(
+        text.contains("y.rrd") && text.contains("cannot create"),
+        "{text}"
+    );
+    // Through the telemetry thread: an error notice and a failed state, and the loop goes on.
+    let setup = setup(1);
+    let (wp, plant) = ((*setup.workpiece).clone(), setup.rig);
+    let mut rt = spawn_loop(RtConfig {
+        autostart: true,
+        realtime: false,
+        ..RtConfig::new(setup)
+    })
+    .expect("loop");
+    let samples = rt.take_samples();
+    let mut tel =
+        telemetry::spawn(samples, wp, plant, ViewerTarget::None, 50.0).expect("telemetry");
+    tel.send(TelemetryCommand::StartRecording(dir.join("missing")));
+    let wait = Instant::now() + Duration::from_secs(5);
+    let notice = loop {
+        if let Some(n) = tel.take_notices().into_iter().next() {
+            break n;
+        }
+        assert!(Instant::now() < wait, "no error reported");
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    assert_eq!(notice.level, telemetry::NoticeLevel::Error);
+    assert!(
+        notice.text.contains("missing") && notice.text.contains("not a folder"),
+        "{notice:?}"
+    );
+    assert!(matches!(
+        tel.status().recording,
+        RecordingState::Failed { paths: None, .. }
+    ));
+    std::thread::sleep(Duration::from_millis(200));
+    while tel.window.pop().is_ok() {}
+    assert!(tel.status().recording.active().is_none());
+    assert!(rt.is_running(), "the loop stopped");
+    rt.shutdown();
+    tel.shutdown();
+}
+
+/// A parameter edit (old → new) reaches the recording as a text event at the simulated time of
+/// the first tick that runs with the new set, not at the time it was typed or at t = 0.
+#[test]
+fn parameter_edits_are_recorded_at_the_tick_they_take_effect() {
+    let dir = temp_dir("edits");
+    let setup = setup(1);
+    let (wp, plant, mut params) = ((*setup.workpiece).clone(), setup.rig, setup.params);
+    let mut rt = spawn_loop(RtConfig {
+        autostart: true,
+        realtime: false,
+        time_scale: 10.0,
+        ..RtConfig::new(setup)
+    })
+    .expect("loop");
+    let samples = rt.take_samples();
+    let mut tel =
+        telemetry::spawn(samples, wp, plant, ViewerTarget::None, 50.0).expect("telemetry");
+    assert!(tel.send(TelemetryCommand::StartRecording(dir.clone())));
+    let mut took_effect = None;
+    let mut sent = false;
+    let end = Instant::now() + Duration::from_secs(20);
+    while took_effect.is_none() {
+        assert!(Instant::now() < end, "the set never took effect");
+        while let Ok(s) = tel.window.pop() {
+            if !sent && s.tel.time_s > 2.0 {
+                params.velocity.k_v = 13.5;
+                assert!(tel.send(TelemetryCommand::ParamEdits {
+                    version: 1,
+                    edits: vec!["K_v: 10 -> 13.5 1/s".into()],
+                }));
+                assert!(rt.send(contourlab::rt::Command::Apply { version: 1, params }));
+                sent = true;
+            }
+            if s.params_version == 1 && took_effect.is_none() {
+                took_effect = Some(s.tel.time_s);
+            }
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(tel.send(TelemetryCommand::StopRecording));
+    let wait = Instant::now() + Duration::from_secs(10);
+    while !matches!(tel.status().recording, RecordingState::Done { .. }) {
+        assert!(Instant::now() < wait, "recording did not stop");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    rt.shutdown();
+    tel.shutdown();
+    let events = rrd_events(&dir.join("contourlab-001.rrd"));
+    let edit: Vec<_> = events
+        .iter()
+        .filter(|(_, text)| text == "edit K_v: 10 -> 13.5 1/s")
+        .collect();
+    assert_eq!(edit.len(), 1, "{events:?}");
+    let at_ns = (took_effect.expect("applied") * 1e9).round() as i64;
+    assert!(
+        (edit[0].0 - at_ns).abs() <= 1,
+        "edit logged at {} ns, the set took effect at {at_ns} ns",
+        edit[0].0
+    );
+    assert!(
+        events.iter().any(|(_, t)| t == "phase: approach"),
+        "{events:?}"
+    );
+}

@@ -1,0 +1,371 @@
+//! Controller parameters: one table, from which the per-section structs, their defaults, the
+//! validation and the workbench's instrument panel are all generated.
+//!
+//! The structs are what parameter files (TOML, `assets/presets/`) contain, in the units an
+//! operator reads on the ControlDesk panel (N, mm/s, Hz, degrees). [`ControllerParams::to_si`]
+//! converts a validated set to SI once, when it is applied. `Default` gives Table 3.2's P+DOB
+//! row; every value the thesis leaves open is marked [`Source::ThesisSilent`].
+
+mod si;
+mod spec;
+
+pub use si::SiParams;
+pub use spec::{Panel, ParamSpec, Source};
+
+use serde::{Deserialize, Serialize};
+use spec::param_table;
+
+/// The law that drives the tangent direction (Section 3.3.4).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TangentController {
+    /// Proportional velocity control with the operational-space observer, (2.36), (2.41), (2.44).
+    #[default]
+    PDob,
+    /// Dynamics-based PI, (3.6): integral velocity feedback inside `Λ ẍ_des`, no observer.
+    DynamicsPi,
+    /// Conventional PI on both task-space axes, (3.7)-(3.8): no dynamics, no observer.
+    ConventionalPi,
+}
+
+impl TangentController {
+    /// Every law, in the order of Table 3.2.
+    pub const ALL: [Self; 3] = [Self::PDob, Self::DynamicsPi, Self::ConventionalPi];
+
+    /// Short label used in tables and files.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::PDob => "P+DOB",
+            Self::DynamicsPi => "dynamics-based PI",
+            Self::ConventionalPi => "conventional PI",
+        }
+    }
+}
+
+param_table! {
+    /// Normal-direction force control (2.35) and force sensing.
+    ForceParams force {
+        /// Normal force command f_c (= f_ref).
+        f_c_n: "f_c" ["N"] in 0.0..=100.0, slider 0.0..=50.0,
+            default 10.0 (Source::Thesis("Table 3.2")), "(2.35)", Main;
+        /// Force integral gain K_f.
+        k_f: "K_f" ["1/s"] in 0.0..=100.0, slider 0.0..=10.0,
+            default 0.9 (Source::Thesis("Table 3.2")), "(2.35)", Main;
+        /// Cut-off of the low-pass filter on the force readings.
+        force_filter_hz: "force filter" ["Hz"] in 0.1..=159.0 ("gT <= 1 at 1 kHz"),
+            slider 1.0..=100.0,
+            default 20.0 (Source::ThesisSilent), "(3.5)", More;
+        /// Force magnitude that counts as first contact during the approach.
+        contact_threshold_n: "contact threshold" ["N"] in 0.1..=50.0, slider 0.5..=10.0,
+            default 2.0 (Source::ThesisSilent), "(2.47)", More;
+        /// Force magnitude below which the tool counts as off the workpiece while tracking;
+        /// at most the contact threshold.
+        contact_lost_n: "contact lost" ["N"] in 0.0..=50.0, slider 0.0..=5.0,
+            default 1.0 (Source::ThesisSilent), "Section 3.3.3", More;
+        /// Clamp of the integral part of f_n (anti-windup).
+        integral_limit_n: "f_n integral limit" ["N"] in 0.0..=200.0, slider 0.0..=100.0,
+            default 50.0 (Source::ThesisSilent), "(2.35)", More;
+    }
+
+    /// Tangent-direction velocity control (2.36)-(2.44), (3.6)-(3.8).
+    VelocityParams velocity {
+        extra {
+            /// Which tangent law runs. Table 3.2 compares all three.
+            controller: TangentController = TangentController::PDob;
+        }
+        /// Contour tracking velocity command v_c (its sign picks the direction of travel).
+        v_c_mm_s: "v_c" ["mm/s"] in -100.0..=100.0, slider -30.0..=30.0,
+            default 3.0 (Source::Thesis("Table 3.2")), "(2.38)", Main;
+        /// Rate of the velocity-command ramp.
+        ramp_mm_s2: "v_c ramp" ["mm/s²"] in 0.01..=1000.0, slider 0.1..=10.0,
+            default 1.0 (Source::Thesis("footnote 1")), "(2.38)", More;
+        /// Velocity gain K_v: 1/s for P+DOB and dynamics PI (10 and 100), N s/m for
+        /// conventional PI (100).
+        k_v: "K_v" ["1/s"] in 0.0..=10000.0, slider 0.0..=500.0,
+            default 10.0 (Source::Thesis("Table 3.2")), "(2.41)", Main;
+        /// Velocity integral gain K_I: 1/s² (dynamics PI) or N/m (conventional PI).
+        k_i: "K_I" ["1/s²"] in 0.0..=100000.0, slider 0.0..=2000.0,
+            default 200.0 (Source::Thesis("Table 3.2")), "(3.6)-(3.7)", Main;
+        /// Observer gain g_CT-DOB.
+        g_dob_rad_s: "g_DOB" ["rad/s"] in 0.0..=1000.0 ("gT <= 1 at 1 kHz"),
+            slider 0.0..=500.0,
+            default 200.0 (Source::Thesis("Table 3.2")), "(2.44)", Main;
+        /// Saturation of the tangent force command.
+        f_t_limit_n: "f_t limit" ["N"] in 0.0..=200.0, slider 0.0..=100.0,
+            default 50.0 (Source::Thesis("Section 3.2")), "(2.36)", More;
+    }
+
+    /// Joint-velocity and contact-normal estimation, (3.3)-(3.4), (2.46)-(2.47).
+    EstimationParams estimation {
+        /// Cut-off g_q of the joint-angle filter while tracking.
+        g_q_hz: "g_q" ["Hz"] in 0.1..=159.0 ("gT <= 1 at 1 kHz"), slider 0.5..=30.0,
+            default 3.0 (Source::Thesis("Section 3.2")), "(3.3)-(3.4)", Main;
+        /// Cut-off g_q for free motion (move to start, approach).
+        g_q_motion_hz: "g_q motion" ["Hz"] in 0.1..=159.0 ("gT <= 1 at 1 kHz"),
+            slider 0.5..=30.0,
+            default 6.0 (Source::Thesis("Section 3.2")), "(3.3)-(3.4)", More;
+        /// Learning parameter K_θ, rad per newton per control period.
+        k_theta: "K_theta" ["rad/N/tick"] in 0.0..=0.1, slider 0.0..=0.05,
+            default 0.005 (Source::Thesis("Section 3.3")), "(2.46)", Main;
+        /// Tangent bias force f_bias.
+        f_bias_n: "f_bias" ["N"] in -50.0..=50.0, slider -5.0..=5.0,
+            default 0.0 (Source::Thesis("Section 2.3.2")), "(2.46)", Main;
+        /// Tangent speed in the commanded direction that ends the estimator's hold-off after
+        /// the switch to tracking ("a certain velocity").
+        holdoff_speed_mm_s: "hold-off speed" ["mm/s"] in 0.0..=100.0, slider 0.0..=5.0,
+            default 0.5 (Source::ThesisSilent), "Section 2.3.2", More;
+    }
+
+    /// How a run is sequenced before tracking starts (the fixture, where the tool starts and
+    /// heads, comes with the workpiece). Thesis-silent throughout.
+    SequenceParams sequence {
+        /// Time held still at the start to capture the force-sensor bias.
+        bias_secs: "bias capture" ["s"] in 0.001..=60.0, slider 0.1..=5.0,
+            default 0.5 (Source::ThesisSilent), "Section 3.2", More;
+        /// Peak joint speed of the move to the start pose.
+        joint_speed_deg_s: "joint speed" ["deg/s"] in 0.1..=360.0, slider 1.0..=90.0,
+            default 30.0 (Source::ThesisSilent), "Section 2.2", More;
+        /// Joint acceleration of the move to the start pose.
+        joint_accel_deg_s2: "joint accel." ["deg/s²"] in 0.1..=3600.0, slider 1.0..=360.0,
+            default 60.0 (Source::ThesisSilent), "Section 2.2", More;
+        /// Time to settle at the start pose before the approach.
+        settle_secs: "settle" ["s"] in 0.0..=60.0, slider 0.0..=5.0,
+            default 0.5 (Source::ThesisSilent), "", More;
+        /// Speed of the straight-line approach toward the workpiece.
+        approach_speed_mm_s: "approach speed" ["mm/s"] in 0.1..=100.0, slider 0.5..=50.0,
+            default 5.0 (Source::ThesisSilent), "(2.27)", More;
+        /// Acceleration of the approach profile.
+        approach_accel_mm_s2: "approach accel." ["mm/s²"] in 0.1..=1000.0,
+            slider 1.0..=200.0,
+            default 20.0 (Source::ThesisSilent), "(2.27)", More;
+    }
+
+    /// Free-motion controllers, (2.5)-(2.15) and (2.22)-(2.27). Thesis-silent gains.
+    MotionParams motion {
+        /// Joint-space proportional gain K_P.
+        joint_kp: "joint K_P" ["1/s²"] in 0.0..=1e5, slider 0.0..=2000.0,
+            default 400.0 (Source::ThesisSilent), "(2.15)", More;
+        /// Joint-space derivative gain K_D.
+        joint_kd: "joint K_D" ["1/s"] in 0.0..=1e3, slider 0.0..=200.0,
+            default 40.0 (Source::ThesisSilent), "(2.15)", More;
+        /// Joint-space observer gain g_CS-DOB.
+        joint_g_dob_rad_s: "joint g_DOB" ["rad/s"] in 0.0..=1000.0 ("gT <= 1 at 1 kHz"),
+            slider 0.0..=500.0,
+            default 60.0 (Source::ThesisSilent), "(2.10)", More;
+        /// Task-space proportional gain K_P of the approach.
+        task_kp: "task K_P" ["1/s²"] in 0.0..=1e5, slider 0.0..=2000.0,
+            default 400.0 (Source::ThesisSilent), "(2.27)", More;
+        /// Task-space derivative gain K_D of the approach.
+        task_kd: "task K_D" ["1/s"] in 0.0..=1e3, slider 0.0..=200.0,
+            default 40.0 (Source::ThesisSilent), "(2.27)", More;
+        /// Joint damping that brings the arm to rest after a stop.
+        brake_nm_s_rad: "brake damping" ["N m s/rad"] in 0.0..=1e3, slider 0.0..=100.0,
+            default 20.0 (Source::ThesisSilent), "", More;
+    }
+
+    /// Safety stops (Section 3.3.4: the robot stops itself above a set velocity).
+    SafetyParams safety {
+        /// Tip speed that stops the robot while tracking: 15 times the 3 mm/s command.
+        velocity_limit_mm_s: "velocity limit" ["mm/s"] in 0.1..=1000.0, slider 1.0..=200.0,
+            default 45.0 (Source::ThesisSilent), "Section 3.3.4", Main;
+        /// Tip speed that stops the robot during free motion.
+        motion_velocity_limit_mm_s: "motion velocity limit" ["mm/s"] in 0.1..=5000.0,
+            slider 10.0..=2000.0,
+            default 600.0 (Source::ThesisSilent), "", More;
+        /// Smallest allowed tip distance from the base.
+        workspace_min_mm: "workspace min" ["mm"] in 0.0..=770.0, slider 0.0..=770.0,
+            default 80.0 (Source::ThesisSilent), "", More;
+        /// Largest allowed tip distance from the base (the reach is 770 mm); at least
+        /// `workspace_min_mm`.
+        workspace_max_mm: "workspace max" ["mm"] in 0.0..=770.0, slider 0.0..=770.0,
+            default 750.0 (Source::ThesisSilent), "", More;
+    }
+}
+
+/// Pairs that must stay ordered, beyond each value's own range: `(lower, upper)` paths.
+pub const ORDERED: [(&str, &str); 2] = [
+    ("force.contact_lost_n", "force.contact_threshold_n"),
+    ("safety.workspace_min_mm", "safety.workspace_max_mm"),
+];
+
+/// A parameter value refused by [`ControllerParams::validate`].
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ParamError {
+    /// A value outside its accepted range, or not finite.
+    #[error(
+        "{field} = {value}: must be in [{min}, {max}] {unit}{}",
+        NoteSuffix(note)
+    )]
+    OutOfRange {
+        /// Dotted path of the field, as in the parameter file (`velocity.k_v`).
+        field: &'static str,
+        /// The refused value.
+        value: f64,
+        /// Smallest accepted value.
+        min: f64,
+        /// Largest accepted value.
+        max: f64,
+        /// Unit of the value.
+        unit: &'static str,
+        /// Why the range is what it is ("" if obvious).
+        note: &'static str,
+    },
+    /// Two values that must be ordered are not.
+    #[error("{field} = {value}: must not exceed {upper} = {upper_value}")]
+    Unordered {
+        /// The field that must be the smaller.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// The field that must be the larger.
+        upper: &'static str,
+        /// Its value.
+        upper_value: f64,
+    },
+}
+
+/// Formats a range note as " (note)", or nothing when there is none.
+struct NoteSuffix(&'static str);
+
+impl core::fmt::Display for NoteSuffix {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        if self.0.is_empty() {
+            Ok(())
+        } else {
+            write!(f, " ({})", self.0)
+        }
+    }
+}
+
+/// The whole controller parameter set: what a preset or parameter file holds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerParams {
+    /// Normal direction.
+    pub force: ForceParams,
+    /// Tangent direction.
+    pub velocity: VelocityParams,
+    /// Estimators.
+    pub estimation: EstimationParams,
+    /// Run sequence before tracking.
+    pub sequence: SequenceParams,
+    /// Free-motion controllers.
+    pub motion: MotionParams,
+    /// Safety stops.
+    pub safety: SafetyParams,
+}
+
+/// The table entry of a dotted path (`velocity.k_v`), if it names a numeric parameter.
+pub fn param(path: &str) -> Option<&'static ParamSpec> {
+    PARAMS.iter().find(|p| p.path == path)
+}
+
+impl ControllerParams {
+    /// Checks every value against the table; the first refused one is returned with its field
+    /// path, the accepted range and why.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for spec in PARAMS {
+            let value = (spec.get)(self);
+            if !spec.accepts(value) {
+                return Err(ParamError::OutOfRange {
+                    field: spec.path,
+                    value,
+                    min: spec.min,
+                    max: spec.max,
+                    unit: spec.unit,
+                    note: spec.range_note,
+                });
+            }
+        }
+        for (lower, upper) in ORDERED {
+            let (Some(lo), Some(hi)) = (param(lower), param(upper)) else {
+                continue;
+            };
+            let (a, b) = ((lo.get)(self), (hi.get)(self));
+            if a > b {
+                return Err(ParamError::Unordered {
+                    field: lo.path,
+                    value: a,
+                    upper: hi.path,
+                    upper_value: b,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_table_3_2_p_dob_and_valid() {
+        let p = ControllerParams::default();
+        p.validate().unwrap();
+        assert_eq!(p.force.f_c_n, 10.0);
+        assert_eq!(p.velocity.k_v, 10.0);
+        assert_eq!(p.velocity.g_dob_rad_s, 200.0);
+        assert_eq!(p.estimation.k_theta, 0.005);
+        assert_eq!(p.velocity.controller, TangentController::PDob);
+    }
+
+    /// The table is consistent: unique paths and symbols, each default inside its accepted
+    /// range and its slider range, each slider range inside the accepted range, and `get`/`set`
+    /// reach the field the path names (checked through serde's view of the struct).
+    #[test]
+    fn the_table_is_consistent() {
+        let d = ControllerParams::default();
+        for (i, a) in PARAMS.iter().enumerate() {
+            for b in &PARAMS[i + 1..] {
+                assert_ne!(a.path, b.path);
+                assert_ne!(a.symbol, b.symbol);
+            }
+            assert!(a.accepts(a.default), "{} default", a.path);
+            assert_eq!((a.get)(&d), a.default, "{} default vs struct", a.path);
+            assert!(a.slider.0 < a.slider.1, "{} slider", a.path);
+            assert!(
+                a.slider.0 >= a.min && a.slider.1 <= a.max,
+                "{} slider",
+                a.path
+            );
+            let mut p = d;
+            (a.set)(&mut p, a.max);
+            assert_eq!((a.get)(&p), a.max, "{} set/get", a.path);
+            let (section, key) = a.path.split_once('.').unwrap();
+            let toml = format!("[{section}]\n{key} = {:?}\n", a.max);
+            let parsed: ControllerParams = toml::from_str(&toml).unwrap();
+            assert_eq!((a.get)(&parsed), a.max, "{} is not the field {key}", a.path);
+        }
+    }
+
+    #[test]
+    fn refusals_name_the_field_range_and_value() {
+        let mut p = ControllerParams::default();
+        p.velocity.k_v = f64::NAN;
+        let e = p.validate().unwrap_err();
+        assert!(matches!(
+            e,
+            ParamError::OutOfRange {
+                field: "velocity.k_v",
+                ..
+            }
+        ));
+        let mut p = ControllerParams::default();
+        p.velocity.g_dob_rad_s = -5.0;
+        let text = p.validate().unwrap_err().to_string();
+        assert_eq!(
+            text,
+            "velocity.g_dob_rad_s = -5: must be in [0, 1000] rad/s (gT <= 1 at 1 kHz)"
+        );
+        let mut p = ControllerParams::default();
+        p.force.contact_lost_n = 3.0;
+        let text = p.validate().unwrap_err().to_string();
+        assert!(
+            text.contains("force.contact_lost_n = 3")
+                && text.contains("force.contact_threshold_n = 2"),
+            "{text}"
+        );
+    }
+}

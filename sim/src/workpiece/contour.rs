@@ -1,0 +1,219 @@
+//! The contour of a workpiece, ready for contact queries.
+
+use super::roughness::Roughness;
+use super::segment::Segment;
+use control::Vec2;
+use control::math::atan2;
+
+/// A contact of the tool circle with one segment.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Contact {
+    /// Penetration of the tool into the (rough) surface, m (> 0 in contact).
+    pub penetration_m: f64,
+    /// Unit normal of the surface at the contact, pointing out of the workpiece toward the tool.
+    pub normal_out: Vec2,
+    /// Contact point on the nominal contour, m.
+    pub point: Vec2,
+    /// Arc length of the contact point along the contour, m.
+    pub s_m: f64,
+}
+
+/// Per-segment values precomputed at load so a contact query needs no trigonometry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct SegCache {
+    /// Centre and radius of a circle that holds the segment.
+    bound_center: Vec2,
+    bound_radius: f64,
+    start: Vec2,
+    end: Vec2,
+    start_tangent: Vec2,
+    end_tangent: Vec2,
+    length: f64,
+}
+
+impl SegCache {
+    fn of(seg: &Segment) -> Self {
+        let n = 64;
+        let mid = seg.point(0.5);
+        let bound_radius = (0..=n)
+            .map(|k| (seg.point(k as f64 / n as f64) - mid).norm())
+            .fold(0.0, f64::max)
+            * 1.01;
+        Self {
+            bound_center: mid,
+            bound_radius,
+            start: seg.point(0.0),
+            end: seg.point(1.0),
+            start_tangent: seg.tangent(0.0),
+            end_tangent: seg.tangent(1.0),
+            length: seg.length(),
+        }
+    }
+}
+
+/// The contour of a workpiece, ready for contact queries.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Contour {
+    segments: Vec<Segment>,
+    cache: Vec<SegCache>,
+    /// Largest outward offset of the rough surface, m.
+    roughness_max_m: f64,
+    starts_m: Vec<f64>,
+    length_m: f64,
+    roughness: Roughness,
+}
+
+impl Contour {
+    /// A contour of joined, validated segments with the roughness built by `roughness` from
+    /// the contour's length.
+    pub(crate) fn new(segments: Vec<Segment>, roughness: impl FnOnce(f64) -> Roughness) -> Self {
+        let mut starts_m = Vec::with_capacity(segments.len());
+        let mut acc = 0.0;
+        for s in &segments {
+            starts_m.push(acc);
+            acc += s.length();
+        }
+        let roughness = roughness(acc);
+        Self {
+            cache: segments.iter().map(SegCache::of).collect(),
+            roughness_max_m: roughness.components.iter().map(|c| c.0.abs()).sum(),
+            segments,
+            starts_m,
+            length_m: acc,
+            roughness,
+        }
+    }
+
+    /// The segments, in order of travel.
+    pub fn segments(&self) -> &[Segment] {
+        &self.segments
+    }
+
+    /// Total length, m.
+    pub fn length_m(&self) -> f64 {
+        self.length_m
+    }
+
+    /// The roughness model.
+    pub fn roughness(&self) -> &Roughness {
+        &self.roughness
+    }
+
+    /// Point at arc length `s_m` (clamped to the contour).
+    pub fn point_at(&self, s_m: f64) -> Vec2 {
+        let (i, u) = self.locate(s_m);
+        self.segments[i].point(u)
+    }
+
+    /// Inward normal angle at arc length `s_m`, rad.
+    pub fn normal_angle_at(&self, s_m: f64) -> f64 {
+        let (i, u) = self.locate(s_m);
+        let n = self.segments[i].normal(u);
+        atan2(n.y, n.x)
+    }
+
+    fn locate(&self, s_m: f64) -> (usize, f64) {
+        let s = s_m.clamp(0.0, self.length_m);
+        let i = self.starts_m.iter().rposition(|&st| st <= s).unwrap_or(0);
+        let len = self.segments[i].length();
+        (i, ((s - self.starts_m[i]) / len).clamp(0.0, 1.0))
+    }
+
+    /// Closest point of the nominal contour to `p`: (arc length m, point, distance m).
+    pub fn closest_point(&self, p: &Vec2) -> (f64, Vec2, f64) {
+        let mut best = (0.0, self.segments[0].point(0.0), f64::INFINITY);
+        for (i, seg) in self.segments.iter().enumerate() {
+            let u = seg.closest(p);
+            let c = seg.point(u);
+            let d = (p - c).norm();
+            if d < best.2 {
+                best = (self.starts_m[i] + u * seg.length(), c, d);
+            }
+        }
+        best
+    }
+
+    /// Contacts of a tool circle (centre `c`, radius `r`) with the rough contour, written into
+    /// `out`; returns how many (at most `out.len()`). No allocation, and no trigonometry for
+    /// segments out of reach of the tool.
+    pub fn contacts(&self, c: &Vec2, r: f64, out: &mut [Contact]) -> usize {
+        let last = self.segments.len() - 1;
+        let reach = r + self.roughness_max_m + 1e-4;
+        let mut n = 0;
+        for (i, (seg, k)) in self.segments.iter().zip(&self.cache).enumerate() {
+            if n == out.len() {
+                break;
+            }
+            let rb = k.bound_radius + reach;
+            if (c - k.bound_center).norm_squared() > rb * rb {
+                continue;
+            }
+            // Closest point p, its fraction u and the direction of travel there.
+            let (u, p, t) = match *seg {
+                Segment::Line { a, b } => {
+                    let ab = b - a;
+                    let u = ((c - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+                    (u, a + ab * u, k.start_tangent)
+                }
+                Segment::Arc {
+                    center,
+                    radius,
+                    sweep_rad,
+                    ..
+                } => {
+                    // Off the circle's annulus, the arc is out of reach too.
+                    if ((c - center).norm() - radius).abs() > reach {
+                        continue;
+                    }
+                    let u = seg.closest(c);
+                    if u <= 0.0 {
+                        (0.0, k.start, k.start_tangent)
+                    } else if u >= 1.0 {
+                        (1.0, k.end, k.end_tangent)
+                    } else {
+                        let d = c - center;
+                        let radial = d / d.norm();
+                        (
+                            u,
+                            center + radial * radius,
+                            Vec2::new(-radial.y, radial.x) * sweep_rad.signum(),
+                        )
+                    }
+                }
+            };
+            // A shared joint is reported once, by the later segment.
+            if u >= 1.0 && i < last {
+                continue;
+            }
+            let nin = Vec2::new(t.y, -t.x);
+            let delta = c - p;
+            let d = delta.norm();
+            let interior = u > 0.0 && u < 1.0;
+            // Signed clearance of the centre from the nominal surface (negative: centre inside).
+            let (clear, nout_nominal) = if interior || d < 1e-12 {
+                (-delta.dot(&nin), -nin)
+            } else {
+                let sgn = if delta.dot(&nin) > 0.0 { -1.0 } else { 1.0 };
+                (sgn * d, delta / d * sgn)
+            };
+            if r - clear + self.roughness_max_m <= 0.0 {
+                continue;
+            }
+            let s = self.starts_m[i] + u * k.length;
+            let (h, dh) = self.roughness.at(s);
+            let pen = r - clear + h;
+            if pen > 0.0 {
+                // The rough surface tilts the normal by its slope.
+                let tilted = nout_nominal - t * dh;
+                out[n] = Contact {
+                    penetration_m: pen,
+                    normal_out: tilted / tilted.norm(),
+                    point: p,
+                    s_m: s,
+                };
+                n += 1;
+            }
+        }
+        n
+    }
+}

@@ -1,0 +1,83 @@
+//! Rough edges: the laser-cut surface as a sum of sinusoids along the contour.
+
+use control::math::sqrt;
+use core::f64::consts::PI;
+
+/// Rough edges: a sum of sinusoids in arc length, offsetting the surface along its normal.
+/// Contact queries read it from a table sampled every [`ROUGHNESS_TABLE_STEP_M`] with linear
+/// interpolation (the shortest wavelength spans dozens of samples), which costs no trigonometry.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Roughness {
+    /// (amplitude m, wavenumber rad/m, phase rad) of each component.
+    pub components: Vec<(f64, f64, f64)>,
+    table: Vec<(f64, f64)>,
+}
+
+/// Spacing of the roughness table, m.
+pub const ROUGHNESS_TABLE_STEP_M: f64 = 5e-5;
+
+impl Roughness {
+    pub(crate) fn new(components: Vec<(f64, f64, f64)>, length_m: f64) -> Self {
+        let mut r = Self {
+            components,
+            table: Vec::new(),
+        };
+        if !r.components.is_empty() {
+            let n = (length_m / ROUGHNESS_TABLE_STEP_M).ceil() as usize + 2;
+            r.table = (0..n)
+                .map(|k| r.exact(k as f64 * ROUGHNESS_TABLE_STEP_M))
+                .collect();
+        }
+        r
+    }
+
+    /// Surface offset into the tool side at arc length `s`, m, and its slope d/ds, from the
+    /// table (exact at its nodes).
+    #[inline]
+    pub fn at(&self, s: f64) -> (f64, f64) {
+        if self.table.is_empty() {
+            return (0.0, 0.0);
+        }
+        let x = (s / ROUGHNESS_TABLE_STEP_M).max(0.0);
+        let k = (x as usize).min(self.table.len() - 2);
+        let f = (x - k as f64).min(1.0);
+        let (h0, d0) = self.table[k];
+        let (h1, d1) = self.table[k + 1];
+        (h0 + (h1 - h0) * f, d0 + (d1 - d0) * f)
+    }
+
+    /// The offset and slope computed from the sinusoids directly.
+    pub fn exact(&self, s: f64) -> (f64, f64) {
+        let mut h = 0.0;
+        let mut dh = 0.0;
+        for &(a, k, ph) in &self.components {
+            let (sn, cs) = libm::sincos(k * s + ph);
+            h += a * sn;
+            dh += a * k * cs;
+        }
+        (h, dh)
+    }
+}
+
+/// The roughness of a workpiece file: one sinusoid per wavelength, phases drawn from `seed`,
+/// amplitudes so that the surface error has RMS `rms_mm`.
+pub(crate) fn from_spec(
+    rms_mm: f64,
+    wavelengths_mm: &[f64],
+    seed: u64,
+    length_m: f64,
+) -> Roughness {
+    use rand_core::{Rng, SeedableRng};
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+    let n = wavelengths_mm.len().max(1) as f64;
+    // Each of n sinusoids of amplitude a has RMS a/√2; together RMS a √(n/2).
+    let a = rms_mm * 1e-3 / sqrt(n / 2.0);
+    let components = wavelengths_mm
+        .iter()
+        .map(|w| {
+            let phase = (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64 * 2.0 * PI;
+            (a, 2.0 * PI / (w * 1e-3), phase)
+        })
+        .collect();
+    Roughness::new(components, length_m)
+}
