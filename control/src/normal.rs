@@ -24,10 +24,19 @@ pub struct NormalGains {
     pub f_bias_n: f64,
     /// Tangent speed in the commanded direction that ends the hold-off, m/s.
     pub holdoff_speed_m_s: f64,
+    /// Whether the hold-off applies at every tick (no update while the tool is slower than the
+    /// hold-off speed in the commanded direction) or only once, after [`NormalEstimator::initialise`].
+    pub holdoff_every_tick: bool,
 }
 
-/// Iterative contact-normal estimator (2.46):
-/// `θ(k+1) = sat(θ(k) + sgn(v_c) K_θ (t·F_m - f_bias), π)`.
+/// Iterative contact-normal estimator (2.46), with the sign erratum corrected:
+/// `θ(k+1) = sat(θ(k) + K_θ (t·F_m - sgn(v_c) f_bias), π)`.
+///
+/// The thesis multiplies the whole update by sgn(v_c). With `t·F_m = |F| sin(φ_F - θ)` that
+/// drives θ away from the force direction φ_F when v_c < 0 (to φ_F + π): a misestimated normal
+/// gives the same tangent force whichever way the tool travels, so the sign belongs on the
+/// f_bias term only (friction follows the direction of travel). For v_c > 0, the only case the
+/// thesis ran, both read the same.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NormalEstimator {
     /// The gains in force (they may change at any tick).
@@ -76,12 +85,15 @@ impl NormalEstimator {
         let tangent_speed_m_s = t.dot(xd_m_s);
         let f_t = t.dot(force_n);
         // Hold-off: blind until the tool moves in the commanded direction (Section 3.2).
-        if !self.armed && sgn(v_c_m_s) * tangent_speed_m_s > self.gains.holdoff_speed_m_s {
+        let moving = sgn(v_c_m_s) * tangent_speed_m_s > self.gains.holdoff_speed_m_s;
+        if self.gains.holdoff_every_tick {
+            self.armed = moving;
+        } else if moving {
             self.armed = true;
         }
         let updating = self.armed && in_contact;
         if updating {
-            let next = self.theta + sgn(v_c_m_s) * self.gains.k_theta * (f_t - self.gains.f_bias_n);
+            let next = self.theta + self.gains.k_theta * (f_t - sgn(v_c_m_s) * self.gains.f_bias_n);
             self.theta = next.clamp(-PI, PI);
         }
         NormalEstimatorOutput {
@@ -102,6 +114,7 @@ mod tests {
             k_theta: 0.005,
             f_bias_n: 0.0,
             holdoff_speed_m_s,
+            holdoff_every_tick: false,
         }
     }
 
@@ -124,6 +137,72 @@ mod tests {
                 "{true_deg}: {}",
                 out.theta_n_rad
             );
+        }
+    }
+
+    /// The erratum of (2.46): travelling backwards (v_c < 0) the estimate still converges to
+    /// the true normal, from either side; with the whole update multiplied by sgn(v_c) it would
+    /// run away from it.
+    #[test]
+    fn converges_when_travelling_backwards() {
+        let th = 60f64.to_radians();
+        for start in [-0.3, 0.3] {
+            let mut est = NormalEstimator::new(&gains(1e-4));
+            est.initialise(&(Vec2::new(cos(th + start), sin(th + start)) * 3.0));
+            let f = Vec2::new(cos(th), sin(th)) * 10.0;
+            let backwards = Vec2::new(sin(th), -cos(th)) * 0.003; // along -t
+            let mut out = NormalEstimatorOutput::default();
+            for _ in 0..2000 {
+                out = est.step(&f, -0.003, &backwards, true);
+            }
+            assert!(out.updating);
+            assert!((out.theta_n_rad - th).abs() < 1e-9, "{}", out.theta_n_rad);
+        }
+    }
+
+    /// f_bias offsets friction, which follows the direction of travel: the estimate settles
+    /// where the tangent force equals +f_bias forwards and -f_bias backwards.
+    #[test]
+    fn the_bias_follows_the_direction_of_travel() {
+        let th = 60f64.to_radians();
+        let f = Vec2::new(cos(th), sin(th)) * 10.0;
+        for v_c in [0.003, -0.003] {
+            let mut est = NormalEstimator::new(&NormalGains {
+                k_theta: 0.005,
+                f_bias_n: 0.5,
+                holdoff_speed_m_s: 0.0,
+                holdoff_every_tick: false,
+            });
+            est.initialise(&f);
+            let mut out = NormalEstimatorOutput::default();
+            for _ in 0..4000 {
+                let t = Vec2::new(-sin(est.theta_n_rad()), cos(est.theta_n_rad()));
+                out = est.step(&f, v_c, &(t * v_c), true);
+            }
+            let expected = 0.5 * v_c.signum();
+            assert!(
+                (out.force_tangent_n - expected).abs() < 1e-6,
+                "v_c {v_c}: t·F {}",
+                out.force_tangent_n
+            );
+        }
+    }
+
+    /// With the hold-off at every tick, the estimate stops while the tool stalls and goes on
+    /// when it moves again; with the hold-off once, it goes on through the stall.
+    #[test]
+    fn the_every_tick_hold_off_freezes_the_estimate_in_a_stall() {
+        for every_tick in [false, true] {
+            let mut est = NormalEstimator::new(&NormalGains {
+                holdoff_every_tick: every_tick,
+                ..gains(0.5e-3)
+            });
+            est.initialise(&Vec2::new(0.0, 1.0));
+            let f = Vec2::new(-1.0, 1.0); // a tangent force component: the estimate would move
+            let forward = Vec2::new(-0.003, 0.0); // t = (-1, 0) at θ = 90°
+            assert!(est.step(&f, 0.003, &forward, true).updating);
+            let stalled = est.step(&f, 0.003, &Vec2::zeros(), true);
+            assert_eq!(stalled.updating, !every_tick, "every tick: {every_tick}");
         }
     }
 

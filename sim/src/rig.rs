@@ -73,9 +73,7 @@ impl Rig {
         let tel = self.supervisor.step(&readings);
         self.plant.step(&tel.command);
         let truth = *self.plant.truth();
-        if tel.phase == Phase::Tracking
-            && truth.s_m >= self.plant.contour().length_m() - END_MARGIN_M
-        {
+        if tel.phase == Phase::Tracking && self.at_contour_end(truth.s_m) {
             self.supervisor.finish();
         }
         let sample = Sample {
@@ -86,6 +84,16 @@ impl Rig {
         };
         self.tick += 1;
         sample
+    }
+
+    /// Whether arc length `s_m` is at the end of the contour the run travels toward: its far
+    /// end for v_c >= 0, its start for v_c < 0.
+    fn at_contour_end(&self, s_m: f64) -> bool {
+        if self.supervisor.params().velocity.v_c_mm_s < 0.0 {
+            s_m <= END_MARGIN_M
+        } else {
+            s_m >= self.plant.contour().length_m() - END_MARGIN_M
+        }
     }
 
     /// Applies a validated parameter set between ticks; `version` is echoed in every

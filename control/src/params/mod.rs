@@ -97,6 +97,14 @@ param_table! {
 
     /// Joint-velocity and contact-normal estimation, (3.3)-(3.4), (2.46)-(2.47).
     EstimationParams estimation {
+        extra {
+            /// Whether the hold-off of (2.46) applies at every tick (the estimate updates only
+            /// while the tool moves in the commanded direction faster than the hold-off speed)
+            /// rather than only after the switch to tracking. Thesis-silent reading of "until a
+            /// certain velocity is reached in the correct direction" (Section 3.2); default
+            /// false: once, after the switch.
+            holdoff_every_tick: bool = false;
+        }
         /// Cut-off g_q of the joint-angle filter while tracking.
         g_q_hz: "g_q" ["Hz"] in 0.1..=159.0 ("gT <= 1 at 1 kHz"), slider 0.5..=30.0,
             default 3.0 (Source::Thesis("Section 3.2")), "(3.3)-(3.4)", Main;

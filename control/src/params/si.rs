@@ -80,6 +80,7 @@ impl ControllerParams {
                 k_theta: e.k_theta,
                 f_bias_n: e.f_bias_n,
                 holdoff_speed_m_s: e.holdoff_speed_mm_s * 1e-3,
+                holdoff_every_tick: e.holdoff_every_tick,
             },
             joint: JointGains {
                 kp: m.joint_kp,

@@ -83,7 +83,7 @@ macro_rules! param_table {
         $(#[doc = $sdoc:literal])*
         $Struct:ident $section:ident {
             $( extra {
-                $( #[doc = $xdoc:literal] $xfield:ident : $xty:ty = $xdef:expr; )*
+                $( $(#[doc = $xdoc:literal])+ $xfield:ident : $xty:ty = $xdef:expr; )*
             } )?
             $(
                 $(#[doc = $doc:literal])+
@@ -99,7 +99,7 @@ macro_rules! param_table {
             #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
             #[serde(deny_unknown_fields, default)]
             pub struct $Struct {
-                $( $( #[doc = $xdoc] pub $xfield: $xty, )* )?
+                $( $( $(#[doc = $xdoc])+ pub $xfield: $xty, )* )?
                 $(
                     $(#[doc = $doc])+
                     #[doc = ""]
