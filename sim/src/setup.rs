@@ -74,14 +74,14 @@ impl RunSetup {
         mut on_sample: impl FnMut(&Sample),
     ) -> RunOutcome {
         let mut rig = self.rig();
-        let mut acc = MetricsAccumulator::new(&self.params);
+        let mut acc = MetricsAccumulator::new(&self.params, &self.workpiece.contour);
         let ticks = (duration_secs / CONTROL_DT_SECS).round() as u64;
         let mut max_s: f64 = 0.0;
         let mut done = 0;
         for _ in 0..ticks {
             let s = rig.step();
             on_sample(&s);
-            acc.push(&s.tel);
+            acc.push(&s);
             done += 1;
             if s.tel.phase == Phase::Tracking {
                 max_s = max_s.max(s.truth.s_m);
@@ -91,7 +91,7 @@ impl RunSetup {
             }
         }
         RunOutcome {
-            metrics: acc.finish(rig.stop_reason(), rig.supervisor().tracking_start_s()),
+            metrics: acc.finish(rig.stop_reason()),
             ticks: done,
             max_arc_length_m: max_s,
         }

@@ -89,6 +89,12 @@ impl Contour {
         &self.segments
     }
 
+    /// Arc length at which each segment starts, m (the first is 0; the others are the
+    /// junctions).
+    pub fn segment_starts_m(&self) -> &[f64] {
+        &self.starts_m
+    }
+
     /// Total length, m.
     pub fn length_m(&self) -> f64 {
         self.length_m
