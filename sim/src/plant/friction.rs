@@ -36,7 +36,7 @@ pub(super) fn karnopp(
         for i in 0..2 {
             if tau_net[i].abs() > fp.static_nm[i] {
                 stuck[i] = false;
-                tau_f[i] = fp.coulomb_nm[i] * sgn(tau_net[i]);
+                tau_f[i] = fp.static_nm[i] * sgn(tau_net[i]);
             }
         }
         if stuck[0] && stuck[1] {
@@ -51,7 +51,7 @@ pub(super) fn karnopp(
                 tau_f[i] = hold;
             } else {
                 stuck[i] = false;
-                tau_f[i] = fp.coulomb_nm[i] * sgn(hold);
+                tau_f[i] = fp.static_nm[i] * sgn(hold);
             }
         }
     }
