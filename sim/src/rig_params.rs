@@ -50,10 +50,42 @@ pub struct ContactParams {
     pub stiffness_n_m: f64,
     /// Contact damping, N s/m.
     pub damping_n_s_m: f64,
-    /// Rolling-contact friction coefficient.
+    /// Rolling-contact friction coefficient (kinetic).
     pub friction_coefficient: f64,
     /// Slip speed over which contact friction reaches its full value, m/s.
     pub friction_slip_m_s: f64,
+    /// Contact friction coefficient at rest (stiction of the contact); it falls to
+    /// `friction_coefficient` over `friction_stribeck_m_s`. Default: the kinetic coefficient
+    /// (no stiction).
+    #[serde(default = "no_contact_stiction")]
+    pub static_friction_coefficient: Option<f64>,
+    /// Slip speed over which the contact friction falls from static to kinetic, m/s.
+    #[serde(default = "default_contact_stribeck")]
+    pub friction_stribeck_m_s: f64,
+}
+
+fn no_contact_stiction() -> Option<f64> {
+    None
+}
+
+fn default_contact_stribeck() -> f64 {
+    1e-3
+}
+
+impl ContactParams {
+    /// The contact friction coefficient at slip speed `slip_m_s` (Stribeck curve from the
+    /// static to the kinetic coefficient).
+    #[inline]
+    pub fn friction_at(&self, slip_m_s: f64) -> f64 {
+        match self.static_friction_coefficient {
+            None => self.friction_coefficient,
+            Some(mu_s) => {
+                let x = slip_m_s / self.friction_stribeck_m_s;
+                self.friction_coefficient
+                    + (mu_s - self.friction_coefficient) * control::math::exp(-x * x)
+            }
+        }
+    }
 }
 
 /// The whole rig: what `assets/rig.toml` holds.
@@ -179,6 +211,10 @@ impl PlantParams {
         nonneg("contact.damping_n_s_m", c.damping_n_s_m)?;
         nonneg("contact.friction_coefficient", c.friction_coefficient)?;
         pos("contact.friction_slip_m_s", c.friction_slip_m_s)?;
+        if let Some(mu_s) = c.static_friction_coefficient {
+            nonneg("contact.static_friction_coefficient", mu_s)?;
+        }
+        pos("contact.friction_stribeck_m_s", c.friction_stribeck_m_s)?;
         if !(1..=100).contains(&self.substeps_per_tick) {
             return Err(invalid(
                 file,

@@ -197,7 +197,7 @@ impl Plant {
             let slip = v.dot(&t);
             // Regularised Coulomb friction, x/√(1+x²): smooth through zero like tanh, cheaper.
             let x = slip / cp.friction_slip_m_s;
-            let ff = -cp.friction_coefficient * fn_ * x / sqrt(1.0 + x * x);
+            let ff = -cp.friction_at(slip) * fn_ * x / sqrt(1.0 + x * x);
             f_on_tool += n * fn_ + t * ff;
         }
         let f_c = -f_on_tool; // force the tool exerts on the workpiece, F_ext of (2.2)
