@@ -23,6 +23,7 @@
 //! generator: same setup and seed, same bits.
 
 pub mod bench;
+pub mod calibrate;
 mod error;
 pub mod experiments;
 mod metrics;

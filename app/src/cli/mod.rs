@@ -1,6 +1,7 @@
 //! The command line: argument parsing and dispatch. Output goes through [`out!`] so that a
 //! closed pipe (`contourlab ... | head`) ends the program quietly.
 
+mod calibrate;
 mod checks;
 mod experiment;
 mod params;
@@ -48,6 +49,8 @@ enum Command {
         #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=100))]
         repeats: u32,
     },
+    /// Searches rig values for the rig whose runs show what targets ask (Section 3.3 by default).
+    Calibrate(calibrate::CalibrateArgs),
     /// Lists the shipped presets.
     Presets,
     /// The parameter table: every key of a parameter file, its unit, range and default.
@@ -180,6 +183,7 @@ pub(crate) fn main() -> Result<()> {
         Some(Command::Run(a)) => run::run_cmd(a),
         Some(Command::Experiment(a)) => experiment::experiment_cmd(a),
         Some(Command::Bench { json, repeats }) => checks::bench_cmd(json, repeats),
+        Some(Command::Calibrate(a)) => calibrate::calibrate_cmd(a),
         Some(Command::Presets) => checks::presets_cmd(),
         Some(Command::Params) => params::params_cmd(),
     }

@@ -1,0 +1,253 @@
+//! `contourlab calibrate`: search the rig values of a space for the rig whose runs show what the
+//! targets ask, in parallel, with a progress bar; write the best rig, the score and a table.
+
+use super::out;
+use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+use sim::calibrate::{Evaluation, Problem, Progress, Space, Targets, calibrate};
+use sim::{PlantParams, RIG_TOML, Workpiece};
+use std::io::Write;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+#[derive(clap::Args)]
+pub(crate) struct CalibrateArgs {
+    /// Targets file (default: the claims of Section 3.3, assets/calibration/section-3.3.toml).
+    #[arg(long)]
+    targets: Option<PathBuf>,
+    /// Space file: which rig values vary within which bounds (default:
+    /// assets/calibration/space.toml).
+    #[arg(long)]
+    space: Option<PathBuf>,
+    /// The rig the search starts from (default: the shipped assets/rig.toml).
+    #[arg(long)]
+    rig: Option<PathBuf>,
+    /// Seeds every preset runs on: a range `1-4` or a list `1,3,5` (default: the targets
+    /// file's, else 1-4).
+    #[arg(long, value_parser = parse_seeds)]
+    seeds: Option<SeedList>,
+    /// Candidates to score, the starting rig included (1: score the starting rig only).
+    #[arg(long, default_value_t = 40, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    budget: u32,
+    /// Threads for the runs (default: every core).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    jobs: Option<u32>,
+    /// Write the best rig here (a rig file, with the score and the date in its comments;
+    /// must not exist).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print one JSON object: {"score", "evaluations", "targets": [...], "rig": {...}}.
+    #[arg(long)]
+    json: bool,
+}
+
+/// A list of seeds from the command line.
+#[derive(Clone, Debug)]
+pub(crate) struct SeedList(Vec<u64>);
+
+/// `1-4` or `1,3,5`.
+fn parse_seeds(s: &str) -> Result<SeedList, String> {
+    let bad = || format!("{s:?}: seeds are a range like 1-4 or a list like 1,3,5");
+    let seeds: Vec<u64> = if let Some((a, b)) = s.split_once('-') {
+        let (a, b): (u64, u64) = (
+            a.trim().parse().map_err(|_| bad())?,
+            b.trim().parse().map_err(|_| bad())?,
+        );
+        if a > b || b - a >= 1000 {
+            return Err(bad());
+        }
+        (a..=b).collect()
+    } else {
+        s.split(',')
+            .map(|x| x.trim().parse().map_err(|_| bad()))
+            .collect::<Result<_, _>>()?
+    };
+    if seeds.is_empty() {
+        return Err(bad());
+    }
+    Ok(SeedList(seeds))
+}
+
+/// Today's date (UTC), YYYY-MM-DD, from the system clock.
+fn today() -> String {
+    let days = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs() / 86_400) as i64;
+    // Days since 1970-01-01 to a civil date (H. Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02}")
+}
+
+pub(crate) fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
+    let targets = match &a.targets {
+        Some(p) => Targets::load(p)?,
+        None => Targets::shipped()?,
+    };
+    let space = match &a.space {
+        Some(p) => Space::load(p)?,
+        None => Space::shipped()?,
+    };
+    let (base, base_text, base_name) = match &a.rig {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("{}: cannot read", p.display()))?;
+            (PlantParams::load(p)?, text, p.display().to_string())
+        }
+        None => (
+            PlantParams::shipped()?,
+            RIG_TOML.to_string(),
+            "assets/rig.toml".to_string(),
+        ),
+    };
+    let seeds = a.seeds.clone().map(|s| s.0).unwrap_or_else(|| {
+        if targets.seeds.is_empty() {
+            vec![1, 2, 3, 4]
+        } else {
+            targets.seeds.clone()
+        }
+    });
+    // The output file is checked before hours of search, not after.
+    if let Some(p) = &a.out {
+        sim::sink::check_new_file(p)?;
+    }
+    let workpiece = Arc::new(Workpiece::thesis()?.clone());
+    let problem = Problem {
+        base,
+        space: &space,
+        targets: &targets,
+        workpiece,
+        seeds: &seeds,
+        budget: a.budget as usize,
+    };
+    let mut pool = rayon::ThreadPoolBuilder::new().thread_name(|i| format!("calibrate-{i}"));
+    if let Some(j) = a.jobs {
+        pool = pool.num_threads(j as usize);
+    }
+    let pool = pool
+        .build()
+        .context("cannot start the calibration threads")?;
+    let bar = if a.json {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(u64::from(a.budget))
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} candidates  {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    let on_progress = |p: Progress| {
+        bar.set_position(p.evaluations as u64);
+        bar.set_message(format!("best score {:.4}", p.best_score));
+    };
+    let started = std::time::Instant::now();
+    let best = pool.install(|| calibrate(&problem, &contourlab::interrupted, &on_progress));
+    bar.finish_and_clear();
+    let Some(best) = best else {
+        bail!("no candidate was scored (cancelled before the first run ended)");
+    };
+    if let Some(p) = &a.out {
+        let header = format!(
+            "Calibrated by `contourlab calibrate` on {}: score {:.6} ({} of {} targets held on seeds {:?}),\n{} candidates from {} over {} ({}), targets {}.\n",
+            today(),
+            best.evaluation.score,
+            best.evaluation.held,
+            best.evaluation.targets.len(),
+            seeds,
+            best.evaluations,
+            base_name,
+            a.space
+                .as_ref()
+                .map_or("assets/calibration/space.toml".to_string(), |p| p
+                    .display()
+                    .to_string()),
+            space
+                .dims
+                .iter()
+                .zip(&best.values)
+                .map(|(d, v)| format!("{} = {v:.6}", d.path))
+                .collect::<Vec<_>>()
+                .join(", "),
+            a.targets
+                .as_ref()
+                .map_or("assets/calibration/section-3.3.toml".to_string(), |p| p
+                    .display()
+                    .to_string()),
+        );
+        let text = space.write_rig(&base_text, &best.rig, &header)?;
+        // The written file must load back as the rig that was scored.
+        let back = PlantParams::from_toml(&p.display().to_string(), &text)?;
+        if back != best.rig {
+            bail!(
+                "{}: the rig written does not read back as the rig scored",
+                p.display()
+            );
+        }
+        let mut f = sim::sink::create_new(p)?;
+        f.write_all(text.as_bytes())
+            .with_context(|| format!("{}: write failed", p.display()))?;
+    }
+    if a.json {
+        out!(
+            "{}",
+            serde_json::to_string_pretty(&json!({
+                "score": best.evaluation.score,
+                "held": best.evaluation.held,
+                "evaluations": best.evaluations,
+                "cancelled": best.cancelled,
+                "seeds": seeds,
+                "wall_s": started.elapsed().as_secs_f64(),
+                "targets": best.evaluation.targets,
+                "values": space.dims.iter().zip(&best.values)
+                    .map(|(d, v)| (d.path.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+                "rig": best.rig,
+            }))?
+        )?;
+        return Ok(());
+    }
+    print_table(&best.evaluation)?;
+    out!(
+        "score {:.4}: {} of {} targets hold on seeds {:?}; {} candidates in {:.1} s{}",
+        best.evaluation.score,
+        best.evaluation.held,
+        best.evaluation.targets.len(),
+        seeds,
+        best.evaluations,
+        started.elapsed().as_secs_f64(),
+        if best.cancelled {
+            " (interrupted: the best so far)"
+        } else {
+            ""
+        }
+    )?;
+    for (d, v) in space.dims.iter().zip(&best.values) {
+        out!("  {:32} {v:.6}", d.path)?;
+    }
+    if let Some(p) = &a.out {
+        out!("wrote {}", p.display())?;
+    }
+    Ok(())
+}
+
+/// One line per target: held, name, condition, the metric on each seed.
+fn print_table(e: &Evaluation) -> Result<()> {
+    for t in &e.targets {
+        let mark = if t.held { "held  " } else { "MISSED" };
+        out!(
+            "{mark} {:34} {:38} {}",
+            t.name,
+            format!("{} {}", t.metric, t.target),
+            t.values.join("  ")
+        )?;
+    }
+    Ok(())
+}

@@ -1,0 +1,196 @@
+//! Calibration: find the rig under which the simulation shows what the targets ask (the claims
+//! of Section 3.3 for the shipped rig; a user's own measurements for theirs).
+//!
+//! A [`Space`] says which rig values vary within which bounds; [`Targets`] say what the runs of
+//! which presets must show; [`calibrate`] searches the space with argmin's Nelder-Mead on
+//! normalised coordinates, starting from the base rig, scoring each candidate by
+//! [`evaluate`] (every preset on every seed, in parallel on rayon's pool). Deterministic for a
+//! given base rig, space, targets and seeds; a cancel callback (Ctrl+C) keeps the best so far.
+
+mod evaluate;
+mod space;
+mod targets;
+
+pub use evaluate::{Evaluation, TargetResult, evaluate};
+pub use space::{Dimension, SPACE_TOML, Space};
+pub use targets::{
+    Condition, MetricValue, SECTION_3_3_TOML, Target, Targets, metric, metric_names,
+};
+
+use crate::rig_params::PlantParams;
+use crate::workpiece::Workpiece;
+use argmin::core::{CostFunction, Executor};
+use argmin::solver::neldermead::NelderMead;
+use std::sync::{Arc, Mutex};
+
+/// Where a calibration is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Progress {
+    /// Candidates scored so far.
+    pub evaluations: usize,
+    /// How many it may score.
+    pub budget: usize,
+    /// Best score so far.
+    pub best_score: f64,
+}
+
+/// The best rig a calibration found.
+#[derive(Clone, Debug)]
+pub struct Calibration {
+    /// The rig.
+    pub rig: PlantParams,
+    /// Its values along the space's dimensions.
+    pub values: Vec<f64>,
+    /// Its evaluation.
+    pub evaluation: Evaluation,
+    /// Candidates scored (the base rig included).
+    pub evaluations: usize,
+    /// Whether the search was cancelled before its budget was spent.
+    pub cancelled: bool,
+}
+
+/// What a calibration searches with.
+pub struct Problem<'a> {
+    /// The rig the search starts from (and whose other values it keeps).
+    pub base: PlantParams,
+    /// What varies.
+    pub space: &'a Space,
+    /// What the runs must show.
+    pub targets: &'a Targets,
+    /// The workpiece the presets run on.
+    pub workpiece: Arc<Workpiece>,
+    /// The seeds every preset runs on.
+    pub seeds: &'a [u64],
+    /// Candidates to score at most (the base rig is the first).
+    pub budget: usize,
+}
+
+struct Search<'a, 'p> {
+    problem: &'p Problem<'a>,
+    /// The base rig's coordinates: scored as the base rig itself, not as values recomputed from
+    /// the coordinates (a log round trip moves the last bit, and the rig is chaotic enough for
+    /// that to change a run).
+    start: Vec<f64>,
+    cancelled: &'p (dyn Fn() -> bool + Sync),
+    progress: &'p (dyn Fn(Progress) + Sync),
+    best: Mutex<Option<Calibration>>,
+    count: Mutex<usize>,
+}
+
+/// The cost of a candidate that is not scored: the budget is spent or the search was
+/// cancelled (argmin's Nelder-Mead cannot be stopped from inside, so it runs on without
+/// simulating until its iteration limit).
+const NOT_SCORED: f64 = f64::MAX;
+
+impl Search<'_, '_> {
+    /// Scores the candidate at normalised coordinates `u`; keeps it if it is the best.
+    fn score(&self, u: &[f64]) -> f64 {
+        {
+            let Ok(mut n) = self.count.lock() else {
+                return NOT_SCORED;
+            };
+            if *n >= self.problem.budget || (self.cancelled)() {
+                return NOT_SCORED;
+            }
+            *n += 1;
+        }
+        let p = self.problem;
+        let candidate = if u == self.start.as_slice() {
+            Ok(p.base)
+        } else {
+            p.space.apply(&p.base, u)
+        };
+        let Ok(rig) = candidate else {
+            // A candidate the rig file refuses (e.g. Coulomb above static): worst score.
+            return NOT_SCORED;
+        };
+        let eval = evaluate(p.targets, &rig, &p.workpiece, p.seeds, self.cancelled);
+        if (self.cancelled)() {
+            // Cut short: its score means nothing.
+            return NOT_SCORED;
+        }
+        let score = eval.score;
+        let evaluations = self.count.lock().map(|n| *n).unwrap_or(0);
+        let Ok(mut best) = self.best.lock() else {
+            return score;
+        };
+        if best.as_ref().is_none_or(|b| score < b.evaluation.score) {
+            *best = Some(Calibration {
+                values: p.space.values_of(&rig),
+                rig,
+                evaluation: eval,
+                evaluations,
+                cancelled: false,
+            });
+        }
+        let best_score = best.as_ref().map_or(score, |b| b.evaluation.score);
+        drop(best);
+        (self.progress)(Progress {
+            evaluations,
+            budget: p.budget,
+            best_score,
+        });
+        score
+    }
+}
+
+impl CostFunction for &Search<'_, '_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, u: &Vec<f64>) -> Result<f64, argmin::core::Error> {
+        // The simplex may step outside [0, 1]: those points cost what their clamped point does,
+        // plus the distance, so that the search comes back inside.
+        let clamped: Vec<f64> = u.iter().map(|x| x.clamp(0.0, 1.0)).collect();
+        let outside: f64 = u.iter().zip(&clamped).map(|(a, b)| (a - b).abs()).sum();
+        Ok(self.score(&clamped) + outside)
+    }
+}
+
+/// Searches `problem`'s space for the rig with the lowest score, scoring at most its budget of
+/// candidates; calls `progress` after each. Returns the best found (the base rig if nothing
+/// better was).
+pub fn calibrate(
+    problem: &Problem<'_>,
+    cancelled: &(dyn Fn() -> bool + Sync),
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Option<Calibration> {
+    let start: Vec<f64> = problem
+        .space
+        .values_of(&problem.base)
+        .iter()
+        .zip(&problem.space.dims)
+        .map(|(&x, d)| d.coordinate(x))
+        .collect();
+    let search = Search {
+        problem,
+        start: start.clone(),
+        cancelled,
+        progress,
+        best: Mutex::new(None),
+        count: Mutex::new(0),
+    };
+    // The initial simplex: the start and a step of a quarter of the range along each axis
+    // (inward where the start sits in the upper half).
+    let mut simplex = vec![start.clone()];
+    for i in 0..start.len() {
+        let mut v = start.clone();
+        v[i] += if start[i] > 0.5 { -0.25 } else { 0.25 };
+        simplex.push(v);
+    }
+    let outcome = NelderMead::new(simplex)
+        .with_sd_tolerance(1e-4)
+        .map(|solver| {
+            Executor::new(&search, solver)
+                .configure(|state| state.max_iters(problem.budget as u64 * 4))
+                .run()
+        });
+    let stopped_early = (cancelled)();
+    let _ = outcome; // the best candidate is kept by the search itself
+    let evaluations = search.count.lock().map(|n| *n).unwrap_or(0);
+    search.best.into_inner().ok().flatten().map(|mut b| {
+        b.evaluations = evaluations;
+        b.cancelled = stopped_early;
+        b
+    })
+}

@@ -1,0 +1,335 @@
+//! Calibration targets: what a simulated rig should show, as a file of metric conditions on
+//! the runs of shipped presets (`assets/calibration/section-3.3.toml`).
+
+use crate::error::{FileError, invalid, parse, read};
+use crate::metrics::Metrics;
+use serde::Deserialize;
+use std::path::Path;
+
+/// The shipped targets: the claims of Section 3.3.
+pub const SECTION_3_3_TOML: &str = include_str!("../../../assets/calibration/section-3.3.toml");
+
+/// One target as the file writes it.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+struct TargetFile {
+    name: String,
+    preset: String,
+    metric: String,
+    #[serde(default = "default_duration")]
+    duration_s: f64,
+    #[serde(default = "default_weight")]
+    weight: f64,
+    #[serde(default)]
+    note: String,
+    scale: Option<f64>,
+    value: Option<f64>,
+    tolerance: Option<f64>,
+    at_most: Option<f64>,
+    at_least: Option<f64>,
+    greater_than: Option<String>,
+    smaller_than: Option<String>,
+    ratio_to: Option<String>,
+    is: Option<bool>,
+    none: Option<bool>,
+    starts_with: Option<String>,
+}
+
+fn default_duration() -> f64 {
+    150.0
+}
+
+fn default_weight() -> f64 {
+    1.0
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TargetsFile {
+    #[serde(default)]
+    seeds: Vec<u64>,
+    target: Vec<TargetFile>,
+}
+
+/// What a target asks of its metric.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Condition {
+    /// Within `tolerance` of `value`.
+    Near {
+        /// The value.
+        value: f64,
+        /// How far from it still holds.
+        tolerance: f64,
+    },
+    /// At most this.
+    AtMost(f64),
+    /// At least this.
+    AtLeast(f64),
+    /// Within a range.
+    Between(f64, f64),
+    /// Larger than another target's metric (same seed).
+    GreaterThan(usize),
+    /// Smaller than another target's metric (same seed).
+    SmallerThan(usize),
+    /// Its ratio to another target's metric (same seed) within bounds (either may be open).
+    Ratio {
+        /// The other target.
+        to: usize,
+        /// Smallest ratio that holds.
+        at_least: Option<f64>,
+        /// Largest ratio that holds.
+        at_most: Option<f64>,
+    },
+    /// A yes/no metric is this.
+    Is(bool),
+    /// An optional metric is absent (`true`) or present (`false`).
+    None(bool),
+    /// A text metric starts with this.
+    StartsWith(String),
+}
+
+/// One target: a condition on a metric of a preset's run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Target {
+    /// Unique name (relations refer to it).
+    pub name: String,
+    /// The shipped preset that runs.
+    pub preset: String,
+    /// The metric (a key of `run --json`'s metrics).
+    pub metric: String,
+    /// Simulated duration of the run, s.
+    pub duration_s: f64,
+    /// Weight in the score.
+    pub weight: f64,
+    /// What the thesis says, for the table.
+    pub note: String,
+    /// What one unit of shortfall weighs in the score (the bound's size, or 1, by default).
+    pub scale: Option<f64>,
+    /// The condition.
+    pub condition: Condition,
+}
+
+/// A targets file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Targets {
+    /// Seeds the file asks for (the command line may override).
+    pub seeds: Vec<u64>,
+    /// The targets, in file order.
+    pub targets: Vec<Target>,
+}
+
+/// A metric's value, as a target reads it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MetricValue {
+    /// A number (a yes/no reads as 1/0).
+    Number(f64),
+    /// A yes/no.
+    Flag(bool),
+    /// A text.
+    Text(String),
+    /// An optional value that is absent.
+    Absent,
+}
+
+impl MetricValue {
+    /// The number, for numeric conditions (`None` for text or absent values).
+    pub fn number(&self) -> Option<f64> {
+        match self {
+            Self::Number(x) => Some(*x),
+            Self::Flag(b) => Some(f64::from(u8::from(*b))),
+            Self::Text(_) | Self::Absent => None,
+        }
+    }
+}
+
+impl std::fmt::Display for MetricValue {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Number(x) => write!(f, "{x:.3}"),
+            Self::Flag(b) => write!(f, "{b}"),
+            Self::Text(t) => write!(f, "{t:?}"),
+            Self::Absent => write!(f, "none"),
+        }
+    }
+}
+
+/// The metric `key` of `m` (`None` if there is no such metric).
+pub fn metric(m: &Metrics, key: &str) -> Option<MetricValue> {
+    let value = toml::Value::try_from(m).ok()?;
+    let table = value.as_table()?;
+    if !metric_names().iter().any(|k| k == key) {
+        return None;
+    }
+    Some(match table.get(key) {
+        None => MetricValue::Absent,
+        Some(toml::Value::Float(x)) => MetricValue::Number(*x),
+        Some(toml::Value::Integer(i)) => MetricValue::Number(*i as f64),
+        Some(toml::Value::Boolean(b)) => MetricValue::Flag(*b),
+        Some(toml::Value::String(s)) => MetricValue::Text(s.clone()),
+        Some(_) => return None,
+    })
+}
+
+/// Every metric key (the fields of [`Metrics`]).
+pub fn metric_names() -> Vec<String> {
+    // The field names, read off a serialisation of a value whose optional fields are set.
+    let probe = Metrics {
+        safety_stop: Some(String::new()),
+        stop: Some(String::new()),
+        motion_start_s: Some(0.0),
+        last_junction_min_tangent_force_n: Some(0.0),
+        tracking_start_s: Some(0.0),
+        ..Metrics::default()
+    };
+    toml::Value::try_from(&probe)
+        .ok()
+        .and_then(|v| v.as_table().map(|t| t.keys().cloned().collect()))
+        .unwrap_or_default()
+}
+
+impl Targets {
+    /// The shipped targets.
+    pub fn shipped() -> Result<Self, FileError> {
+        Self::from_toml("assets/calibration/section-3.3.toml", SECTION_3_3_TOML)
+    }
+
+    /// Reads a targets file.
+    pub fn load(path: &Path) -> Result<Self, FileError> {
+        let (file, text) = read(path)?;
+        Self::from_toml(&file, &text)
+    }
+
+    /// Parses and checks a targets file's text; `file` names it in errors.
+    pub fn from_toml(file: &str, text: &str) -> Result<Self, FileError> {
+        let f: TargetsFile = parse(file, text)?;
+        let names: Vec<&str> = f.target.iter().map(|t| t.name.as_str()).collect();
+        let known = metric_names();
+        let index_of = |field: &str, i: usize, other: &str| {
+            names.iter().position(|n| *n == other).ok_or_else(|| {
+                invalid(
+                    file,
+                    format!("target {} ({}).{field}", i + 1, names[i]),
+                    other,
+                    "no target has this name",
+                )
+            })
+        };
+        let mut targets = Vec::with_capacity(f.target.len());
+        for (i, t) in f.target.iter().enumerate() {
+            let at = |field: &str| format!("target {} ({}).{field}", i + 1, t.name);
+            if names[..i].contains(&t.name.as_str()) {
+                return Err(invalid(file, at("name"), &t.name, "names must be unique"));
+            }
+            if crate::presets::RunConfig::preset(&t.preset).is_err() {
+                return Err(invalid(
+                    file,
+                    at("preset"),
+                    &t.preset,
+                    "not a shipped preset (see `contourlab presets`)",
+                ));
+            }
+            if !known.contains(&t.metric) {
+                return Err(invalid(
+                    file,
+                    at("metric"),
+                    &t.metric,
+                    format!("not a metric; the metrics are: {}", known.join(", ")),
+                ));
+            }
+            if !(t.duration_s.is_finite() && t.duration_s > 0.0 && t.duration_s <= 3600.0) {
+                return Err(invalid(
+                    file,
+                    at("duration_s"),
+                    t.duration_s,
+                    "must be in (0, 3600]",
+                ));
+            }
+            if !(t.weight.is_finite() && t.weight >= 0.0) {
+                return Err(invalid(
+                    file,
+                    at("weight"),
+                    t.weight,
+                    "must be finite and >= 0",
+                ));
+            }
+            let condition = match (
+                (t.value, t.tolerance),
+                (t.at_least, t.at_most),
+                (&t.greater_than, &t.smaller_than, &t.ratio_to),
+                (t.is, t.none, &t.starts_with),
+            ) {
+                ((Some(value), tol), (None, None), (None, None, None), (None, None, None)) => {
+                    Condition::Near {
+                        value,
+                        tolerance: tol.unwrap_or(0.0).abs(),
+                    }
+                }
+                ((None, None), (lo, hi), (None, None, Some(to)), (None, None, None))
+                    if lo.is_some() || hi.is_some() =>
+                {
+                    Condition::Ratio {
+                        to: index_of("ratio_to", i, to)?,
+                        at_least: lo,
+                        at_most: hi,
+                    }
+                }
+                ((None, None), (Some(lo), Some(hi)), (None, None, None), (None, None, None)) => {
+                    Condition::Between(lo, hi)
+                }
+                ((None, None), (Some(lo), None), (None, None, None), (None, None, None)) => {
+                    Condition::AtLeast(lo)
+                }
+                ((None, None), (None, Some(hi)), (None, None, None), (None, None, None)) => {
+                    Condition::AtMost(hi)
+                }
+                ((None, None), (None, None), (Some(o), None, None), (None, None, None)) => {
+                    Condition::GreaterThan(index_of("greater_than", i, o)?)
+                }
+                ((None, None), (None, None), (None, Some(o), None), (None, None, None)) => {
+                    Condition::SmallerThan(index_of("smaller_than", i, o)?)
+                }
+                ((None, None), (None, None), (None, None, None), (Some(b), None, None)) => {
+                    Condition::Is(b)
+                }
+                ((None, None), (None, None), (None, None, None), (None, Some(b), None)) => {
+                    Condition::None(b)
+                }
+                ((None, None), (None, None), (None, None, None), (None, None, Some(p))) => {
+                    Condition::StartsWith(p.clone())
+                }
+                _ => {
+                    return Err(invalid(
+                        file,
+                        format!("target {} ({})", i + 1, t.name),
+                        "its conditions",
+                        "give one condition: value (and tolerance), at_least and/or at_most, \
+                         greater_than, smaller_than, ratio_to (with at_least and/or at_most), \
+                         is, none or starts_with",
+                    ));
+                }
+            };
+            targets.push(Target {
+                name: t.name.clone(),
+                preset: t.preset.clone(),
+                metric: t.metric.clone(),
+                duration_s: t.duration_s,
+                weight: t.weight,
+                note: t.note.clone(),
+                scale: t.scale.filter(|s| s.is_finite() && *s > 0.0),
+                condition,
+            });
+        }
+        if targets.is_empty() {
+            return Err(invalid(
+                file,
+                "target",
+                "[]",
+                "a targets file needs a target",
+            ));
+        }
+        Ok(Self {
+            seeds: f.seeds,
+            targets,
+        })
+    }
+}
