@@ -7,6 +7,7 @@
 //! experiments, CSV) is in `contourlab-sim`.
 
 pub mod alloc_count;
+pub mod figures;
 pub mod gui;
 pub mod rerun_log;
 pub mod rt;

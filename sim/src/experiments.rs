@@ -88,14 +88,16 @@ pub struct VariantResult {
 }
 
 /// One variant's run: its result, the whole outcome, and how its recording went (if it had a
-/// sink).
-pub struct VariantRun {
+/// sink), with the sink handed back.
+pub struct VariantRun<S> {
     /// What `--json` prints.
     pub result: VariantResult,
     /// The run's outcome.
     pub outcome: RunOutcome,
     /// The recording's summary, or its first error with what was kept.
     pub recording: Option<Result<RecordingSummary, (RecordError, RecordingSummary)>>,
+    /// The sink, after the run (an in-memory sink holds the run).
+    pub sink: Option<S>,
 }
 
 /// One variant of an experiment, ready to run.
@@ -139,7 +141,7 @@ pub fn run_variants<S: TickSink + Send>(
     duration_secs: f64,
     sinks: Vec<Option<S>>,
     cancelled: &(dyn Fn() -> bool + Sync),
-) -> std::io::Result<Vec<VariantRun>> {
+) -> std::io::Result<Vec<VariantRun<S>>> {
     std::thread::scope(|scope| {
         let mut handles = Vec::with_capacity(variants.len());
         for (v, sink) in variants.iter().zip(sinks) {
@@ -152,13 +154,18 @@ pub fn run_variants<S: TickSink + Send>(
                             r.push(s);
                         }
                     });
-                    (outcome, recording.map(Recording::finish))
+                    let done = recording.map(Recording::finish_into_sink);
+                    let (recording, sink) = match done {
+                        Some((r, s)) => (Some(r), Some(s)),
+                        None => (None, None),
+                    };
+                    (outcome, recording, sink)
                 })?;
             handles.push((v, handle));
         }
         let mut runs = Vec::with_capacity(handles.len());
         for (v, handle) in handles {
-            let (outcome, recording) = handle
+            let (outcome, recording, sink) = handle
                 .join()
                 .unwrap_or_else(|p| std::panic::resume_unwind(p));
             runs.push(VariantRun {
@@ -170,6 +177,7 @@ pub fn run_variants<S: TickSink + Send>(
                 },
                 outcome,
                 recording,
+                sink,
             });
         }
         Ok(runs)

@@ -222,12 +222,21 @@ impl<S: TickSink> Recording<S> {
 
     /// Completes the files. On error, the first one (a failed write during the run, or a
     /// failed completion) with what was written before it.
-    pub fn finish(mut self) -> Result<RecordingSummary, (RecordError, RecordingSummary)> {
+    pub fn finish(self) -> Result<RecordingSummary, (RecordError, RecordingSummary)> {
+        self.finish_into_sink().0
+    }
+
+    /// As [`Recording::finish`], handing the sink back (an in-memory sink's contents).
+    #[allow(clippy::type_complexity)]
+    pub fn finish_into_sink(
+        mut self,
+    ) -> (Result<RecordingSummary, (RecordError, RecordingSummary)>, S) {
         let done = self.sink.finish();
-        match (self.error.take(), done) {
+        let result = match (self.error.take(), done) {
             (Some(e), _) | (None, Err(e)) => Err((e, self.summary)),
             (None, Ok(())) => Ok(self.summary),
-        }
+        };
+        (result, self.sink)
     }
 }
 

@@ -2,10 +2,11 @@
 
 use super::{SimArgs, out};
 use anyhow::{Result, bail};
+use contourlab::figures::{self, Trace};
 use contourlab::rerun_log::RrdSink;
 use serde_json::json;
 use sim::experiments::{self, EXPERIMENTS};
-use sim::{Workpiece, sink};
+use sim::{Tee, Workpiece, sink};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -18,6 +19,10 @@ pub(crate) struct ExperimentArgs {
     /// Write one Rerun recording per variant into this folder (`<preset>.rrd`).
     #[arg(long)]
     save: Option<PathBuf>,
+    /// Write the experiment's figures into this folder (`<id>.png` and `<id>.svg`): the panels
+    /// of the thesis's figures, variants overlaid.
+    #[arg(long)]
+    plot: Option<PathBuf>,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -44,20 +49,32 @@ pub(crate) fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
     let wp = Arc::new(Workpiece::thesis()?.clone());
     let plant = a.sim.plant()?;
     let variants = experiments::variants(exp, plant, &wp, a.sim.seed)?;
-    // With --save, every file is checked before anything runs.
-    let mut sinks = Vec::with_capacity(variants.len());
+    // With --save and --plot, every file is checked before anything runs.
+    let figures = figures::figures_of(exp.id);
+    if let Some(dir) = &a.plot {
+        sink::check_folder(dir)?;
+        for ext in ["png", "svg"] {
+            sink::check_new_file(&dir.join(format!("{}.{ext}", exp.id)))?;
+        }
+    }
     if let Some(dir) = &a.save {
         sink::check_folder(dir)?;
         for v in &variants {
             sink::check_new_file(&dir.join(format!("{}.rrd", v.preset)))?;
         }
-        for v in &variants {
-            let id = format!("{}-{}-seed-{}", exp.id, v.preset, a.sim.seed);
-            let path = dir.join(format!("{}.rrd", v.preset));
-            sinks.push(Some(RrdSink::create(&path, &id, &wp, &plant, 50.0)?));
-        }
-    } else {
-        sinks.resize_with(variants.len(), || None);
+    }
+    let mut sinks = Vec::with_capacity(variants.len());
+    for v in &variants {
+        let rrd = match &a.save {
+            Some(dir) => {
+                let id = format!("{}-{}-seed-{}", exp.id, v.preset, a.sim.seed);
+                let path = dir.join(format!("{}.rrd", v.preset));
+                Some(RrdSink::create(&path, &id, &wp, &plant, 50.0)?)
+            }
+            None => None,
+        };
+        let trace = a.plot.as_ref().map(|_| Trace::new(&v.config.meta.label));
+        sinks.push((rrd.is_some() || trace.is_some()).then_some(Tee(rrd, trace)));
     }
     let cancelled = contourlab::interrupted;
     let runs = experiments::run_variants(&variants, a.sim.duration, sinks, &cancelled)?;
@@ -69,6 +86,21 @@ pub(crate) fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
                 sim::report(e),
                 kept.ticks
             );
+        }
+    }
+    if let (Some(dir), Some(set)) = (&a.plot, &figures) {
+        let traces: Vec<Trace> = runs
+            .iter()
+            .filter_map(|r| r.sink.as_ref().and_then(|Tee(_, t)| t.clone()))
+            .collect();
+        let title = format!(
+            "Section {}: {} (seed {})",
+            exp.section, exp.title, a.sim.seed
+        );
+        for p in figures::write(dir, exp.id, &title, set, &traces, &wp)? {
+            if !a.json {
+                out!("wrote {}", p.display())?;
+            }
         }
     }
     if a.json {

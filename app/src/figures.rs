@@ -1,0 +1,400 @@
+//! The thesis's figures for an experiment (`contourlab experiment ID --plot DIR`): the panels of
+//! the figures of its section, variants overlaid, titled with the figure numbers they stand
+//! for, as PNG and SVG (plotters; text in egui's Ubuntu Light, so no system font is needed).
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use sim::signals::{self, PLOTTED_LEN};
+use sim::{RecordError, Sample, TickSink, Workpiece};
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+/// One panel: a signal per variant (in the variant's colour) and an optional reference drawn
+/// once, in grey (f_ref, v_c, the true normal).
+#[derive(Clone, Copy, Debug)]
+pub struct Panel {
+    /// Title, with the thesis's figure numbers.
+    pub title: &'static str,
+    /// The signal plotted per variant (a name of `sim::signals`).
+    pub signal: &'static str,
+    /// The reference, if any.
+    pub reference: Option<&'static str>,
+}
+
+/// The figures of one experiment: time panels, and whether the traversed path is drawn too.
+#[derive(Clone, Copy, Debug)]
+pub struct FigureSet {
+    /// Time-series panels, top to bottom.
+    pub panels: &'static [Panel],
+    /// Title of the path panel, if there is one.
+    pub path: Option<&'static str>,
+}
+
+const fn panel(
+    title: &'static str,
+    signal: &'static str,
+    reference: Option<&'static str>,
+) -> Panel {
+    Panel {
+        title,
+        signal,
+        reference,
+    }
+}
+
+const FORCE: &str = "force_normal_n";
+const F_REF: Option<&str> = Some("f_ref_n");
+const VEL: &str = "tangent_velocity_m_s";
+const V_C: Option<&str> = Some("v_c_m_s");
+const THETA: &str = "theta_n_rad";
+const TRUE_THETA: Option<&str> = Some("true_normal_rad");
+
+const CUTOFF: &[Panel] = &[
+    panel("Fig. 3.3: control torque τ1", "tau1_nm", None),
+    panel("Fig. 3.3: control torque τ2", "tau2_nm", None),
+    panel("Fig. 3.4: tooltip velocity", VEL, V_C),
+];
+const DOB_GAIN: &[Panel] = &[
+    panel("Fig. 3.5: normal force tracking", FORCE, F_REF),
+    panel("Fig. 3.6: velocity tracking", VEL, V_C),
+    panel(
+        "Fig. 3.7: estimated contact normal angle",
+        THETA,
+        TRUE_THETA,
+    ),
+];
+const LEARNING_RATE: &[Panel] = &[
+    panel("Fig. 3.8: measured tangent force", "force_tangent_n", None),
+    panel(
+        "Fig. 3.10: estimated contact normal angles",
+        THETA,
+        TRUE_THETA,
+    ),
+];
+const CONTROLLERS: &[Panel] = &[
+    panel("Fig. 3.12, 3.14: force tracking", FORCE, F_REF),
+    panel("Fig. 3.13, 3.15: velocity tracking", VEL, V_C),
+];
+const FORCE_SPEED: &[Panel] = &[
+    panel("Fig. 3.18, 3.22: force tracking", FORCE, F_REF),
+    panel("Fig. 3.19, 3.23: velocity tracking", VEL, V_C),
+    panel(
+        "Fig. 3.20: estimated tangent disturbance",
+        "tangent_disturbance_n",
+        None,
+    ),
+    panel("θ_n estimated and true (Section 3.3.5)", THETA, TRUE_THETA),
+];
+
+/// The figures of each experiment of Section 3.3.
+pub fn figures_of(experiment: &str) -> Option<FigureSet> {
+    let (panels, path) = match experiment {
+        "cutoff" => (CUTOFF, None),
+        "dob-gain" => (DOB_GAIN, None),
+        "learning-rate" => (LEARNING_RATE, Some("Fig. 3.9, 3.11: traversed path")),
+        "controllers" => (CONTROLLERS, Some("Fig. 3.16, 3.17: traversed paths")),
+        "force-speed" => (FORCE_SPEED, Some("Fig. 3.21, 3.24: traversed path")),
+        _ => return None,
+    };
+    Some(FigureSet { panels, path })
+}
+
+/// A run kept for plotting: every plotted signal and the measured tip path, as f32.
+#[derive(Clone, Debug, Default)]
+pub struct Trace {
+    /// The variant's label.
+    pub label: String,
+    time_s: Vec<f32>,
+    rows: Vec<[f32; PLOTTED_LEN]>,
+    tip_mm: Vec<(f32, f32)>,
+}
+
+impl Trace {
+    /// An empty trace for a variant.
+    pub fn new(label: &str) -> Self {
+        Self {
+            label: label.to_string(),
+            ..Self::default()
+        }
+    }
+
+    fn column(&self, signal: &str) -> Option<usize> {
+        signals::plotted().position(|(s, _)| s.name == signal)
+    }
+}
+
+impl TickSink for Trace {
+    fn push(&mut self, s: &Sample) -> Result<(), RecordError> {
+        self.time_s.push(s.tel.time_s as f32);
+        let mut row = [0.0f32; PLOTTED_LEN];
+        for (v, x) in row.iter_mut().zip(signals::plotted_row(s)) {
+            *v = x as f32;
+        }
+        self.rows.push(row);
+        if s.tick.is_multiple_of(sim::scene::PATH_EVERY_TICKS)
+            && s.tel.phase == control::Phase::Tracking
+        {
+            self.tip_mm
+                .push(((s.tel.tip_x_m * 1e3) as f32, (s.tel.tip_y_m * 1e3) as f32));
+        }
+        Ok(())
+    }
+    fn finish(&mut self) -> Result<(), RecordError> {
+        Ok(())
+    }
+}
+
+/// Why the figures could not be written.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FigureError {
+    /// A drawing or encoding failure.
+    #[error("{}: cannot draw the figure: {message}", path.display())]
+    Draw {
+        /// The file.
+        path: PathBuf,
+        /// The backend's message.
+        message: String,
+    },
+    /// The experiment has no figures.
+    #[error("no figures for experiment {0:?}")]
+    Unknown(String),
+}
+
+/// Variant colours (distinct on white, in order).
+const COLOURS: [RGBColor; 4] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+];
+
+static FONT: Once = Once::new();
+
+fn register_font() {
+    FONT.call_once(|| {
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            epaint_default_fonts::UBUNTU_LIGHT,
+        );
+    });
+}
+
+/// Writes `<dir>/<stem>.png` and `.svg`; returns the two paths.
+pub fn write(
+    dir: &Path,
+    stem: &str,
+    title: &str,
+    set: &FigureSet,
+    traces: &[Trace],
+    workpiece: &Workpiece,
+) -> Result<Vec<PathBuf>, FigureError> {
+    register_font();
+    let rows = set.panels.len() + usize::from(set.path.is_some());
+    let size = (1400u32, 300 * rows as u32 + 60);
+    let png = dir.join(format!("{stem}.png"));
+    let svg = dir.join(format!("{stem}.svg"));
+    let fail = |path: &Path, e: &dyn std::fmt::Display| FigureError::Draw {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    {
+        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        draw(&root, title, set, traces, workpiece).map_err(|e| fail(&png, &e))?;
+        root.present().map_err(|e| fail(&png, &e))?;
+    }
+    {
+        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        draw(&root, title, set, traces, workpiece).map_err(|e| fail(&svg, &e))?;
+        root.present().map_err(|e| fail(&svg, &e))?;
+    }
+    Ok(vec![png, svg])
+}
+
+type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    set: &FigureSet,
+    traces: &[Trace],
+    workpiece: &Workpiece,
+) -> DrawResult<DB> {
+    root.fill(&WHITE)?;
+    let root = root.titled(title, ("sans-serif", 26))?;
+    let rows = set.panels.len() + usize::from(set.path.is_some());
+    let areas = root.split_evenly((rows, 1));
+    for (p, area) in set.panels.iter().zip(&areas) {
+        time_panel(area, p, traces)?;
+    }
+    if let (Some(t), Some(area)) = (set.path, areas.last()) {
+        path_panel(area, t, traces, workpiece)?;
+    }
+    Ok(())
+}
+
+/// At most `2 * buckets` points of column `c`, keeping each bucket's minimum and maximum.
+fn decimated(tr: &Trace, c: usize, buckets: usize) -> Vec<(f32, f32)> {
+    let n = tr.rows.len();
+    let per = n.div_ceil(buckets.max(1)).max(1);
+    let mut out = Vec::with_capacity(2 * buckets);
+    for i in (0..n).step_by(per) {
+        let j = (i + per).min(n);
+        let (mut lo, mut hi) = (i, i);
+        for k in i..j {
+            if tr.rows[k][c] < tr.rows[lo][c] {
+                lo = k;
+            }
+            if tr.rows[k][c] > tr.rows[hi][c] {
+                hi = k;
+            }
+        }
+        for k in if lo <= hi { [lo, hi] } else { [hi, lo] } {
+            out.push((tr.time_s[k], tr.rows[k][c]));
+        }
+    }
+    out
+}
+
+/// A labelled, coloured line.
+type Series = (String, RGBColor, Vec<(f32, f32)>);
+
+fn time_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+    traces: &[Trace],
+) -> DrawResult<DB> {
+    let unit = signals::signal(p.signal)
+        .and_then(|s| s.plot)
+        .map_or("", |pl| pl.group.unit());
+    let mut series: Vec<Series> = Vec::new();
+    for (i, tr) in traces.iter().enumerate() {
+        if let Some(c) = tr.column(p.signal) {
+            series.push((
+                tr.label.clone(),
+                COLOURS[i % COLOURS.len()],
+                decimated(tr, c, 1500),
+            ));
+        }
+    }
+    if let (Some(r), Some(tr)) = (p.reference, traces.first())
+        && let Some(c) = tr.column(r)
+    {
+        let label = signals::signal(r)
+            .and_then(|s| s.plot)
+            .map_or(r, |pl| pl.label);
+        series.push((
+            label.to_string(),
+            RGBColor(120, 120, 120),
+            decimated(tr, c, 1500),
+        ));
+    }
+    let (mut t0, mut t1, mut y0, mut y1) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
+    for (_, _, pts) in &series {
+        for &(t, y) in pts {
+            if y.is_finite() {
+                t0 = t0.min(t);
+                t1 = t1.max(t);
+                y0 = y0.min(y);
+                y1 = y1.max(y);
+            }
+        }
+    }
+    if t0 > t1 {
+        (t0, t1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    let pad = ((y1 - y0) * 0.05).max(1e-3);
+    let mut chart = ChartBuilder::on(area)
+        .caption(p.title, ("sans-serif", 20))
+        .margin(8)
+        .x_label_area_size(32)
+        .y_label_area_size(60)
+        .build_cartesian_2d(t0..t1.max(t0 + 1e-3), (y0 - pad)..(y1 + pad))?;
+    chart
+        .configure_mesh()
+        .x_desc("time [s]")
+        .y_desc(unit)
+        .label_style(("sans-serif", 14))
+        .draw()?;
+    for (label, colour, pts) in series {
+        chart
+            .draw_series(LineSeries::new(pts, colour.stroke_width(1)))?
+            .label(label)
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()?;
+    Ok(())
+}
+
+fn path_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    traces: &[Trace],
+    workpiece: &Workpiece,
+) -> DrawResult<DB> {
+    let outline: Vec<(f32, f32)> = sim::scene::outline_mm(&workpiece.contour)
+        .into_iter()
+        .map(|[x, y]| (x as f32, y as f32))
+        .collect();
+    let (mut x0, mut x1, mut y0, mut y1) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
+    for &(x, y) in outline.iter().chain(traces.iter().flat_map(|t| &t.tip_mm)) {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    // Equal scales on both axes: widen the narrower range to the area's aspect.
+    let (w, h) = area.dim_in_pixel();
+    let aspect = (w.saturating_sub(80)) as f32 / (h.saturating_sub(70)).max(1) as f32;
+    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+    let (mut rx, mut ry) = ((x1 - x0) / 2.0 + 10.0, (y1 - y0) / 2.0 + 10.0);
+    if rx / ry > aspect {
+        ry = rx / aspect;
+    } else {
+        rx = ry * aspect;
+    }
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 20))
+        .margin(8)
+        .x_label_area_size(32)
+        .y_label_area_size(60)
+        .build_cartesian_2d((cx - rx)..(cx + rx), (cy - ry)..(cy + ry))?;
+    chart
+        .configure_mesh()
+        .x_desc("x [mm]")
+        .y_desc("y [mm]")
+        .label_style(("sans-serif", 14))
+        .draw()?;
+    chart
+        .draw_series(LineSeries::new(
+            outline,
+            RGBColor(120, 120, 120).stroke_width(3),
+        ))?
+        .label("workpiece edge")
+        .legend(|(x, y)| {
+            PathElement::new(
+                [(x, y), (x + 20, y)],
+                RGBColor(120, 120, 120).stroke_width(3),
+            )
+        });
+    for (i, tr) in traces.iter().enumerate() {
+        let colour = COLOURS[i % COLOURS.len()];
+        chart
+            .draw_series(LineSeries::new(tr.tip_mm.clone(), colour.stroke_width(2)))?
+            .label(format!("{} (tool centre)", tr.label))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()?;
+    Ok(())
+}
