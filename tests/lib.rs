@@ -67,10 +67,36 @@ pub fn run_preset(name: &str, seed: u64, duration_secs: f64) -> Observed {
     }
 }
 
-/// Runs a preset on every seed of [`SEEDS`].
-pub fn run_seeds(name: &str, duration_secs: f64) -> Vec<Observed> {
+/// Runs a preset on every seed of [`SEEDS`] (in parallel: each run is deterministic on its
+/// own); returns the metrics in seed order.
+pub fn metrics_on_seeds(name: &str, duration_secs: f64) -> Vec<sim::Metrics> {
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = SEEDS
+            .iter()
+            .map(|&seed| {
+                std::thread::Builder::new()
+                    .name(format!("{name}-seed-{seed}"))
+                    .spawn_scoped(scope, move || {
+                        setup(name, seed)
+                            .run(duration_secs, || false, |_| {})
+                            .metrics
+                    })
+                    .expect("a thread")
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("the run"))
+            .collect()
+    })
+}
+
+/// `f` of each seed's metrics, for messages.
+pub fn per_seed<T: std::fmt::Debug>(m: &[sim::Metrics], f: impl Fn(&sim::Metrics) -> T) -> String {
     SEEDS
         .iter()
-        .map(|&seed| run_preset(name, seed, duration_secs))
-        .collect()
+        .zip(m)
+        .map(|(s, m)| format!("seed {s}: {:?}", f(m)))
+        .collect::<Vec<_>>()
+        .join(", ")
 }

@@ -150,10 +150,15 @@ fn short_run_writes_csv_with_header_and_every_tick() {
         "safety_stop",
         "stop",
         "tracking_start_s",
+        "rms_tangent_velocity_error_mm_s",
+        "separation_time_s",
+        "motion_start_s",
+        "last_junction_stall_s",
+        "last_junction_min_tangent_force_n",
     ] {
         assert!(v["metrics"].get(key).is_some(), "metric {key} missing");
     }
-    assert_eq!(v["metrics"].as_object().unwrap().len(), 15);
+    assert_eq!(v["metrics"].as_object().unwrap().len(), 20);
     // A second run never overwrites the first one's file.
     let (code, out, err) = contourlab(&["run", "--duration", "1", "--csv", csv.to_str().unwrap()]);
     assert_ne!(code, 0);
@@ -235,5 +240,98 @@ fn the_readme_parameter_table_is_the_generated_one() {
         &readme[start..end],
         out,
         "README table differs from `contourlab params`; paste its output between the markers"
+    );
+}
+
+/// `calibrate` end to end on a small targets file: JSON with the score, the evaluations, every
+/// target and the rig; `--out` writes a rig file that loads, and refuses to overwrite it.
+#[test]
+fn calibrate_writes_the_best_rig_and_its_score() {
+    let targets = temp(
+        "targets.toml",
+        "[[target]]\nname = \"force\"\npreset = \"table-3.2-p-dob\"\nmetric = \"mean_normal_force_n\"\nduration_s = 15.0\nvalue = 10.0\ntolerance = 0.1\n",
+    );
+    let out = temp("unused", "").with_file_name(format!("calibrated-{}.toml", std::process::id()));
+    let _ = std::fs::remove_file(&out);
+    let args = [
+        "calibrate",
+        "--targets",
+        targets.to_str().unwrap(),
+        "--seeds",
+        "1",
+        "--budget",
+        "3",
+        "--jobs",
+        "2",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let (code, stdout, err) = contourlab(&args);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["evaluations"], 3);
+    assert!(v["score"].as_f64().is_some());
+    assert_eq!(v["targets"].as_array().unwrap().len(), 1);
+    assert!(v["rig"]["friction"].is_object());
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        text.starts_with("# Calibrated by `contourlab calibrate`"),
+        "{text}"
+    );
+    // The written rig runs.
+    let (code, _, err) = contourlab(&["run", "--rig", out.to_str().unwrap(), "--duration", "1"]);
+    assert_eq!(code, 0, "{err}");
+    // A second calibration does not overwrite it, and says so before searching.
+    let (code, _, err) = contourlab(&args);
+    assert_ne!(code, 0);
+    assert!(err.contains("already exists"), "{err}");
+    let bad = temp(
+        "bad-targets.toml",
+        "[[target]]\nname = \"x\"\npreset = \"table-3.2-p-dob\"\nmetric = \"speed\"\nat_most = 1.0\n",
+    );
+    let (code, _, err) = contourlab(&["calibrate", "--targets", bad.to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("bad-targets.toml") && err.contains("speed"),
+        "{err}"
+    );
+}
+
+/// `experiment ID --plot DIR` writes the figures as PNG and SVG.
+#[test]
+fn experiment_plot_writes_png_and_svg() {
+    let dir = std::env::temp_dir().join(format!("contourlab-plot-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (code, out, err) = contourlab(&[
+        "experiment",
+        "cutoff",
+        "--duration",
+        "15",
+        "--plot",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("cutoff.png") && out.contains("cutoff.svg"),
+        "{out}"
+    );
+    let png = std::fs::read(dir.join("cutoff.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG") && png.len() > 10_000);
+    let svg = std::fs::read_to_string(dir.join("cutoff.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("Fig. 3.3"));
+    let (code, _, err) = contourlab(&[
+        "experiment",
+        "cutoff",
+        "--duration",
+        "15",
+        "--plot",
+        dir.to_str().unwrap(),
+    ]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("cutoff.png") && err.contains("already exists"),
+        "{err}"
     );
 }

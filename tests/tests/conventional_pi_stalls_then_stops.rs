@@ -1,27 +1,31 @@
 //! Thesis, Section 3.3.4, Figures 3.12-3.13: with conventional PI "significant time passes
 //! until enough control effort is accumulated by the integral term to overcome static friction
 //! and start motion, then the velocity overshoots substantially ... exceeds the set maximum
-//! velocity limit and the robot stops itself for security."
+//! velocity limit and the robot stops itself for security." Checked on seeds 1-4: the tool
+//! needs more than 5 s and more than 3 times P+DOB's time to reach half of v_c, and the run
+//! ends in a velocity-limit stop.
 
-use contourlab_tests::run_preset;
+use contourlab_tests::{metrics_on_seeds, per_seed};
 
 #[test]
 fn conventional_pi_stalls_then_overshoots_into_the_velocity_limit() {
-    let pdob = run_preset("table-3.2-p-dob", 1, 150.0);
-    let pi = run_preset("table-3.2-conventional-pi", 1, 150.0);
-    let stall = pi.moving_after_s.expect("conventional PI never moved");
-    let pdob_start = pdob.moving_after_s.expect("P+DOB never moved");
-    // The stall: the integral needs many times longer than P+DOB to get the tool moving.
-    assert!(
-        stall > 5.0 && stall > 3.0 * pdob_start,
-        "conventional PI moved after {stall} s, P+DOB after {pdob_start} s"
-    );
-    let stop = pi
-        .outcome
-        .metrics
-        .safety_stop
-        .clone()
-        .expect("no safety stop");
-    assert!(stop.starts_with("velocity limit"), "stopped for: {stop}");
-    assert!(!pi.outcome.metrics.end_reached);
+    let pdob = metrics_on_seeds("table-3.2-p-dob", 150.0);
+    let pi = metrics_on_seeds("table-3.2-conventional-pi", 150.0);
+    for (p, c) in pdob.iter().zip(&pi) {
+        let stall = c.motion_start_s.expect("conventional PI never moved");
+        let quick = p.motion_start_s.expect("P+DOB never moved");
+        assert!(
+            stall > 5.0 && stall > 3.0 * quick,
+            "conventional PI {}, P+DOB {}",
+            per_seed(&pi, |m| m.motion_start_s),
+            per_seed(&pdob, |m| m.motion_start_s)
+        );
+        let stop = c.safety_stop.clone().unwrap_or_default();
+        assert!(
+            stop.starts_with("velocity limit"),
+            "{}",
+            per_seed(&pi, |m| m.safety_stop.clone())
+        );
+        assert!(!c.end_reached);
+    }
 }

@@ -1,44 +1,40 @@
 //! Thesis, Section 3.3.5, Figures 3.19-3.21: with f_c 20 N "the tooltip gets jammed at the
 //! corner of the workpiece", "the estimated tangent disturbance rapidly increases while the
 //! tooltip is jammed" up to "the 50 N" saturation, "however, the corner is passed given enough
-//! time".
+//! time". Checked on seeds 1-4 with `last_junction_stall_s` (the longest stall within 15 mm
+//! before to 5 mm after the contour's last junction).
 
-use contourlab_tests::{END_CORNER_S_M, run_preset};
+use contourlab_tests::{metrics_on_seeds, per_seed};
 
-/// Not reproduced by the simulation (see README, "What the simulation does not show"): at the
-/// end corner the estimate (2.46) rotates to the second wall within tens of milliseconds at
-/// K_theta 0.005, so the tool does not jam. Measured with seed 1: longest stretch under 10% of
-/// v_c within 15 mm before the corner 0.001 s, largest |t·F̂_dis| 25.3 N. Kept, ignored, so
-/// that a change that makes the rig jam shows up (`cargo test -- --ignored`).
+/// Not reproduced (README, "What the simulation does not show"): at the end corner the estimate
+/// (2.46) rotates to the second wall within about 0.1 s at 20 N, so the tool rolls through; the
+/// observer's estimate peaks near 20-26 N. Kept, ignored, so that a change that makes the rig
+/// jam shows up (`cargo test -- --ignored`).
 #[test]
 #[ignore = "not reproduced: no 1 s jam at the end corner at 20 N (README: what the simulation does not show)"]
 fn tool_jams_at_the_corner_at_20_n_then_passes_it() {
-    let o = run_preset("3.3.5-20n", 1, 200.0);
-    let m = &o.outcome.metrics;
-    assert!(
-        o.corner_jam_s >= 1.0,
-        "jam near the corner {} s",
-        o.corner_jam_s
-    );
-    assert!(
-        m.max_abs_tangent_disturbance_n >= 0.98 * 50.0,
-        "max |t·F_dis| {}",
-        m.max_abs_tangent_disturbance_n
-    );
-    assert!(
-        o.outcome.max_arc_length_m > END_CORNER_S_M + 0.01,
-        "corner not passed"
-    );
+    let m = metrics_on_seeds("3.3.5-20n", 200.0);
+    for x in &m {
+        assert!(
+            x.last_junction_stall_s >= 1.0,
+            "stall at the corner: {}",
+            per_seed(&m, |m| m.last_junction_stall_s)
+        );
+        assert!(
+            x.max_abs_tangent_disturbance_n >= 0.98 * 50.0,
+            "max |t·F_dis|: {}",
+            per_seed(&m, |m| m.max_abs_tangent_disturbance_n)
+        );
+        assert!(x.end_reached, "corner not passed");
+    }
 }
 
 /// The part of the claim that does hold: at 20 N the corner is passed and the run completes.
 #[test]
 fn the_corner_is_passed_at_20_n() {
-    let o = run_preset("3.3.5-20n", 1, 200.0);
-    assert!(
-        o.outcome.max_arc_length_m > END_CORNER_S_M + 0.01,
-        "reached {} m",
-        o.outcome.max_arc_length_m
-    );
-    assert_eq!(o.outcome.metrics.safety_stop, None);
+    let m = metrics_on_seeds("3.3.5-20n", 200.0);
+    for x in &m {
+        assert!(x.end_reached, "{}", per_seed(&m, |m| m.stop.clone()));
+        assert_eq!(x.safety_stop, None);
+    }
 }

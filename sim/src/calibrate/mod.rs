@@ -194,3 +194,154 @@ pub fn calibrate(
         b
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One short target: the P+DOB run's mean force over 20 s.
+    const SMALL: &str = r#"
+[[target]]
+name = "force"
+preset = "table-3.2-p-dob"
+metric = "mean_normal_force_n"
+duration_s = 20.0
+value = 10.0
+tolerance = 0.1
+
+[[target]]
+name = "no stop"
+preset = "table-3.2-p-dob"
+metric = "safety_stop"
+duration_s = 20.0
+none = true
+"#;
+
+    #[test]
+    fn the_shipped_targets_and_space_load() {
+        let t = Targets::shipped().unwrap();
+        assert!(t.targets.len() >= 20);
+        assert_eq!(t.seeds, [1, 2, 3, 4]);
+        let s = Space::shipped().unwrap();
+        assert!(!s.dims.is_empty());
+        // The shipped rig sits inside the shipped space.
+        let rig = PlantParams::shipped().unwrap();
+        for (d, v) in s.dims.iter().zip(s.values_of(&rig)) {
+            assert!(v >= d.min && v <= d.max, "{} = {v}", d.path);
+        }
+    }
+
+    #[test]
+    fn bad_target_files_name_the_target_and_why() {
+        let msg = |text: &str| crate::report(&Targets::from_toml("t.toml", text).unwrap_err());
+        let e = msg(&SMALL.replace("mean_normal_force_n", "mean_force"));
+        assert!(
+            e.contains("t.toml") && e.contains("target 1 (force).metric"),
+            "{e}"
+        );
+        let e = msg(&SMALL.replace("table-3.2-p-dob", "nope"));
+        assert!(
+            e.contains("target 1 (force).preset") && e.contains("nope"),
+            "{e}"
+        );
+        let e = msg(&SMALL.replace(
+            "value = 10.0\ntolerance = 0.1",
+            "greater_than = \"missing\"",
+        ));
+        assert!(e.contains("greater_than") && e.contains("missing"), "{e}");
+        let e = msg(&SMALL.replace("none = true", "none = true\nat_most = 1.0"));
+        assert!(
+            e.contains("target 2 (no stop)") && e.contains("one condition"),
+            "{e}"
+        );
+        let e = msg(&SMALL.replace("tolerance", "tolerence"));
+        assert!(e.contains("tolerence") && e.contains("line"), "{e}");
+    }
+
+    #[test]
+    fn bad_space_files_name_the_path() {
+        let e = crate::report(
+            &Space::from_toml(
+                "s.toml",
+                "[[vary]]\npath = \"friction.nope\"\nmin = 1.0\nmax = 2.0\n",
+            )
+            .unwrap_err(),
+        );
+        assert!(e.contains("s.toml") && e.contains("friction.nope"), "{e}");
+        let e = crate::report(
+            &Space::from_toml(
+                "s.toml",
+                "[[vary]]\npath = \"friction.stribeck_rad_s\"\nmin = 0.0\nmax = 2.0\nlog = true\n",
+            )
+            .unwrap_err(),
+        );
+        assert!(e.contains("log scale needs min > 0"), "{e}");
+    }
+
+    /// Values go into the rig where the paths say, the rest stays, and the written rig file
+    /// keeps the base file's comments and reads back as the same rig.
+    #[test]
+    fn space_values_reach_the_rig_and_the_written_file() {
+        let base = PlantParams::shipped().unwrap();
+        let s = Space::shipped().unwrap();
+        let mut values = s.values_of(&base);
+        values[0] *= 1.25;
+        let rig = s.apply_values(&base, &values).unwrap();
+        assert_eq!(s.values_of(&rig), values);
+        assert_eq!(rig.contact, base.contact);
+        let text = s
+            .write_rig(crate::RIG_TOML, &rig, "score 1.0\nline two")
+            .unwrap();
+        assert!(
+            text.starts_with("# score 1.0\n# line two\n"),
+            "{}",
+            &text[..80]
+        );
+        assert!(text.contains("# Direct-drive motors have bearing and seal friction"));
+        assert_eq!(PlantParams::from_toml("out.toml", &text).unwrap(), rig);
+        // Coordinates map to values and back within the bounds.
+        for d in &s.dims {
+            for u in [0.0, 0.3, 1.0] {
+                assert!((d.coordinate(d.value(u)) - u).abs() < 1e-12, "{}", d.path);
+            }
+        }
+    }
+
+    /// A condition that holds scores 0; one that fails scores its weighted shortfall.
+    #[test]
+    fn the_score_is_the_weighted_shortfall() {
+        let t = Targets::from_toml("t.toml", SMALL).unwrap();
+        let wp = Arc::new(Workpiece::thesis().unwrap().clone());
+        let rig = PlantParams::shipped().unwrap();
+        let e = evaluate(&t, &rig, &wp, &[1], &|| false);
+        assert_eq!(e.runs, 1, "both targets share one run");
+        let force = &e.targets[0];
+        let v: f64 = force.values[0].parse().unwrap();
+        let expected = ((v - 10.0).abs() - 0.1).max(0.0) / 10.0;
+        assert!((force.shortfall - expected).abs() < 1e-3, "{force:?}");
+        assert!(e.targets[1].held && e.targets[1].shortfall == 0.0);
+    }
+
+    /// Same problem, same best rig and score, bit for bit; the budget bounds the candidates.
+    #[test]
+    fn calibration_is_deterministic_and_keeps_to_its_budget() {
+        let t = Targets::from_toml("t.toml", SMALL).unwrap();
+        let s = Space::shipped().unwrap();
+        let wp = Arc::new(Workpiece::thesis().unwrap().clone());
+        let problem = Problem {
+            base: PlantParams::shipped().unwrap(),
+            space: &s,
+            targets: &t,
+            workpiece: wp,
+            seeds: &[1],
+            budget: 3,
+        };
+        let a = calibrate(&problem, &|| false, &|_| {}).unwrap();
+        let b = calibrate(&problem, &|| false, &|_| {}).unwrap();
+        assert_eq!(a.evaluations, 3);
+        assert_eq!(a.values, b.values);
+        assert_eq!(a.evaluation.score.to_bits(), b.evaluation.score.to_bits());
+        // Cancelled at once: nothing scored.
+        assert!(calibrate(&problem, &|| true, &|_| {}).is_none());
+    }
+}
