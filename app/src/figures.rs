@@ -192,7 +192,7 @@ pub fn write(
 ) -> Result<Vec<PathBuf>, FigureError> {
     register_font();
     let rows = set.panels.len() + usize::from(set.path.is_some());
-    let size = (1400u32, 300 * rows as u32 + 60);
+    let size = (1200u32, 280 * rows as u32 + 50);
     let png = dir.join(format!("{stem}.png"));
     let svg = dir.join(format!("{stem}.svg"));
     let fail = |path: &Path, e: &dyn std::fmt::Display| FigureError::Draw {
@@ -268,16 +268,8 @@ fn time_panel<DB: DrawingBackend>(
     let unit = signals::signal(p.signal)
         .and_then(|s| s.plot)
         .map_or("", |pl| pl.group.unit());
+    // The reference first, so that the variants are drawn over it.
     let mut series: Vec<Series> = Vec::new();
-    for (i, tr) in traces.iter().enumerate() {
-        if let Some(c) = tr.column(p.signal) {
-            series.push((
-                tr.label.clone(),
-                COLOURS[i % COLOURS.len()],
-                decimated(tr, c, 1500),
-            ));
-        }
-    }
     if let (Some(r), Some(tr)) = (p.reference, traces.first())
         && let Some(c) = tr.column(r)
     {
@@ -287,8 +279,17 @@ fn time_panel<DB: DrawingBackend>(
         series.push((
             label.to_string(),
             RGBColor(120, 120, 120),
-            decimated(tr, c, 1500),
+            decimated(tr, c, 900),
         ));
+    }
+    for (i, tr) in traces.iter().enumerate() {
+        if let Some(c) = tr.column(p.signal) {
+            series.push((
+                tr.label.clone(),
+                COLOURS[i % COLOURS.len()],
+                decimated(tr, c, 900),
+            ));
+        }
     }
     let (mut t0, mut t1, mut y0, mut y1) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
     for (_, _, pts) in &series {
