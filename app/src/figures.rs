@@ -3,6 +3,7 @@
 //! for, as PNG and SVG (plotters; text in egui's Ubuntu Light, so no system font is needed).
 
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf32;
 use plotters::prelude::*;
 use sim::signals::{self, PLOTTED_LEN};
 use sim::{RecordError, Sample, TickSink, Workpiece};
@@ -319,18 +320,37 @@ fn time_panel<DB: DrawingBackend>(
         .label_style(("sans-serif", 14))
         .draw()?;
     for (label, colour, pts) in series {
-        chart
-            .draw_series(LineSeries::new(pts, colour.stroke_width(1)))?
-            .label(label)
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
+        line(&mut chart, pts, colour, 1, label)?;
     }
+    legend(&mut chart)
+}
+
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf32, RangedCoordf32>>;
+
+/// A labelled line (the legend shows it 2 px wide at least).
+fn line<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    pts: Vec<(f32, f32)>,
+    colour: RGBColor,
+    width: u32,
+    label: String,
+) -> DrawResult<DB> {
+    chart
+        .draw_series(LineSeries::new(pts, colour.stroke_width(width)))?
+        .label(label)
+        .legend(move |(x, y)| {
+            PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(width.max(2)))
+        });
+    Ok(())
+}
+
+fn legend<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>) -> DrawResult<DB> {
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .label_font(("sans-serif", 14))
-        .draw()?;
-    Ok(())
+        .draw()
 }
 
 fn path_panel<DB: DrawingBackend>(
@@ -372,30 +392,17 @@ fn path_panel<DB: DrawingBackend>(
         .y_desc("y [mm]")
         .label_style(("sans-serif", 14))
         .draw()?;
-    chart
-        .draw_series(LineSeries::new(
-            outline,
-            RGBColor(120, 120, 120).stroke_width(3),
-        ))?
-        .label("workpiece edge")
-        .legend(|(x, y)| {
-            PathElement::new(
-                [(x, y), (x + 20, y)],
-                RGBColor(120, 120, 120).stroke_width(3),
-            )
-        });
+    line(
+        &mut chart,
+        outline,
+        RGBColor(120, 120, 120),
+        3,
+        "workpiece edge".into(),
+    )?;
     for (i, tr) in traces.iter().enumerate() {
         let colour = COLOURS[i % COLOURS.len()];
-        chart
-            .draw_series(LineSeries::new(tr.tip_mm.clone(), colour.stroke_width(2)))?
-            .label(format!("{} (tool centre)", tr.label))
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
+        let label = format!("{} (tool centre)", tr.label);
+        line(&mut chart, tr.tip_mm.clone(), colour, 2, label)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()?;
-    Ok(())
+    legend(&mut chart)
 }
