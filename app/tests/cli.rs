@@ -335,3 +335,81 @@ fn experiment_plot_writes_png_and_svg() {
         "{err}"
     );
 }
+
+/// A run inside a sweep gives the metrics `run` gives with the same values in a parameter
+/// file; the shards of a sweep, merged, are the sweep; bad `--param`s are refused by name.
+#[test]
+fn sweep_runs_are_runs_and_shards_merge_into_the_sweep() {
+    let args = [
+        "sweep",
+        "--param",
+        "velocity.k_v=6:18:2",
+        "--seeds",
+        "2,3",
+        "--duration",
+        "30",
+    ];
+    let json = |extra: &[&str]| -> serde_json::Value {
+        let all: Vec<&str> = args.iter().chain(extra).copied().collect();
+        let (code, out, err) = contourlab(&all);
+        assert_eq!(code, 0, "{err}");
+        serde_json::from_str(&out).expect("sweep JSON")
+    };
+    let whole = json(&["--json"]);
+    let runs = whole["runs"].as_array().expect("runs");
+    assert_eq!(runs.len(), 4);
+    assert!(whole["wall_s"].as_f64().is_some_and(|w| w > 0.0));
+    let last = &runs[3];
+    assert_eq!(last["params"]["velocity.k_v"], 18.0);
+    assert_eq!(last["seed"], 3);
+    let p = temp("k_v-18.toml", "[velocity]\nk_v = 18.0\n");
+    let (code, out, err) = contourlab(&[
+        "run",
+        "--params",
+        p.to_str().unwrap(),
+        "--seed",
+        "3",
+        "--duration",
+        "30",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let run: serde_json::Value = serde_json::from_str(&out).expect("run JSON");
+    assert_eq!(run["metrics"], last["metrics"]);
+    // Two shards, written to files and merged: the same runs.
+    let dir = temp("unused", "").parent().unwrap().to_path_buf();
+    let mut files = Vec::new();
+    for k in ["1/2", "2/2"] {
+        let part = json(&["--json", "--shard", k]);
+        assert_eq!(part["runs"].as_array().map(Vec::len), Some(2));
+        let f = dir.join(format!("shard-{}.json", &k[..1]));
+        std::fs::write(&f, part.to_string()).expect("shard file");
+        files.push(f);
+    }
+    let (code, out, err) = contourlab(&[
+        "sweep",
+        "merge",
+        files[1].to_str().unwrap(),
+        files[0].to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let merged: serde_json::Value = serde_json::from_str(&out).expect("merged JSON");
+    assert_eq!(merged["runs"], whole["runs"]);
+    assert_eq!(merged["sweep"], whole["sweep"]);
+    // One shard alone is not the sweep.
+    let (code, _, err) = contourlab(&["sweep", "merge", files[0].to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(err.contains("2 of 4 runs missing"), "{err}");
+    // Bad --param values name what is wrong.
+    for (bad, says) in [
+        ("velocity.kv=1:2:2", "velocity.kv: not a numeric parameter"),
+        ("velocity.k_v=1:2", "FROM:TO:COUNT"),
+        ("velocity.k_v=-1:2:2", "velocity.k_v = -1: must be in"),
+    ] {
+        let (code, out, err) = contourlab(&["sweep", "--param", bad]);
+        assert_ne!(code, 0);
+        assert!(out.is_empty());
+        assert!(err.contains(says), "{bad}: {err}");
+    }
+}

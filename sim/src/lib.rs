@@ -13,6 +13,7 @@
 //! - a run ([`RunSetup`]: parameters, rig, workpiece, fixture, seed) and its [`Metrics`];
 //! - the shipped presets ([`RunConfig`]) and the experiment sets of Section 3.3
 //!   ([`experiments`]);
+//! - what-if sweeps of one or two parameters over seeds ([`sweep`]);
 //! - where ticks go ([`TickSink`], [`CsvSink`], [`Recording`]), the one table of signals
 //!   ([`signals`]) and the workspace [`Scene`] that the window and Rerun draw.
 //!
@@ -35,6 +36,7 @@ pub mod scene;
 mod setup;
 pub mod signals;
 pub mod sink;
+pub mod sweep;
 mod workpiece;
 
 pub use error::{FileError, RecordError, report};

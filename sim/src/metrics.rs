@@ -6,14 +6,14 @@
 use crate::rig::{CONTROL_DT_SECS, Sample};
 use crate::workpiece::Contour;
 use control::{ControllerParams, LowPass2, Phase, StopReason, Vec2};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
 /// Cut-off of the low-pass whose residual counts as torque chatter, Hz.
 pub const CHATTER_CUTOFF_HZ: f64 = 50.0;
 
 /// Metrics of one run. Key names are the command line's JSON keys.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
     /// Mean of the measured tangent velocity `t·ẋ`, mm/s.
     pub mean_tangent_velocity_mm_s: f64,

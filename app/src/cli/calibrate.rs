@@ -44,10 +44,10 @@ pub(crate) struct CalibrateArgs {
 
 /// A list of seeds from the command line.
 #[derive(Clone, Debug)]
-pub(crate) struct SeedList(Vec<u64>);
+pub(crate) struct SeedList(pub(crate) Vec<u64>);
 
 /// `1-4` or `1,3,5`.
-fn parse_seeds(s: &str) -> Result<SeedList, String> {
+pub(crate) fn parse_seeds(s: &str) -> Result<SeedList, String> {
     let bad = || format!("{s:?}: seeds are a range like 1-4 or a list like 1,3,5");
     let seeds: Vec<u64> = if let Some((a, b)) = s.split_once('-') {
         let (a, b): (u64, u64) = (

@@ -6,6 +6,7 @@ mod checks;
 mod experiment;
 mod params;
 mod run;
+mod sweep;
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
@@ -49,6 +50,9 @@ enum Command {
         #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=100))]
         repeats: u32,
     },
+    /// What-if sweep: a grid of one or two parameters times seeds, each point a headless run,
+    /// in parallel; `sweep merge` joins shards.
+    Sweep(sweep::SweepArgs),
     /// Searches rig values for the rig whose runs show what targets ask (Section 3.3 by default).
     Calibrate(calibrate::CalibrateArgs),
     /// Lists the shipped presets.
@@ -184,6 +188,7 @@ pub(crate) fn main() -> Result<()> {
         Some(Command::Experiment(a)) => experiment::experiment_cmd(a),
         Some(Command::Bench { json, repeats }) => checks::bench_cmd(json, repeats),
         Some(Command::Calibrate(a)) => calibrate::calibrate_cmd(a),
+        Some(Command::Sweep(a)) => sweep::sweep_cmd(a),
         Some(Command::Presets) => checks::presets_cmd(),
         Some(Command::Params) => params::params_cmd(),
     }

@@ -1,0 +1,619 @@
+//! What-if sweeps: a grid of one or two controller parameters times a list of seeds, each point
+//! a whole headless run of the same [`RunSetup`], run in parallel on rayon's pool.
+//!
+//! The runs of a sweep are numbered in a fixed order (grid points in row-major order of the
+//! axes, the seeds inside each point), so a sweep can be cut into shards ([`Shard`]: run `K` of
+//! `N` takes the runs whose number is `K - 1` modulo `N`, which spreads every parameter value
+//! over all shards) and the shards joined again ([`merge`]) into exactly the report one machine
+//! would have made. A run inside a sweep is [`RunSetup::run`] with the point's values set: the
+//! same metrics, bit for bit, as `contourlab run` with those values in a parameter file.
+
+use crate::metrics::Metrics;
+use crate::setup::RunSetup;
+use control::{ControllerParams, ParamError, ParamSpec, param};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Most parameters a sweep varies at once (a line or a grid).
+pub const MAX_AXES: usize = 2;
+/// Most values on one axis.
+pub const MAX_COUNT: usize = 1000;
+/// Most runs in one sweep (points times seeds).
+pub const MAX_RUNS: usize = 100_000;
+
+/// A sweep that cannot be made.
+#[derive(Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SweepError {
+    /// `PATH=FROM:TO:COUNT` written otherwise.
+    #[error("--param {text:?}: {reason}")]
+    Syntax {
+        /// What was given.
+        text: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A path that names no numeric parameter.
+    #[error("{path}: not a numeric parameter (see `contourlab params` for the keys)")]
+    UnknownParam {
+        /// The path.
+        path: String,
+    },
+    /// A bad grid: no axis, too many, the same one twice, or too many runs.
+    #[error("{0}")]
+    Grid(String),
+    /// No seeds.
+    #[error("a sweep needs at least one seed")]
+    NoSeeds,
+    /// A point whose parameter set is refused.
+    #[error("{point}: the parameter set is refused")]
+    Point {
+        /// The point, as `path=value, ...`.
+        point: String,
+        /// Why.
+        #[source]
+        source: ParamError,
+    },
+    /// Shard `K/N` written otherwise or out of range.
+    #[error("--shard {0:?}: a shard is K/N with 1 <= K <= N")]
+    Shard(String),
+    /// Shards that do not join into one sweep.
+    #[error("{0}")]
+    Merge(String),
+}
+
+/// One varied parameter: `count` values evenly spaced from `from` to `to`, both included.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Axis {
+    /// Dotted TOML path (`velocity.k_v`).
+    pub path: String,
+    /// First value, in the parameter file's unit.
+    pub from: f64,
+    /// Last value.
+    pub to: f64,
+    /// How many values (1: only `from`).
+    pub count: usize,
+}
+
+impl Axis {
+    /// Parses `PATH=FROM:TO:COUNT` (`velocity.k_v=5:20:4`) and checks the path and the bounds
+    /// against the parameter table.
+    pub fn parse(text: &str) -> Result<Self, SweepError> {
+        let syntax = |reason: &str| SweepError::Syntax {
+            text: text.to_string(),
+            reason: reason.to_string(),
+        };
+        let (path, range) = text
+            .split_once('=')
+            .ok_or_else(|| syntax("expected PATH=FROM:TO:COUNT, e.g. velocity.k_v=5:20:4"))?;
+        let parts: Vec<&str> = range.split(':').collect();
+        let [from, to, count] = parts[..] else {
+            return Err(syntax("expected FROM:TO:COUNT after '=', e.g. 5:20:4"));
+        };
+        let number = |s: &str, what: &str| {
+            s.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| syntax(&format!("{what} {s:?} is not a number")))
+        };
+        let count: usize = count
+            .trim()
+            .parse()
+            .map_err(|_| syntax(&format!("COUNT {count:?} is not a whole number")))?;
+        let axis = Self {
+            path: path.trim().to_string(),
+            from: number(from, "FROM")?,
+            to: number(to, "TO")?,
+            count,
+        };
+        axis.check()?;
+        Ok(axis)
+    }
+
+    /// The table entry of the path, the bounds inside its accepted range, and a count in
+    /// `1..=MAX_COUNT`.
+    pub fn check(&self) -> Result<&'static ParamSpec, SweepError> {
+        let spec = param(&self.path).ok_or_else(|| SweepError::UnknownParam {
+            path: self.path.clone(),
+        })?;
+        if !(1..=MAX_COUNT).contains(&self.count) {
+            return Err(SweepError::Grid(format!(
+                "{}: COUNT = {}: must be in [1, {MAX_COUNT}]",
+                self.path, self.count
+            )));
+        }
+        for v in [self.from, self.to] {
+            if !spec.accepts(v) {
+                return Err(SweepError::Grid(format!(
+                    "{} = {v}: must be in [{}, {}] {}",
+                    self.path, spec.min, spec.max, spec.unit
+                )));
+            }
+        }
+        Ok(spec)
+    }
+
+    /// The values, `from` and `to` exactly at the ends.
+    pub fn values(&self) -> Vec<f64> {
+        if self.count <= 1 {
+            return vec![self.from];
+        }
+        let last = (self.count - 1) as f64;
+        (0..self.count)
+            .map(|i| {
+                if i + 1 == self.count {
+                    self.to
+                } else {
+                    self.from + (self.to - self.from) * (i as f64 / last)
+                }
+            })
+            .collect()
+    }
+}
+
+/// What a sweep varies and over which seeds, for how long each run goes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepSpec {
+    /// One or two axes.
+    pub axes: Vec<Axis>,
+    /// The seeds every point runs on.
+    pub seeds: Vec<u64>,
+    /// Simulated duration of each run, s.
+    pub duration_s: f64,
+}
+
+/// One run of a sweep: its number, its grid point and its seed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Job {
+    /// Number in the sweep's fixed order.
+    pub index: usize,
+    /// Index of the grid point.
+    pub point: usize,
+    /// The seed.
+    pub seed: u64,
+}
+
+/// A deterministic slice of a sweep: shard `k` of `n` (1-based).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// Which shard, 1 to `n`.
+    pub k: usize,
+    /// How many shards.
+    pub n: usize,
+}
+
+impl Shard {
+    /// Parses `K/N`.
+    pub fn parse(text: &str) -> Result<Self, SweepError> {
+        let bad = || SweepError::Shard(text.to_string());
+        let (k, n) = text.split_once('/').ok_or_else(bad)?;
+        let (k, n): (usize, usize) = (
+            k.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if k == 0 || k > n {
+            return Err(bad());
+        }
+        Ok(Self { k, n })
+    }
+
+    /// Whether run number `index` belongs to this shard.
+    pub fn takes(&self, index: usize) -> bool {
+        index % self.n == self.k - 1
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.k, self.n)
+    }
+}
+
+/// A checked sweep over a base setup: every point's parameter set is valid.
+#[derive(Clone, Debug)]
+pub struct Sweep {
+    /// What varies.
+    pub spec: SweepSpec,
+    /// The setup every run starts from (its seed is replaced by each run's).
+    pub base: RunSetup,
+    specs: Vec<&'static ParamSpec>,
+    points: Vec<Vec<f64>>,
+}
+
+/// One finished run of a sweep.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepRun {
+    /// Number in the sweep's fixed order.
+    pub index: usize,
+    /// The point's values by path.
+    pub params: BTreeMap<String, f64>,
+    /// The seed.
+    pub seed: u64,
+    /// The run's metrics (the keys of `contourlab run --json`).
+    pub metrics: Metrics,
+}
+
+impl Sweep {
+    /// Checks the grid (one or two distinct axes, at most [`MAX_RUNS`] runs, at least one
+    /// seed) and every point's parameter set.
+    pub fn new(spec: SweepSpec, base: RunSetup) -> Result<Self, SweepError> {
+        if spec.axes.is_empty() || spec.axes.len() > MAX_AXES {
+            return Err(SweepError::Grid(format!(
+                "a sweep varies one or two parameters ({} given)",
+                spec.axes.len()
+            )));
+        }
+        if spec.axes.len() == 2 && spec.axes[0].path == spec.axes[1].path {
+            return Err(SweepError::Grid(format!(
+                "{} is given twice",
+                spec.axes[0].path
+            )));
+        }
+        if spec.seeds.is_empty() {
+            return Err(SweepError::NoSeeds);
+        }
+        let specs = spec
+            .axes
+            .iter()
+            .map(Axis::check)
+            .collect::<Result<Vec<_>, _>>()?;
+        let runs = spec
+            .axes
+            .iter()
+            .map(|a| a.count)
+            .product::<usize>()
+            .saturating_mul(spec.seeds.len());
+        if runs > MAX_RUNS {
+            return Err(SweepError::Grid(format!(
+                "{runs} runs: at most {MAX_RUNS} in one sweep (use fewer values or seeds)"
+            )));
+        }
+        let mut points: Vec<Vec<f64>> = vec![Vec::new()];
+        for axis in &spec.axes {
+            let values = axis.values();
+            points = points
+                .iter()
+                .flat_map(|p| {
+                    values.iter().map(move |v| {
+                        let mut q = p.clone();
+                        q.push(*v);
+                        q
+                    })
+                })
+                .collect();
+        }
+        let sweep = Self {
+            spec,
+            base,
+            specs,
+            points,
+        };
+        for i in 0..sweep.points.len() {
+            sweep
+                .params_at(i)
+                .validate()
+                .map_err(|source| SweepError::Point {
+                    point: sweep.describe(i),
+                    source,
+                })?;
+        }
+        Ok(sweep)
+    }
+
+    /// The grid points, each a value per axis.
+    pub fn points(&self) -> &[Vec<f64>] {
+        &self.points
+    }
+
+    /// The base parameters with point `i`'s values set.
+    pub fn params_at(&self, i: usize) -> ControllerParams {
+        let mut p = self.base.params;
+        for (spec, v) in self.specs.iter().zip(&self.points[i]) {
+            (spec.set)(&mut p, *v);
+        }
+        p
+    }
+
+    /// Point `i` as `path=value, ...`.
+    pub fn describe(&self, i: usize) -> String {
+        self.specs
+            .iter()
+            .zip(&self.points[i])
+            .map(|(s, v)| format!("{}={v}", s.path))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// Every run (or the shard's), in the sweep's fixed order.
+    pub fn jobs(&self, shard: Option<Shard>) -> Vec<Job> {
+        let seeds = &self.spec.seeds;
+        (0..self.points.len())
+            .flat_map(|point| seeds.iter().map(move |&seed| (point, seed)))
+            .enumerate()
+            .filter(|(index, _)| shard.is_none_or(|s| s.takes(*index)))
+            .map(|(index, (point, seed))| Job { index, point, seed })
+            .collect()
+    }
+
+    /// Runs one job to its end (or until `cancelled`; then `None`, its metrics would be those
+    /// of a cut run).
+    pub fn run_job(&self, job: Job, cancelled: &(dyn Fn() -> bool + Sync)) -> Option<SweepRun> {
+        let mut setup = self.base.with_params(self.params_at(job.point));
+        setup.seed = job.seed;
+        let out = setup.run(self.spec.duration_s, cancelled, |_| {});
+        if cancelled() {
+            return None;
+        }
+        Some(SweepRun {
+            index: job.index,
+            params: self
+                .specs
+                .iter()
+                .zip(&self.points[job.point])
+                .map(|(s, v)| (s.path.to_string(), *v))
+                .collect(),
+            seed: job.seed,
+            metrics: out.metrics,
+        })
+    }
+
+    /// Runs the jobs in parallel on the current rayon pool; `on_done` is called after each
+    /// finished run (from the pool's threads). The result is in job order, whatever order the
+    /// runs finished in; runs cut by `cancelled` are left out.
+    pub fn run(
+        &self,
+        jobs: &[Job],
+        cancelled: &(dyn Fn() -> bool + Sync),
+        on_done: &(dyn Fn() + Sync),
+    ) -> Vec<SweepRun> {
+        let runs: Vec<Option<SweepRun>> = jobs
+            .par_iter()
+            .with_max_len(1)
+            .map(|&job| {
+                if cancelled() {
+                    return None;
+                }
+                let r = self.run_job(job, cancelled);
+                on_done();
+                r
+            })
+            .collect();
+        runs.into_iter().flatten().collect()
+    }
+}
+
+/// Per grid point, a metric's mean, minimum and maximum over the seeds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spread {
+    /// Mean over the runs that have the metric.
+    pub mean: f64,
+    /// Smallest.
+    pub min: f64,
+    /// Largest.
+    pub max: f64,
+    /// Runs that have it (an optional metric may be absent).
+    pub n: usize,
+}
+
+/// The spread of `metric` (a key of [`Metrics`], numeric or boolean) over `runs` whose params
+/// equal `params`.
+pub fn spread(runs: &[SweepRun], params: &BTreeMap<String, f64>, metric: &str) -> Option<Spread> {
+    let values: Vec<f64> = runs
+        .iter()
+        .filter(|r| &r.params == params)
+        .filter_map(|r| metric_value(&r.metrics, metric))
+        .collect();
+    if values.is_empty() {
+        return None;
+    }
+    let n = values.len();
+    Some(Spread {
+        mean: values.iter().sum::<f64>() / n as f64,
+        min: values.iter().copied().fold(f64::INFINITY, f64::min),
+        max: values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        n,
+    })
+}
+
+/// The keys of [`Metrics`] that have a number (booleans as 0 or 1), in the struct's order.
+pub const NUMERIC_METRICS: [&str; 18] = [
+    "mean_tangent_velocity_mm_s",
+    "rms_velocity_error_mm_s",
+    "rms_tangent_velocity_error_mm_s",
+    "mean_normal_force_n",
+    "rms_force_error_n",
+    "mean_abs_tangent_force_n",
+    "max_abs_tangent_disturbance_n",
+    "velocity_overshoot_mm_s",
+    "torque_chatter_nm",
+    "jam_time_s",
+    "contact_loss_time_s",
+    "separation_time_s",
+    "motion_start_s",
+    "last_junction_stall_s",
+    "last_junction_min_tangent_force_n",
+    "distance_mm",
+    "end_reached",
+    "tracking_start_s",
+];
+
+/// A metric by key, as a number (booleans 0 or 1; `None` if absent or not numeric).
+pub fn metric_value(m: &Metrics, key: &str) -> Option<f64> {
+    Some(match key {
+        "mean_tangent_velocity_mm_s" => m.mean_tangent_velocity_mm_s,
+        "rms_velocity_error_mm_s" => m.rms_velocity_error_mm_s,
+        "rms_tangent_velocity_error_mm_s" => m.rms_tangent_velocity_error_mm_s,
+        "mean_normal_force_n" => m.mean_normal_force_n,
+        "rms_force_error_n" => m.rms_force_error_n,
+        "mean_abs_tangent_force_n" => m.mean_abs_tangent_force_n,
+        "max_abs_tangent_disturbance_n" => m.max_abs_tangent_disturbance_n,
+        "velocity_overshoot_mm_s" => m.velocity_overshoot_mm_s,
+        "torque_chatter_nm" => m.torque_chatter_nm,
+        "jam_time_s" => m.jam_time_s,
+        "contact_loss_time_s" => m.contact_loss_time_s,
+        "separation_time_s" => m.separation_time_s,
+        "motion_start_s" => m.motion_start_s?,
+        "last_junction_stall_s" => m.last_junction_stall_s,
+        "last_junction_min_tangent_force_n" => m.last_junction_min_tangent_force_n?,
+        "distance_mm" => m.distance_mm,
+        "end_reached" => f64::from(u8::from(m.end_reached)),
+        "tracking_start_s" => m.tracking_start_s?,
+        _ => return None,
+    })
+}
+
+/// What a sweep was, as its report states it: enough to tell whether two shards belong to the
+/// same sweep.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepHeader {
+    /// Axes, seeds, duration.
+    #[serde(flatten)]
+    pub spec: SweepSpec,
+    /// Label of the base parameter set (preset or file).
+    pub label: String,
+    /// The base parameter set.
+    pub base_params: ControllerParams,
+    /// The workpiece's name.
+    pub workpiece: String,
+    /// The rig (a digest of its parameters: `{:?}` hashed, to tell rigs apart).
+    pub rig_digest: String,
+    /// Runs in the whole sweep.
+    pub total_runs: usize,
+    /// The slice this report holds (`None`: all of it).
+    pub shard: Option<Shard>,
+}
+
+/// A sweep's report: `{"sweep": {...}, "wall_s", "runs": [...]}`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepReport {
+    /// What was swept.
+    pub sweep: SweepHeader,
+    /// Wall-clock time of the runs, s (of a merge: the longest shard's).
+    pub wall_s: f64,
+    /// The runs, in the sweep's order.
+    pub runs: Vec<SweepRun>,
+}
+
+/// A short, stable digest of a rig's parameters (FNV-1a of their `Debug` text), so that shards
+/// run on different rigs are not merged.
+pub fn rig_digest(rig: &crate::PlantParams) -> String {
+    let text = format!("{rig:?}");
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+impl SweepHeader {
+    /// The header of `sweep` (or of one of its shards).
+    pub fn new(sweep: &Sweep, label: &str, shard: Option<Shard>) -> Self {
+        Self {
+            spec: sweep.spec.clone(),
+            label: label.to_string(),
+            base_params: sweep.base.params,
+            workpiece: sweep.base.workpiece.name.clone(),
+            rig_digest: rig_digest(&sweep.base.rig),
+            total_runs: sweep.points.len() * sweep.spec.seeds.len(),
+            shard,
+        }
+    }
+}
+
+/// Joins shard reports (`name`, report) into the report of the whole sweep: same header but
+/// for the shard, every run exactly once. Names the shard that differs, a run found twice, or
+/// the runs missing.
+pub fn merge(parts: &[(String, SweepReport)]) -> Result<SweepReport, SweepError> {
+    let Some((first_name, first)) = parts.first() else {
+        return Err(SweepError::Merge("no shard files given".into()));
+    };
+    let whole = SweepHeader {
+        shard: None,
+        ..first.sweep.clone()
+    };
+    let mut runs: Vec<Option<SweepRun>> = vec![None; whole.total_runs];
+    let mut wall_s: f64 = 0.0;
+    for (name, part) in parts {
+        let header = SweepHeader {
+            shard: None,
+            ..part.sweep.clone()
+        };
+        if header != whole {
+            return Err(SweepError::Merge(format!(
+                "{name}: not a shard of the same sweep as {first_name} (parameters, seeds, \
+                 duration, base set, workpiece or rig differ)"
+            )));
+        }
+        wall_s = wall_s.max(part.wall_s);
+        for r in &part.runs {
+            let slot = runs.get_mut(r.index).ok_or_else(|| {
+                SweepError::Merge(format!(
+                    "{name}: run {} is beyond the sweep's {} runs",
+                    r.index, whole.total_runs
+                ))
+            })?;
+            if slot.is_some() {
+                return Err(SweepError::Merge(format!(
+                    "{name}: run {} is also in another file",
+                    r.index
+                )));
+            }
+            *slot = Some(r.clone());
+        }
+    }
+    let missing: Vec<usize> = runs
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.is_none())
+        .map(|(i, _)| i)
+        .collect();
+    if !missing.is_empty() {
+        let shown: Vec<String> = missing.iter().take(10).map(ToString::to_string).collect();
+        return Err(SweepError::Merge(format!(
+            "{} of {} runs missing (numbers {}{}): a shard file is missing or was interrupted",
+            missing.len(),
+            whole.total_runs,
+            shown.join(", "),
+            if missing.len() > 10 { ", ..." } else { "" }
+        )));
+    }
+    Ok(SweepReport {
+        sweep: whole,
+        wall_s,
+        runs: runs.into_iter().flatten().collect(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axes_parse_and_refuse_with_the_reason() {
+        let a = Axis::parse("velocity.k_v=5:20:4").unwrap();
+        assert_eq!(a.values(), vec![5.0, 10.0, 15.0, 20.0]);
+        assert_eq!(Axis::parse("velocity.k_v=7:9:1").unwrap().values(), [7.0]);
+        let e = Axis::parse("velocity.kv=5:20:4").unwrap_err().to_string();
+        assert!(e.contains("velocity.kv: not a numeric parameter"), "{e}");
+        let e = Axis::parse("velocity.k_v=5:20").unwrap_err().to_string();
+        assert!(e.contains("FROM:TO:COUNT"), "{e}");
+        let e = Axis::parse("velocity.k_v=5:x:3").unwrap_err().to_string();
+        assert!(e.contains("TO \"x\" is not a number"), "{e}");
+        let e = Axis::parse("velocity.k_v=-5:20:3").unwrap_err().to_string();
+        assert!(e.contains("velocity.k_v = -5: must be in"), "{e}");
+        let e = Axis::parse("velocity.k_v=5:20:0").unwrap_err().to_string();
+        assert!(e.contains("COUNT = 0"), "{e}");
+    }
+
+    #[test]
+    fn shards_partition_the_runs() {
+        let s = Shard::parse("2/3").unwrap();
+        assert!(s.takes(1) && s.takes(4) && !s.takes(0) && !s.takes(2));
+        for bad in ["0/3", "4/3", "1", "a/b", "1/0"] {
+            assert!(Shard::parse(bad).is_err(), "{bad}");
+        }
+    }
+}
