@@ -274,3 +274,157 @@ fn a_loaded_value_beyond_the_slider_range_reaches_the_loop_unchanged() {
     let version = b.sent_version;
     assert!(b.last.is_some_and(|s| s.params_version == version));
 }
+
+/// As [`step_until`], with a longer limit for whole runs.
+fn step_until_for(
+    h: &mut Harness<'static, Workbench>,
+    secs: u64,
+    what: &str,
+    done: impl Fn(&Workbench) -> bool,
+) {
+    let end = Instant::now() + Duration::from_secs(secs);
+    while Instant::now() < end {
+        h.step();
+        if done(h.state()) {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    panic!(
+        "timed out waiting for {what}; events {:?}",
+        h.state().events.iter().rev().take(5).collect::<Vec<_>>()
+    );
+}
+
+/// Scrolls the right panel until the widget is in view (the scroll is animated).
+fn scroll_to(h: &mut Harness<'static, Workbench>, label: &str) {
+    h.get_by_label(label).scroll_to_me();
+    for _ in 0..20 {
+        h.step();
+    }
+}
+
+/// Set through the accessibility action a screen reader would use (the field scrolled into
+/// view first).
+fn set_number(h: &mut Harness<'static, Workbench>, label: &str, value: f64) {
+    scroll_to(h, label);
+    h.get_by_label(label).set_value_accesskit(value);
+    h.step();
+}
+
+fn click(h: &mut Harness<'static, Workbench>, label: &str) {
+    scroll_to(h, label);
+    h.get_by_label(label).click();
+    h.step();
+}
+
+#[test]
+fn the_sweep_panel_runs_shows_progress_and_applies_the_best_value() {
+    let mut h = harness(bench());
+    step_until(&mut h, "first samples", |b| b.last.is_some());
+    set_number(&mut h, "sweep from", 4.0);
+    set_number(&mut h, "sweep to", 40.0);
+    set_number(&mut h, "sweep values", 4.0);
+    set_number(&mut h, "sweep duration", 150.0);
+    scroll_to(&mut h, "sweep seeds");
+    type_into(&mut h, "sweep seeds", "1,2");
+    {
+        let p = &h.state().sweep;
+        assert_eq!((p.from, p.to, p.count, p.duration_s), (4.0, 40.0, 4, 150.0));
+        assert_eq!(p.seeds, "1,2");
+    }
+    click(&mut h, "Run sweep");
+    assert!(h.state().sweep.task.is_some(), "no sweep started");
+    // The frame after the click draws the progress (8 runs of 150 s take far longer).
+    h.step();
+    assert!(
+        h.query_by_label_contains("running: ").is_some(),
+        "no progress shown"
+    );
+    assert!(h.query_by_label("Cancel sweep").is_some());
+    step_until_for(&mut h, 60, "the sweep to end", |b| b.sweep.result.is_some());
+    let (values, chosen) = {
+        let p = &h.state().sweep;
+        let (sweep, result) = p.result.as_ref().expect("result");
+        assert_eq!(result.runs.len(), 8);
+        assert!(!result.cancelled);
+        // The runs are the headless runs from the panel's set.
+        let r = &result.runs[7];
+        let mut alone = sweep.base.with_params(sweep.params_at(3));
+        alone.seed = r.seed;
+        assert_eq!(alone.run(150.0, || false, |_| {}).metrics, r.metrics);
+        let curve = p.curve();
+        assert_eq!(curve.len(), 4);
+        let best = curve
+            .iter()
+            .min_by(|a, b| a.1.mean.total_cmp(&b.1.mean))
+            .expect("a point")
+            .0;
+        let chosen = sweep.points()[p.chosen.expect("a value chosen")][0];
+        assert_eq!(chosen, best, "the chosen value is not the lowest mean");
+        (curve.iter().map(|c| c.0).collect::<Vec<_>>(), chosen)
+    };
+    assert_eq!(values, [4.0, 16.0, 28.0, 40.0]);
+    assert!(h.query_by_label("Run sweep").is_some());
+    click(&mut h, "Apply");
+    assert_eq!(h.state().edited.velocity.k_v, chosen);
+    step_until(&mut h, "the swept value in force", |b| {
+        !b.pending() && b.applied.velocity.k_v == chosen
+    });
+    assert!(
+        h.state()
+            .events
+            .iter()
+            .any(|e| e.text.contains(&format!("sweep: applied K_v = {chosen}"))),
+        "no event for the applied value"
+    );
+}
+
+#[test]
+fn metrics_go_live_summarise_the_run_and_stay_as_the_previous_run() {
+    let mut b = bench();
+    b.command(contourlab::rt::Command::SetTimeScale(20.0));
+    let mut h = harness(b);
+    step_until(&mut h, "idle", |b| {
+        b.last.is_some_and(|s| s.tel.phase == Phase::Idle)
+    });
+    assert!(h.query_by_label("no tracking yet").is_some());
+    h.get_by_label("Start").click();
+    step_until_for(&mut h, 30, "live metrics", |b| b.live.current().is_some());
+    assert!(h.query_by_label("live, over the tracking phase").is_some());
+    step_until_for(&mut h, 60, "the end of the contour", |b| {
+        b.live.summary.is_some()
+    });
+    let summary = h.state().live.summary.clone().expect("summary");
+    assert!(summary.end_reached, "{summary:?}");
+    // The mean tangent velocity is near v_c.
+    let v_c = h.state().applied.velocity.v_c_mm_s;
+    assert!(
+        (summary.mean_tangent_velocity_mm_s - v_c).abs() < 0.2 * v_c,
+        "{summary:?}"
+    );
+    h.step();
+    assert!(
+        h.query_by_label_contains("run ended: end of contour")
+            .is_some()
+    );
+    assert!(
+        h.state()
+            .events
+            .iter()
+            .any(|e| e.text.starts_with("run summary:"))
+    );
+    h.get_by_label("Reset").click();
+    h.step();
+    let b = h.state();
+    let prev = b.previous.as_ref().expect("previous run kept");
+    assert_eq!(prev.metrics.as_ref(), Some(&summary));
+    assert!(!prev.history.is_empty());
+    assert!(b.live.current().is_none() && b.history.len() < 1000);
+    h.step();
+    assert!(
+        h.query_by_label("previous run").is_some(),
+        "no overlay switch"
+    );
+    assert!(h.query_by_label("previous run: same parameters").is_some());
+}

@@ -175,6 +175,29 @@ pub struct Job {
     pub seed: u64,
 }
 
+/// Seeds from the user: a range `1-4` or a list `1,3,5` (at most 1000).
+pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
+    let bad = || format!("{s:?}: seeds are a range like 1-4 or a list like 1,3,5");
+    let seeds: Vec<u64> = if let Some((a, b)) = s.split_once('-') {
+        let (a, b): (u64, u64) = (
+            a.trim().parse().map_err(|_| bad())?,
+            b.trim().parse().map_err(|_| bad())?,
+        );
+        if a > b || b - a >= 1000 {
+            return Err(bad());
+        }
+        (a..=b).collect()
+    } else {
+        s.split(',')
+            .map(|x| x.trim().parse().map_err(|_| bad()))
+            .collect::<Result<_, _>>()?
+    };
+    if seeds.is_empty() || seeds.len() > 1000 {
+        return Err(bad());
+    }
+    Ok(seeds)
+}
+
 /// A deterministic slice of a sweep: shard `k` of `n` (1-based).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Shard {

@@ -48,25 +48,7 @@ pub(crate) struct SeedList(pub(crate) Vec<u64>);
 
 /// `1-4` or `1,3,5`.
 pub(crate) fn parse_seeds(s: &str) -> Result<SeedList, String> {
-    let bad = || format!("{s:?}: seeds are a range like 1-4 or a list like 1,3,5");
-    let seeds: Vec<u64> = if let Some((a, b)) = s.split_once('-') {
-        let (a, b): (u64, u64) = (
-            a.trim().parse().map_err(|_| bad())?,
-            b.trim().parse().map_err(|_| bad())?,
-        );
-        if a > b || b - a >= 1000 {
-            return Err(bad());
-        }
-        (a..=b).collect()
-    } else {
-        s.split(',')
-            .map(|x| x.trim().parse().map_err(|_| bad()))
-            .collect::<Result<_, _>>()?
-    };
-    if seeds.is_empty() {
-        return Err(bad());
-    }
-    Ok(SeedList(seeds))
+    sim::sweep::parse_seeds(s).map(SeedList)
 }
 
 /// Today's date (UTC), YYYY-MM-DD, from the system clock.

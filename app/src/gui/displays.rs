@@ -7,7 +7,6 @@ use egui::RichText;
 
 impl Workbench {
     pub(super) fn displays_ui(&mut self, ui: &mut egui::Ui) {
-        ui.heading("Displays");
         let Some(s) = self.last else {
             ui.label("no samples yet");
             return;

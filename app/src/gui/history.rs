@@ -12,6 +12,8 @@ pub struct Row {
     pub t: f64,
     /// The plotted values.
     pub values: [f32; PLOTTED_LEN],
+    /// Whether the tick was in the tracking phase.
+    pub tracking: bool,
 }
 
 /// A bounded history of [`Row`]s.
@@ -41,6 +43,7 @@ impl History {
         self.rows.push_back(Row {
             t: s.tel.time_s,
             values,
+            tracking: s.tel.phase == control::Phase::Tracking,
         });
     }
 
@@ -62,6 +65,13 @@ impl History {
     /// Time of the newest row.
     pub fn latest_t(&self) -> Option<f64> {
         self.rows.back().map(|r| r.t)
+    }
+
+    /// The rows with time in `[t0, t1]`.
+    pub fn rows_in(&self, t0: f64, t1: f64) -> impl Iterator<Item = &Row> {
+        let start = self.rows.partition_point(|r| r.t < t0);
+        let end = self.rows.partition_point(|r| r.t <= t1);
+        self.rows.range(start..end.max(start))
     }
 
     /// Plotted signal number `signal` over `[t0, t1]`, decimated to at most `2 * buckets`

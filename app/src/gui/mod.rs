@@ -8,13 +8,16 @@
 
 mod displays;
 mod history;
+mod metrics;
 pub mod panel;
 mod plots;
 mod rerun_box;
+pub mod sweep;
 mod top_bar;
 mod workspace;
 
 pub use history::History;
+pub use metrics::{LiveMetrics, PreviousRun, WindowMetrics};
 
 use crate::rt::{self, Command, LoopStats, RtConfig, RtHandle};
 use crate::telemetry::{
@@ -160,6 +163,14 @@ pub struct Workbench {
     pub fps: f64,
     /// Whether the loop thread died (it should not).
     pub loop_fault: Option<String>,
+    /// The run's metrics, live over its tracking phase.
+    pub live: LiveMetrics,
+    /// The run before the last Reset (faded in the plots, a column of the metrics).
+    pub previous: Option<PreviousRun>,
+    /// Whether the plots draw the previous run.
+    pub show_previous: bool,
+    /// The Sweep panel.
+    pub sweep: sweep::SweepPanel,
 }
 
 /// Seconds of history kept (the longest plot window).
@@ -237,6 +248,10 @@ impl Workbench {
             frame_times: std::collections::VecDeque::new(),
             fps: 0.0,
             loop_fault: None,
+            live: LiveMetrics::default(),
+            previous: None,
+            show_previous: true,
+            sweep: sweep::SweepPanel::default(),
         })
     }
 
@@ -249,6 +264,7 @@ impl Workbench {
             self.log_level(self.now_s(), n.level, n.text);
         }
         self.streaming = self.telemetry.status();
+        self.poll_sweep();
         while let Ok(st) = self.rt.stats.pop() {
             self.stats = st;
         }
@@ -286,6 +302,19 @@ impl Workbench {
             };
             self.log_level(s.tel.time_s, level, text);
             self.last_phase = Some(s.tel.phase);
+        }
+        let was_running = self.live.summary.is_none();
+        self.live.push(&s, &self.applied, &self.workpiece.contour);
+        if was_running && let Some(m) = &self.live.summary {
+            let text = format!(
+                "run summary: mean t·v {:.3} mm/s, RMS e_v {:.3} mm/s, RMS force error {:.3} N, \
+                 end reached {}",
+                m.mean_tangent_velocity_mm_s,
+                m.rms_velocity_error_mm_s,
+                m.rms_force_error_n,
+                m.end_reached
+            );
+            self.log(s.tel.time_s, text);
         }
         self.path.push(&s);
         self.history.push(&s);
@@ -326,7 +355,7 @@ impl Workbench {
             Command::Reset => {
                 self.paused = false;
                 self.path.clear();
-                self.history.clear();
+                self.keep_as_previous();
                 self.last_phase = None;
             }
             Command::SetTimeScale(s) => self.time_scale = s,
@@ -335,6 +364,21 @@ impl Workbench {
         if !matches!(c, Command::Apply { .. }) {
             self.log(self.now_s(), format!("operator: {c:?}"));
         }
+    }
+
+    /// Keeps the run on the rig as the previous run (if it has samples) and starts an empty
+    /// history and metrics for the next.
+    fn keep_as_previous(&mut self) {
+        if !self.history.is_empty() {
+            let cap = (HISTORY_SECS / sim::CONTROL_DT_SECS) as usize;
+            let history = std::mem::replace(&mut self.history, History::new(cap));
+            self.previous = Some(PreviousRun {
+                history,
+                metrics: self.live.current().cloned(),
+                params: self.applied,
+            });
+        }
+        self.live.clear();
     }
 
     /// Validates a whole set and sends it; on error nothing is sent and the reason is

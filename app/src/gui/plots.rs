@@ -17,6 +17,10 @@ impl Workbench {
             )
             .labelled_by(wl.id);
             ui.checkbox(&mut self.frozen, "freeze");
+            if self.previous.is_some() {
+                ui.checkbox(&mut self.show_previous, "previous run")
+                    .on_hover_text("the run before the last Reset, faded, on the same time axis");
+            }
             ui.label(format!("{} samples", self.history.len()));
             ui.separator();
             for (g, shown) in PlotGroup::ALL.iter().zip(self.shown_plots.iter_mut()) {
@@ -35,18 +39,31 @@ impl Workbench {
             .zip(self.shown_plots)
             .filter(|(_, shown)| *shown)
         {
-            let data: Vec<(&str, Color32, Vec<[f64; 2]>)> = signals::plotted()
+            let previous = self
+                .previous
+                .as_ref()
+                .filter(|_| self.show_previous)
+                .map(|p| &p.history);
+            let mut data: Vec<(String, Color32, Vec<[f64; 2]>)> = Vec::new();
+            for (i, (_, p)) in signals::plotted()
                 .enumerate()
                 .filter(|(_, (_, p))| p.group == *g)
-                .map(|(i, (_, p))| {
-                    let [r, gr, b] = p.colour;
-                    (
-                        p.label,
-                        Color32::from_rgb(r, gr, b),
-                        self.history.decimated(t0, t1, buckets, i),
-                    )
-                })
-                .collect();
+            {
+                let [r, gr, b] = p.colour;
+                let colour = Color32::from_rgb(r, gr, b);
+                if let Some(h) = previous {
+                    data.push((
+                        format!("previous {}", p.label),
+                        colour.gamma_multiply(0.35),
+                        h.decimated(t0, t1, buckets, i),
+                    ));
+                }
+                data.push((
+                    p.label.to_string(),
+                    colour,
+                    self.history.decimated(t0, t1, buckets, i),
+                ));
+            }
             Plot::new(g.name())
                 .height(h)
                 .legend(Legend::default())

@@ -45,7 +45,15 @@ impl Workbench {
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| {
                     self.workspace_ui(ui);
-                    self.displays_ui(ui);
+                    egui::CollapsingHeader::new("Displays")
+                        .default_open(true)
+                        .show(ui, |ui| self.displays_ui(ui));
+                    egui::CollapsingHeader::new("Metrics")
+                        .default_open(true)
+                        .show(ui, |ui| self.metrics_ui(ui));
+                    egui::CollapsingHeader::new("Sweep")
+                        .default_open(true)
+                        .show(ui, |ui| self.sweep_ui(ui));
                 });
             });
         egui::CentralPanel::default().show(ui, |ui| self.plots_ui(ui));

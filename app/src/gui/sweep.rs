@@ -1,0 +1,374 @@
+//! The Sweep panel: "what would K_v = 5..20 do on this workpiece, over four seeds", run on
+//! low-priority threads beside the live run, plotted as a metric's mean and min-max over the
+//! seeds against the parameter; Apply puts the chosen value into the live set.
+//!
+//! A sweep starts from the set on the panel (`edited`), the rig and the workpiece on the rig,
+//! and each of its runs is a whole headless run from Start (the same as `contourlab sweep`).
+
+use super::top_bar::level_colour;
+use super::{StatusLine, Workbench};
+use crate::sweep_task::{SweepResult, SweepTask};
+use control::PARAMS;
+use egui::{Color32, RichText};
+use egui_plot::{Line, Plot, PlotPoints, Points, VLine};
+use sim::RunSetup;
+use sim::sweep::{Axis, NUMERIC_METRICS, Sweep, SweepSpec, spread};
+
+/// The panel's fields and the sweep it ran.
+pub struct SweepPanel {
+    /// Index in [`PARAMS`] of the swept parameter.
+    pub param: usize,
+    /// First value.
+    pub from: f64,
+    /// Last value.
+    pub to: f64,
+    /// Values.
+    pub count: usize,
+    /// Seeds, as typed (`1-4`, `1,3`).
+    pub seeds: String,
+    /// Simulated seconds per run.
+    pub duration_s: f64,
+    /// The metric plotted and chosen on (a key of `run --json`).
+    pub metric: &'static str,
+    /// Whether the best value is the one with the highest mean (else the lowest).
+    pub best_highest: bool,
+    /// The sweep running, if one is.
+    pub task: Option<SweepTask>,
+    /// The last sweep's runs.
+    pub result: Option<(std::sync::Arc<Sweep>, SweepResult)>,
+    /// The chosen grid point of the result.
+    pub chosen: Option<usize>,
+    /// What the last action did or why it was refused.
+    pub message: Option<StatusLine>,
+}
+
+impl Default for SweepPanel {
+    fn default() -> Self {
+        let param = PARAMS
+            .iter()
+            .position(|p| p.path == "velocity.k_v")
+            .unwrap_or(0);
+        let (from, to) = PARAMS.get(param).map_or((0.0, 1.0), |p| p.slider);
+        Self {
+            param,
+            from,
+            to,
+            count: 8,
+            seeds: "1-4".into(),
+            duration_s: 150.0,
+            metric: "rms_tangent_velocity_error_mm_s",
+            best_highest: false,
+            task: None,
+            result: None,
+            chosen: None,
+            message: None,
+        }
+    }
+}
+
+impl SweepPanel {
+    /// Per grid point: the point's value and the metric's spread over the seeds.
+    pub fn curve(&self) -> Vec<(f64, sim::sweep::Spread)> {
+        let Some((sweep, result)) = &self.result else {
+            return Vec::new();
+        };
+        let path = &sweep.spec.axes[0].path;
+        sweep
+            .points()
+            .iter()
+            .filter_map(|p| {
+                let params = [(path.clone(), p[0])].into_iter().collect();
+                spread(&result.runs, &params, self.metric).map(|s| (p[0], s))
+            })
+            .collect()
+    }
+
+    /// The grid point with the best mean of the metric.
+    fn best(&self) -> Option<usize> {
+        let (sweep, _) = self.result.as_ref()?;
+        let curve = self.curve();
+        let best = curve.iter().max_by(|a, b| {
+            let o = a.1.mean.total_cmp(&b.1.mean);
+            if self.best_highest { o } else { o.reverse() }
+        })?;
+        sweep.points().iter().position(|p| p[0] == best.0)
+    }
+}
+
+impl Workbench {
+    /// Starts a sweep of the panel's fields over the set on the panel; a refused field is
+    /// reported under the panel and nothing runs.
+    pub fn start_sweep(&mut self) {
+        let p = &self.sweep;
+        let Some(spec) = PARAMS.get(p.param) else {
+            return;
+        };
+        let seeds = match sim::sweep::parse_seeds(&p.seeds) {
+            Ok(s) => s,
+            Err(e) => {
+                self.sweep.message = Some(StatusLine {
+                    level: crate::telemetry::NoticeLevel::Error,
+                    text: format!("seeds {e}"),
+                });
+                return;
+            }
+        };
+        let sweep_spec = SweepSpec {
+            axes: vec![Axis {
+                path: spec.path.to_string(),
+                from: p.from,
+                to: p.to,
+                count: p.count,
+            }],
+            seeds,
+            duration_s: p.duration_s,
+        };
+        let base = RunSetup::new(self.edited, self.plant, self.workpiece.clone(), 1);
+        let sweep = match Sweep::new(sweep_spec, base) {
+            Ok(s) => s,
+            Err(e) => {
+                self.sweep.message = Some(StatusLine::error(&e));
+                return;
+            }
+        };
+        let what = format!(
+            "sweep: {} {}..{} ({} values) × seeds {}, {} runs of {} s",
+            spec.symbol,
+            p.from,
+            p.to,
+            p.count,
+            p.seeds,
+            sweep.jobs(None).len(),
+            p.duration_s
+        );
+        match SweepTask::start(sweep, None) {
+            Ok(t) => {
+                self.sweep.task = Some(t);
+                self.sweep.message = None;
+                self.log(self.now_s(), what);
+            }
+            Err(e) => self.sweep.message = Some(StatusLine::error(&e)),
+        }
+    }
+
+    /// Takes a finished sweep's result (never waits). Called by [`Workbench::poll`].
+    pub(super) fn poll_sweep(&mut self) {
+        let Some(task) = self.sweep.task.as_mut() else {
+            return;
+        };
+        let Some(result) = task.poll() else {
+            return;
+        };
+        let sweep = task.sweep.clone();
+        let priority = task.priority.get().copied().unwrap_or("?");
+        self.sweep.task = None;
+        let text = format!(
+            "sweep: {} of {} runs in {:.1} s ({priority}){}",
+            result.runs.len(),
+            result.total,
+            result.wall_s,
+            if result.cancelled { ", cancelled" } else { "" }
+        );
+        self.log(self.now_s(), text.clone());
+        self.sweep.message = Some(StatusLine::ok(text));
+        self.sweep.result = Some((sweep, result));
+        self.sweep.chosen = self.sweep.best();
+    }
+
+    /// Puts the chosen value of the last sweep into the live set (through the same path as a
+    /// typed value); `None` if there is nothing to apply.
+    pub fn apply_sweep_choice(&mut self) -> Option<Result<f64, control::ParamError>> {
+        let (sweep, _) = self.sweep.result.as_ref()?;
+        let value = sweep.points().get(self.sweep.chosen?)?[0];
+        let spec = control::param(&sweep.spec.axes[0].path)?;
+        let mut candidate = self.edited;
+        (spec.set)(&mut candidate, value);
+        Some(self.apply(candidate).map(|()| {
+            self.log(
+                self.now_s(),
+                format!("sweep: applied {} = {value} {}", spec.symbol, spec.unit),
+            );
+            value
+        }))
+    }
+
+    pub(super) fn sweep_ui(&mut self, ui: &mut egui::Ui) {
+        let running = self.sweep.task.is_some();
+        ui.add_enabled_ui(!running, |ui| self.sweep_fields_ui(ui));
+        ui.horizontal(|ui| {
+            if let Some(task) = &self.sweep.task {
+                if ui.button("Cancel sweep").clicked() {
+                    task.cancel();
+                }
+                let (done, total) = task.progress();
+                ui.add(
+                    egui::ProgressBar::new(done as f32 / total.max(1) as f32)
+                        .desired_width(160.0)
+                        .text(format!("{done}/{total} runs")),
+                );
+                ui.label(format!("running: {done}/{total} runs"));
+            } else if ui
+                .button("Run sweep")
+                .on_hover_text("runs in the background at the lowest priority")
+                .clicked()
+            {
+                self.start_sweep();
+            }
+        });
+        if let Some(m) = &self.sweep.message {
+            ui.label(RichText::new(&m.text).color(level_colour(m.level)));
+        }
+        self.sweep_result_ui(ui);
+    }
+
+    fn sweep_fields_ui(&mut self, ui: &mut egui::Ui) {
+        egui::Grid::new("sweep fields")
+            .num_columns(2)
+            .show(ui, |ui| {
+                let label = ui.label("sweep parameter");
+                let before = self.sweep.param;
+                let current = PARAMS.get(before).map_or("?", |s| s.path);
+                egui::ComboBox::from_id_salt("sweep parameter")
+                    .selected_text(current)
+                    .height(400.0)
+                    .show_ui(ui, |ui| {
+                        for (i, s) in PARAMS.iter().enumerate() {
+                            ui.selectable_value(
+                                &mut self.sweep.param,
+                                i,
+                                format!("{} ({})", s.path, s.symbol),
+                            );
+                        }
+                    })
+                    .response
+                    .labelled_by(label.id);
+                if self.sweep.param != before
+                    && let Some(s) = PARAMS.get(self.sweep.param)
+                {
+                    (self.sweep.from, self.sweep.to) = s.slider;
+                }
+                ui.end_row();
+                let unit = PARAMS.get(self.sweep.param).map_or("", |s| s.unit);
+                let l = ui.label("sweep from");
+                ui.add(egui::DragValue::new(&mut self.sweep.from).suffix(format!(" {unit}")))
+                    .labelled_by(l.id);
+                ui.end_row();
+                let l = ui.label("sweep to");
+                ui.add(egui::DragValue::new(&mut self.sweep.to).suffix(format!(" {unit}")))
+                    .labelled_by(l.id);
+                ui.end_row();
+                let l = ui.label("sweep values");
+                ui.add(egui::DragValue::new(&mut self.sweep.count).range(1..=200))
+                    .labelled_by(l.id);
+                ui.end_row();
+                let l = ui.label("sweep seeds");
+                ui.add(egui::TextEdit::singleline(&mut self.sweep.seeds).desired_width(80.0))
+                    .labelled_by(l.id);
+                ui.end_row();
+                let l = ui.label("sweep duration");
+                ui.add(
+                    egui::DragValue::new(&mut self.sweep.duration_s)
+                        .range(1.0..=3600.0)
+                        .suffix(" s"),
+                )
+                .labelled_by(l.id);
+                ui.end_row();
+            });
+    }
+
+    fn sweep_result_ui(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            let l = ui.label("metric");
+            let before = (self.sweep.metric, self.sweep.best_highest);
+            egui::ComboBox::from_id_salt("sweep metric")
+                .selected_text(self.sweep.metric)
+                .height(400.0)
+                .show_ui(ui, |ui| {
+                    for m in NUMERIC_METRICS {
+                        ui.selectable_value(&mut self.sweep.metric, m, m);
+                    }
+                })
+                .response
+                .labelled_by(l.id);
+            ui.checkbox(&mut self.sweep.best_highest, "best = highest");
+            if before != (self.sweep.metric, self.sweep.best_highest) {
+                self.sweep.chosen = self.sweep.best();
+            }
+        });
+        let Some(sweep) = self.sweep.result.as_ref().map(|(s, _)| s.clone()) else {
+            return;
+        };
+        let curve = self.sweep.curve();
+        let spec = control::param(&sweep.spec.axes[0].path);
+        let symbol = spec.map_or("?", |s| s.symbol);
+        let unit = spec.map_or("", |s| s.unit);
+        let live = spec.map(|s| (s.get)(&self.edited));
+        let chosen = self
+            .sweep
+            .chosen
+            .and_then(|i| sweep.points().get(i))
+            .map(|p| p[0]);
+        let colour = Color32::from_rgb(120, 180, 255);
+        Plot::new("sweep plot")
+            .height(170.0)
+            .x_axis_label(format!("{symbol} [{unit}]"))
+            .y_axis_label(self.sweep.metric)
+            .show(ui, |p| {
+                for (x, s) in &curve {
+                    p.line(
+                        Line::new("", PlotPoints::from(vec![[*x, s.min], [*x, s.max]]))
+                            .color(colour.gamma_multiply(0.5))
+                            .width(3.0),
+                    );
+                }
+                let mean: Vec<[f64; 2]> = curve.iter().map(|(x, s)| [*x, s.mean]).collect();
+                p.line(Line::new("mean over seeds", mean.clone()).color(colour));
+                p.points(Points::new("", mean).radius(3.0).color(colour));
+                if let Some(c) = chosen
+                    && let Some((_, s)) = curve.iter().find(|(x, _)| *x == c)
+                {
+                    p.points(
+                        Points::new("chosen", vec![[c, s.mean]])
+                            .radius(6.0)
+                            .color(Color32::from_rgb(60, 170, 80)),
+                    );
+                }
+                if let Some(v) = live {
+                    p.vline(VLine::new("live", v).color(Color32::GRAY));
+                }
+            });
+        ui.horizontal(|ui| {
+            let l = ui.label("value");
+            let text = chosen.map_or("-".to_string(), |c| format!("{symbol} = {c} {unit}"));
+            let mut pick = self.sweep.chosen;
+            egui::ComboBox::from_id_salt("sweep value")
+                .selected_text(text)
+                .show_ui(ui, |ui| {
+                    for (i, p) in sweep.points().iter().enumerate() {
+                        let mean = curve
+                            .iter()
+                            .find(|(x, _)| *x == p[0])
+                            .map_or("-".into(), |(_, s)| format!("{:.3}", s.mean));
+                        ui.selectable_value(&mut pick, Some(i), format!("{} → {mean}", p[0]));
+                    }
+                })
+                .response
+                .labelled_by(l.id);
+            self.sweep.chosen = pick;
+            if ui
+                .add_enabled(chosen.is_some(), egui::Button::new("Apply"))
+                .on_hover_text("put the value into the live set")
+                .clicked()
+            {
+                match self.apply_sweep_choice() {
+                    Some(Err(e)) => self.sweep.message = Some(StatusLine::error(&e)),
+                    Some(Ok(v)) => {
+                        self.sweep.message =
+                            Some(StatusLine::ok(format!("applied {symbol} = {v} {unit}")));
+                    }
+                    None => {}
+                }
+            }
+        });
+    }
+}
