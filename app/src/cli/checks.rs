@@ -3,7 +3,9 @@
 use super::out;
 use anyhow::{Result, bail};
 use contourlab::rt::{RtConfig, rt_check};
+use contourlab::sweep_task::SweepTask;
 use contourlab::telemetry::{RecordingState, ViewerTarget, stream_check};
+use sim::sweep::{Axis, Sweep, SweepSpec};
 use sim::{DEFAULT_PRESET, PRESETS, PlantParams, RunConfig, RunSetup, Workpiece};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -92,16 +94,55 @@ pub(crate) fn stream_check_cmd(a: StreamCheckArgs) -> Result<()> {
     Ok(())
 }
 
-pub(crate) fn rt_check_cmd(seconds: f64, json: bool) -> Result<()> {
+/// A background sweep sized to outlast a check of `seconds` (K_v over up to 1000 values times
+/// seeds 1-4, 150 s runs: about 0.07 core-seconds each).
+fn background_sweep(seconds: f64) -> Result<SweepTask> {
+    let count = ((seconds * 10.0).ceil() as usize).clamp(2, sim::sweep::MAX_COUNT);
+    let cfg = default_loop()?;
+    let sweep = Sweep::new(
+        SweepSpec {
+            axes: vec![Axis {
+                path: "velocity.k_v".into(),
+                from: 5.0,
+                to: 20.0,
+                count,
+            }],
+            seeds: vec![1, 2, 3, 4],
+            duration_s: 150.0,
+        },
+        cfg.setup,
+    )
+    .map_err(|e| anyhow::anyhow!(sim::report(&e)))?;
+    Ok(SweepTask::start(sweep, None)?)
+}
+
+pub(crate) fn rt_check_cmd(seconds: f64, json: bool, sweep: bool) -> Result<()> {
+    let task = sweep.then(|| background_sweep(seconds)).transpose()?;
     let st = rt_check(default_loop()?, seconds)?;
+    let sweep_note = task.map(|t| {
+        let (done, total) = t.progress();
+        let priority = t.priority.get().copied().unwrap_or("?");
+        t.cancel();
+        (done, total, priority)
+    });
     if json {
-        out!("{}", serde_json::to_string_pretty(&st)?)?;
+        let mut v = serde_json::to_value(&st)?;
+        if let (Some((done, total, priority)), Some(obj)) = (sweep_note, v.as_object_mut()) {
+            obj.insert(
+                "background_sweep".into(),
+                serde_json::json!({"runs_done": done, "runs": total, "priority": priority}),
+            );
+        }
+        out!("{}", serde_json::to_string_pretty(&v)?)?;
         return Ok(());
     }
     out!(
         "1 kHz loop, {seconds} s, Table 3.2 P+DOB run, scheduler {}",
         st.scheduler
     )?;
+    if let Some((done, total, priority)) = sweep_note {
+        out!("  background sweep {done} of {total} runs done meanwhile, threads at {priority}")?;
+    }
     out!(
         "  ticks            {:>10}   ({:.1} Hz over the last 0.1 s)",
         st.ticks,

@@ -67,6 +67,10 @@ enum Command {
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
+        /// Run a what-if sweep on every core in the background meanwhile, at the lowest
+        /// priority, as the window's Sweep panel does (to measure what it costs the loop).
+        #[arg(long)]
+        sweep: bool,
     },
     /// Runs loop and telemetry without a window, streaming and/or recording, and reports the
     /// telemetry thread's cost and the process's memory.
@@ -183,7 +187,11 @@ pub(crate) fn main() -> Result<()> {
             window(report, window_s, time_scale, viewer)
         }
         Some(Command::StreamCheck(a)) => checks::stream_check_cmd(a),
-        Some(Command::RtCheck { seconds, json }) => checks::rt_check_cmd(seconds, json),
+        Some(Command::RtCheck {
+            seconds,
+            json,
+            sweep,
+        }) => checks::rt_check_cmd(seconds, json, sweep),
         Some(Command::Run(a)) => run::run_cmd(a),
         Some(Command::Experiment(a)) => experiment::experiment_cmd(a),
         Some(Command::Bench { json, repeats }) => checks::bench_cmd(json, repeats),

@@ -251,7 +251,7 @@ impl Workbench {
             live: LiveMetrics::default(),
             previous: None,
             show_previous: true,
-            sweep: sweep::SweepPanel::default(),
+            sweep: sweep::SweepPanel::new(&params),
         })
     }
 

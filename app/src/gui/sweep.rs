@@ -42,13 +42,27 @@ pub struct SweepPanel {
     pub message: Option<StatusLine>,
 }
 
-impl Default for SweepPanel {
-    fn default() -> Self {
+/// The range a new sweep of `spec` proposes around the live value: half to twice it (K_v = 10
+/// gives 5..20), inside the accepted range; the slider's range for a value of 0.
+pub fn default_range(spec: &control::ParamSpec, live: &control::ControllerParams) -> (f64, f64) {
+    let v = (spec.get)(live);
+    if v > 0.0 {
+        ((0.5 * v).max(spec.min), (2.0 * v).min(spec.max))
+    } else {
+        spec.slider
+    }
+}
+
+impl SweepPanel {
+    /// The panel on K_v around its value in `live`, four seeds of 150 s.
+    pub fn new(live: &control::ControllerParams) -> Self {
         let param = PARAMS
             .iter()
             .position(|p| p.path == "velocity.k_v")
             .unwrap_or(0);
-        let (from, to) = PARAMS.get(param).map_or((0.0, 1.0), |p| p.slider);
+        let (from, to) = PARAMS
+            .get(param)
+            .map_or((0.0, 1.0), |p| default_range(p, live));
         Self {
             param,
             from,
@@ -245,7 +259,7 @@ impl Workbench {
                 if self.sweep.param != before
                     && let Some(s) = PARAMS.get(self.sweep.param)
                 {
-                    (self.sweep.from, self.sweep.to) = s.slider;
+                    (self.sweep.from, self.sweep.to) = default_range(s, &self.edited);
                 }
                 ui.end_row();
                 let unit = PARAMS.get(self.sweep.param).map_or("", |s| s.unit);
