@@ -414,17 +414,27 @@ fn metrics_go_live_summarise_the_run_and_stay_as_the_previous_run() {
             .iter()
             .any(|e| e.text.starts_with("run summary:"))
     );
+    // An edit made after the run ended is not the previous run's.
+    type_into(&mut h, "K_v", "20");
+    step_until(&mut h, "K_v 20 in force", |b| {
+        !b.pending() && b.applied.velocity.k_v == 20.0
+    });
     h.get_by_label("Reset").click();
-    h.step();
+    step_until(&mut h, "the reset in the stream", |b| b.previous.is_some());
     let b = h.state();
     let prev = b.previous.as_ref().expect("previous run kept");
+    assert_eq!(prev.params.velocity.k_v, 10.0);
+    assert!(prev.start_s.is_some() && b.run_start_s.is_none());
     assert_eq!(prev.metrics.as_ref(), Some(&summary));
     assert!(!prev.history.is_empty());
-    assert!(b.live.current().is_none() && b.history.len() < 1000);
+    assert!(b.live.current().is_none() && b.history.len() < 10_000);
     h.step();
     assert!(
         h.query_by_label("previous run").is_some(),
         "no overlay switch"
     );
-    assert!(h.query_by_label("previous run: same parameters").is_some());
+    assert!(
+        h.query_by_label("previous run -> this: K_v 10 -> 20")
+            .is_some()
+    );
 }

@@ -20,6 +20,8 @@ pub struct LiveMetrics {
     cached_at_s: f64,
     /// The metrics of the run when it stopped (what `run` would print), kept until Reset.
     pub summary: Option<Metrics>,
+    /// The set in force at the run's last tracking tick.
+    pub params: Option<ControllerParams>,
 }
 
 impl LiveMetrics {
@@ -33,6 +35,9 @@ impl LiveMetrics {
             return;
         };
         acc.push(s);
+        if s.tel.phase == Phase::Tracking {
+            self.params = Some(*params);
+        }
         if s.tel.phase == Phase::Stopped {
             self.summary = Some(acc.finish(s.tel.stop));
             self.acc = None;
@@ -61,8 +66,11 @@ pub struct PreviousRun {
     pub history: History,
     /// Its metrics (its summary, or the live figures at Reset if it had not stopped).
     pub metrics: Option<Metrics>,
-    /// The set in force at its end.
+    /// The set in force at its last tracking tick (edits made after it stopped are not its).
     pub params: ControllerParams,
+    /// When it was started (its first tick out of Idle), s; the overlay lines this up with
+    /// the start of the run on the rig.
+    pub start_s: Option<f64>,
 }
 
 /// Metrics over the plot window, from the plotted signals of its tracking ticks.
@@ -157,7 +165,7 @@ impl Workbench {
                 .filter(|s| (s.get)(&p.params) != (s.get)(&self.applied))
                 .map(|s| {
                     format!(
-                        "{} {} → {}",
+                        "{} {} -> {}",
                         s.symbol,
                         (s.get)(&p.params),
                         (s.get)(&self.applied)
@@ -167,7 +175,7 @@ impl Workbench {
             ui.label(if diffs.is_empty() {
                 "previous run: same parameters".to_string()
             } else {
-                format!("previous run → this: {}", diffs.join(", "))
+                format!("previous run -> this: {}", diffs.join(", "))
             });
         }
         type Get = fn(&Metrics) -> Option<f64>;

@@ -169,12 +169,16 @@ pub struct Workbench {
     pub previous: Option<PreviousRun>,
     /// Whether the plots draw the previous run.
     pub show_previous: bool,
+    /// When the run on the rig was started (its first tick out of Idle since Reset), s.
+    pub run_start_s: Option<f64>,
     /// The Sweep panel.
     pub sweep: sweep::SweepPanel,
 }
 
-/// Seconds of history kept (the longest plot window).
-pub const HISTORY_SECS: f64 = 120.0;
+/// Seconds of history kept (the longest plot window): a whole 150 s thesis run with its
+/// sequence and some rest, so that the previous run's overlay covers the run being compared
+/// with it from its start (24 MB per history at 1 kHz).
+pub const HISTORY_SECS: f64 = 300.0;
 
 /// Lines kept in the event log.
 const MAX_EVENTS: usize = 500;
@@ -251,6 +255,7 @@ impl Workbench {
             live: LiveMetrics::default(),
             previous: None,
             show_previous: true,
+            run_start_s: None,
             sweep: sweep::SweepPanel::new(&params),
         })
     }
@@ -275,6 +280,12 @@ impl Workbench {
     }
 
     fn take(&mut self, s: Sample) {
+        if self.last.is_some_and(|l| s.tel.time_s < l.tel.time_s) {
+            // A Reset took effect: its rig starts again at time 0.
+            self.path.clear();
+            self.keep_as_previous();
+            self.last_phase = None;
+        }
         if s.params_version != self.applied_version {
             if s.params_version == self.sent_version {
                 self.applied = self.edited;
@@ -302,6 +313,9 @@ impl Workbench {
             };
             self.log_level(s.tel.time_s, level, text);
             self.last_phase = Some(s.tel.phase);
+        }
+        if self.run_start_s.is_none() && s.tel.phase != Phase::Idle {
+            self.run_start_s = Some(s.tel.time_s);
         }
         let was_running = self.live.summary.is_none();
         self.live.push(&s, &self.applied, &self.workpiece.contour);
@@ -352,12 +366,9 @@ impl Workbench {
         match c {
             Command::Pause => self.paused = true,
             Command::Resume => self.paused = false,
-            Command::Reset => {
-                self.paused = false;
-                self.path.clear();
-                self.keep_as_previous();
-                self.last_phase = None;
-            }
+            // The run's history, path and metrics roll over when the stream shows the reset
+            // (time starts again), not now: samples still in flight belong to the old run.
+            Command::Reset => self.paused = false,
             Command::SetTimeScale(s) => self.time_scale = s,
             _ => {}
         }
@@ -375,10 +386,12 @@ impl Workbench {
             self.previous = Some(PreviousRun {
                 history,
                 metrics: self.live.current().cloned(),
-                params: self.applied,
+                params: self.live.params.unwrap_or(self.applied),
+                start_s: self.run_start_s,
             });
         }
         self.live.clear();
+        self.run_start_s = None;
     }
 
     /// Validates a whole set and sends it; on error nothing is sent and the reason is

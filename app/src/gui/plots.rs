@@ -19,7 +19,9 @@ impl Workbench {
             ui.checkbox(&mut self.frozen, "freeze");
             if self.previous.is_some() {
                 ui.checkbox(&mut self.show_previous, "previous run")
-                    .on_hover_text("the run before the last Reset, faded, on the same time axis");
+                    .on_hover_text(
+                        "the run before the last Reset, faded, its Start lined up with this run's",
+                    );
             }
             ui.label(format!("{} samples", self.history.len()));
             ui.separator();
@@ -39,11 +41,13 @@ impl Workbench {
             .zip(self.shown_plots)
             .filter(|(_, shown)| *shown)
         {
+            // The previous run, shifted so that its start lines up with this run's (drawn once
+            // this run has started).
             let previous = self
                 .previous
                 .as_ref()
                 .filter(|_| self.show_previous)
-                .map(|p| &p.history);
+                .and_then(|p| Some((&p.history, self.run_start_s? - p.start_s?)));
             let mut data: Vec<(String, Color32, Vec<[f64; 2]>)> = Vec::new();
             for (i, (_, p)) in signals::plotted()
                 .enumerate()
@@ -51,11 +55,15 @@ impl Workbench {
             {
                 let [r, gr, b] = p.colour;
                 let colour = Color32::from_rgb(r, gr, b);
-                if let Some(h) = previous {
+                if let Some((h, shift)) = previous {
+                    let mut pts = h.decimated(t0 - shift, t1 - shift, buckets, i);
+                    for q in &mut pts {
+                        q[0] += shift;
+                    }
                     data.push((
                         format!("previous {}", p.label),
                         colour.gamma_multiply(0.35),
-                        h.decimated(t0, t1, buckets, i),
+                        pts,
                     ));
                 }
                 data.push((
