@@ -126,7 +126,7 @@ pub(crate) fn rt_check_cmd(seconds: f64, json: bool, sweep: bool) -> Result<()> 
         (done, total, priority)
     });
     if json {
-        let mut v = serde_json::to_value(&st)?;
+        let mut v = serde_json::to_value(st)?;
         if let (Some((done, total, priority)), Some(obj)) = (sweep_note, v.as_object_mut()) {
             obj.insert(
                 "background_sweep".into(),

@@ -62,7 +62,7 @@ impl Workbench {
                     }
                     data.push((
                         format!("previous {}", p.label),
-                        colour.gamma_multiply(0.35),
+                        colour.gamma_multiply(0.5),
                         pts,
                     ));
                 }
