@@ -116,29 +116,152 @@ fn background_sweep(seconds: f64) -> Result<SweepTask> {
     Ok(SweepTask::start(sweep, None)?)
 }
 
-pub(crate) fn rt_check_cmd(seconds: f64, json: bool, sweep: bool) -> Result<()> {
-    let task = sweep.then(|| background_sweep(seconds)).transpose()?;
-    let st = rt_check(default_loop()?, seconds)?;
+/// What `rt-check` was asked.
+pub(crate) struct RtCheckArgs {
+    pub(crate) seconds: f64,
+    pub(crate) json: bool,
+    pub(crate) sweep: bool,
+    pub(crate) cpu: Option<usize>,
+    pub(crate) cyclictest: bool,
+}
+
+/// What cyclictest measured: its histogram's 99th percentile and its maximum, µs.
+#[derive(serde::Serialize)]
+struct Cyclictest {
+    command: String,
+    p99_us: f64,
+    max_us: f64,
+    samples: u64,
+}
+
+/// Runs cyclictest for `seconds` (on `cpu` if given) and reads its histogram; `Err` says why
+/// not (not installed, failed, nothing parsed).
+fn run_cyclictest(seconds: f64, cpu: Option<usize>) -> Result<Cyclictest, String> {
+    let secs = seconds.ceil().max(1.0) as u64;
+    let mut args: Vec<String> = ["-m", "-p", "80", "-i", "1000", "-D"]
+        .iter()
+        .map(ToString::to_string)
+        .collect();
+    args.push(secs.to_string());
+    args.extend(["-q", "-h", "20000"].iter().map(ToString::to_string));
+    if let Some(c) = cpu {
+        args.extend(["-a".to_string(), c.to_string()]);
+    }
+    let command = format!("cyclictest {}", args.join(" "));
+    let out = std::process::Command::new("cyclictest")
+        .args(&args)
+        .output()
+        .map_err(|e| format!("cannot run cyclictest ({e}); apt-get install rt-tests"))?;
+    if !out.status.success() {
+        return Err(format!(
+            "{command} failed: {}",
+            String::from_utf8_lossy(&out.stderr).trim()
+        ));
+    }
+    parse_cyclictest(&String::from_utf8_lossy(&out.stdout), command)
+}
+
+/// The histogram lines (`latency_us count`) and the overflow and maximum lines of cyclictest's
+/// `-q -h` output.
+fn parse_cyclictest(text: &str, command: String) -> Result<Cyclictest, String> {
+    let mut hist: Vec<(u64, u64)> = Vec::new();
+    let (mut overflows, mut max_us) = (0u64, None);
+    for line in text.lines() {
+        let mut it = line.split_whitespace();
+        if let (Some(a), Some(b)) = (it.next(), it.next())
+            && let (Ok(l), Ok(c)) = (a.parse::<u64>(), b.parse::<u64>())
+        {
+            hist.push((l, c));
+        }
+        if let Some(v) = line.strip_prefix("# Histogram Overflows:") {
+            overflows = v.trim().parse().unwrap_or(0);
+        }
+        if let Some(v) = line.strip_prefix("# Max Latencies:") {
+            max_us = v.trim().parse::<f64>().ok();
+        }
+    }
+    let total: u64 = hist.iter().map(|h| h.1).sum::<u64>() + overflows;
+    if total == 0 {
+        return Err(format!("{command}: no histogram in its output"));
+    }
+    let rank = (0.99 * total as f64).ceil() as u64;
+    let mut seen = 0;
+    let mut p99 = None;
+    for (l, c) in &hist {
+        seen += c;
+        if seen >= rank {
+            p99 = Some(*l as f64);
+            break;
+        }
+    }
+    let max_us = max_us.unwrap_or(f64::NAN);
+    Ok(Cyclictest {
+        command,
+        // Beyond the histogram's range: the maximum is the best bound known.
+        p99_us: p99.unwrap_or(max_us),
+        max_us,
+        samples: total,
+    })
+}
+
+pub(crate) fn rt_check_cmd(a: &RtCheckArgs) -> Result<()> {
+    let seconds = a.seconds;
+    let task = a.sweep.then(|| background_sweep(seconds)).transpose()?;
+    let cfg = RtConfig {
+        cpu: a.cpu,
+        ..default_loop()?
+    };
+    let st = rt_check(cfg, seconds)?;
+    if let (Some(c), None) = (a.cpu, st.cpu) {
+        eprintln!(
+            "warning: --cpu {c}: the loop could not be pinned (no such core, or not allowed)"
+        );
+    }
     let sweep_note = task.map(|t| {
         let (done, total) = t.progress();
         let priority = t.priority.get().copied().unwrap_or("?");
         t.cancel();
         (done, total, priority)
     });
-    if json {
+    // After the loop (and the sweep) ended, so that the two do not compete.
+    let cyclic = a.cyclictest.then(|| run_cyclictest(seconds, a.cpu));
+    if a.json {
         let mut v = serde_json::to_value(st)?;
-        if let (Some((done, total, priority)), Some(obj)) = (sweep_note, v.as_object_mut()) {
-            obj.insert(
-                "background_sweep".into(),
-                serde_json::json!({"runs_done": done, "runs": total, "priority": priority}),
-            );
+        if let Some(obj) = v.as_object_mut() {
+            if let Some((done, total, priority)) = sweep_note {
+                obj.insert(
+                    "background_sweep".into(),
+                    serde_json::json!({"runs_done": done, "runs": total, "priority": priority}),
+                );
+            }
+            match &cyclic {
+                Some(Ok(c)) => {
+                    obj.insert("cyclictest".into(), serde_json::to_value(c)?);
+                    obj.insert(
+                        "lateness_p99_ratio".into(),
+                        serde_json::json!(st.wake_lateness_p99_us / c.p99_us),
+                    );
+                }
+                Some(Err(e)) => {
+                    obj.insert("cyclictest".into(), serde_json::json!({ "error": e }));
+                }
+                None => {}
+            }
         }
         out!("{}", serde_json::to_string_pretty(&v)?)?;
         return Ok(());
     }
     out!(
-        "1 kHz loop, {seconds} s, Table 3.2 P+DOB run, scheduler {}",
-        st.scheduler
+        "1 kHz loop, {seconds} s, Table 3.2 P+DOB run, scheduler {}, memory {}, {}, sleeping with {}",
+        st.scheduler,
+        if st.memory_locked {
+            "locked"
+        } else {
+            "not locked"
+        },
+        st.cpu
+            .map_or("not pinned".to_string(), |c| format!("pinned to cpu {c}")),
+        st.sleep
     )?;
     if let Some((done, total, priority)) = sweep_note {
         out!("  background sweep {done} of {total} runs done meanwhile, threads at {priority}")?;
@@ -168,6 +291,17 @@ pub(crate) fn rt_check_cmd(seconds: f64, json: bool, sweep: bool) -> Result<()> 
         st.tick_allocations
             .map_or_else(|| "not counted".to_string(), |n| n.to_string())
     )?;
+    match &cyclic {
+        Some(Ok(c)) => out!(
+            "  cyclictest       p99 {:>6.0} µs  max {:>8.1} µs  ({}); p99 ratio {:.2}",
+            c.p99_us,
+            c.max_us,
+            c.command,
+            st.wake_lateness_p99_us / c.p99_us
+        )?,
+        Some(Err(e)) => out!("  cyclictest       not run: {e}")?,
+        None => {}
+    }
     Ok(())
 }
 
@@ -196,4 +330,23 @@ pub(crate) fn presets_cmd() -> Result<()> {
         out!("{name:28} {}", c.meta.description)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_cyclictest;
+
+    #[test]
+    fn cyclictest_histogram_gives_p99_and_max() {
+        let mut text = String::from("# /dev/cpu_dma_latency set to 0us\n# Histogram\n");
+        // 990 samples at 20 µs, 9 at 40 µs, 1 at 900 µs: rank 990 is in the 20 µs bucket.
+        text.push_str("000020 000990\n000040 000009\n000900 000001\n");
+        text.push_str("# Total: 000001000\n# Max Latencies: 00900\n# Histogram Overflows: 00000\n");
+        let c = parse_cyclictest(&text, "x".into()).unwrap();
+        assert_eq!((c.p99_us, c.max_us, c.samples), (20.0, 900.0, 1000));
+        // 980 of 990 samples at 20 µs: rank 981 is in the 40 µs bucket.
+        let more = text.replace("000020 000990", "000020 000980");
+        assert_eq!(parse_cyclictest(&more, "x".into()).unwrap().p99_us, 40.0);
+        assert!(parse_cyclictest("# nothing\n", "x".into()).is_err());
+    }
 }

@@ -71,6 +71,13 @@ enum Command {
         /// priority, as the window's Sweep panel does (to measure what it costs the loop).
         #[arg(long)]
         sweep: bool,
+        /// Pin the loop to this core.
+        #[arg(long)]
+        cpu: Option<usize>,
+        /// Then run `cyclictest -m -p 80 -i 1000` (Debian's rt-tests) for as long, where
+        /// installed, and print both p99s and their ratio.
+        #[arg(long)]
+        cyclictest: bool,
     },
     /// Runs loop and telemetry without a window, streaming and/or recording, and reports the
     /// telemetry thread's cost and the process's memory.
@@ -191,7 +198,15 @@ pub(crate) fn main() -> Result<()> {
             seconds,
             json,
             sweep,
-        }) => checks::rt_check_cmd(seconds, json, sweep),
+            cpu,
+            cyclictest,
+        }) => checks::rt_check_cmd(&checks::RtCheckArgs {
+            seconds,
+            json,
+            sweep,
+            cpu,
+            cyclictest,
+        }),
         Some(Command::Run(a)) => run::run_cmd(a),
         Some(Command::Experiment(a)) => experiment::experiment_cmd(a),
         Some(Command::Bench { json, repeats }) => checks::bench_cmd(json, repeats),

@@ -120,6 +120,22 @@ impl Workbench {
                 );
                 row(
                     ui,
+                    "memory",
+                    if st.memory_locked {
+                        "locked".into()
+                    } else {
+                        "not locked".into()
+                    },
+                    "cpu / dma latency",
+                    format!(
+                        "{} / {}",
+                        st.cpu.map_or("any".into(), |c| c.to_string()),
+                        st.cpu_dma_latency_us
+                            .map_or("default".into(), |l| format!("{l} µs"))
+                    ),
+                );
+                row(
+                    ui,
                     "telemetry drops",
                     st.telemetry_drops.to_string(),
                     "tick allocations",

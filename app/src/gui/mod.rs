@@ -207,6 +207,9 @@ impl Workbench {
         let cfg = RtConfig {
             realtime,
             telemetry_capacity: 1 << 14,
+            // Locking the whole window process (Mesa, fonts, Rerun) made it 372 MB resident
+            // instead of about 150 MB; the headless loops (rt-check, stream-check) lock.
+            lock_memory: false,
             ..RtConfig::new(setup)
         };
         let mut rt = rt::spawn(cfg)?;

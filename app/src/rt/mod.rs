@@ -82,6 +82,16 @@ pub struct LoopStats {
     /// Allocations counted inside ticks on the loop thread (must stay 0); `None` when the
     /// counting allocator is not installed, so nothing was measured.
     pub tick_allocations: Option<u64>,
+    /// Whether the process's memory is locked (`mlockall(MCL_CURRENT | MCL_FUTURE)`): no page
+    /// the loop touches is swapped out or faulted in late.
+    pub memory_locked: bool,
+    /// The core the loop is pinned to, if it is.
+    pub cpu: Option<usize>,
+    /// The CPU wake-up latency requested through `/dev/cpu_dma_latency` while the loop runs, µs
+    /// (0 keeps the cores out of deep idle states, as cyclictest does); `None` where refused.
+    pub cpu_dma_latency_us: Option<u32>,
+    /// How the loop sleeps to its deadlines.
+    pub sleep: &'static str,
 }
 
 /// The ends of the loop that stay with its owner.
@@ -141,6 +151,11 @@ pub struct RtConfig {
     pub time_scale: f64,
     /// Ask for SCHED_FIFO.
     pub realtime: bool,
+    /// Lock the process's memory where that cannot make later allocations fail (as root, or
+    /// with an unlimited `RLIMIT_MEMLOCK`).
+    pub lock_memory: bool,
+    /// Pin the loop's thread to this core.
+    pub cpu: Option<usize>,
 }
 
 impl RtConfig {
@@ -152,6 +167,8 @@ impl RtConfig {
             telemetry_capacity: 1 << 16,
             time_scale: 1.0,
             realtime: true,
+            lock_memory: true,
+            cpu: None,
         }
     }
 }
@@ -172,6 +189,58 @@ fn request_realtime() -> &'static str {
     #[cfg(not(target_os = "linux"))]
     {
         "default (real-time priority not requested on this OS)"
+    }
+}
+
+/// Locks every page of the process, now and later, once per process; only where the lock
+/// cannot make a later allocation fail: as root (`CAP_IPC_LOCK`) or with an unlimited
+/// `RLIMIT_MEMLOCK`. Returns whether memory is locked.
+pub fn lock_memory() -> bool {
+    use std::sync::OnceLock;
+    static LOCKED: OnceLock<bool> = OnceLock::new();
+    *LOCKED.get_or_init(|| {
+        #[cfg(target_os = "linux")]
+        {
+            use rustix::mm::{MlockAllFlags, mlockall};
+            use rustix::process::{Resource, geteuid, getrlimit};
+            let unlimited = getrlimit(Resource::Memlock).current.is_none();
+            (geteuid().is_root() || unlimited)
+                && mlockall(MlockAllFlags::CURRENT | MlockAllFlags::FUTURE).is_ok()
+        }
+        #[cfg(not(target_os = "linux"))]
+        {
+            false
+        }
+    })
+}
+
+/// Asks the kernel's PM QoS for a CPU wake-up latency of 0 µs, as cyclictest does, held while
+/// the returned file is open (the loop keeps it for its lifetime); `None` where refused.
+fn hold_cpu_dma_latency() -> Option<std::fs::File> {
+    use std::io::Write;
+    let mut f = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/cpu_dma_latency")
+        .ok()?;
+    f.write_all(&0i32.to_ne_bytes()).ok()?;
+    Some(f)
+}
+
+/// Pins the calling thread to `cpu`; whether it worked.
+fn pin_to(cpu: usize) -> bool {
+    #[cfg(target_os = "linux")]
+    {
+        if cpu >= rustix::thread::CpuSet::MAX_CPU {
+            return false;
+        }
+        let mut set = rustix::thread::CpuSet::new();
+        set.set(cpu);
+        rustix::thread::sched_setaffinity(None, &set).is_ok()
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        let _ = cpu;
+        false
     }
 }
 
@@ -255,6 +324,10 @@ fn run_loop(
     } else {
         "SCHED_OTHER (not requested)"
     };
+    let memory_locked = cfg.lock_memory && lock_memory();
+    let cpu = cfg.cpu.filter(|c| pin_to(*c));
+    // Held until the loop ends (dropping the file releases the request).
+    let dma_latency = cfg.realtime.then(hold_cpu_dma_latency).flatten();
     let mut rig = Rig::new(&cfg.setup);
     if cfg.autostart {
         rig.start();
@@ -270,6 +343,10 @@ fn run_loop(
     let mut compute = Histogram::new();
     let mut stats = LoopStats {
         scheduler,
+        memory_locked,
+        cpu,
+        cpu_dma_latency_us: dma_latency.as_ref().map(|_| 0),
+        sleep: SystemClock::sleep_kind(),
         time_scale: st.time_scale,
         ..LoopStats::default()
     };
@@ -322,6 +399,7 @@ fn run_loop(
     // A last report, so the owner sees every tick.
     summarise(&mut stats, &lateness, &compute);
     let _ = stats_out.push(stats);
+    drop(dma_latency);
 }
 
 fn summarise(stats: &mut LoopStats, lateness: &Histogram, compute: &Histogram) {

@@ -1,7 +1,9 @@
 //! Pacing to absolute deadlines, with the clock injectable so that the skip-ahead and the
 //! overrun counting are tested without sleeping.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
+#[cfg(not(target_os = "linux"))]
+use std::time::Instant;
 
 /// A monotonic clock the loop sleeps on.
 pub trait Clock {
@@ -11,17 +13,43 @@ pub trait Clock {
     fn sleep_until_ns(&mut self, deadline_ns: u64);
 }
 
-/// The system's monotonic clock.
+/// The system's monotonic clock. On Linux it sleeps with `clock_nanosleep(CLOCK_MONOTONIC,
+/// TIMER_ABSTIME)` to the deadline itself, so a wake-up is never pushed back by the time spent
+/// computing how long to sleep, and an interrupted sleep resumes to the same deadline.
 #[derive(Clone, Copy, Debug)]
 pub struct SystemClock {
+    #[cfg(not(target_os = "linux"))]
     origin: Instant,
+    #[cfg(target_os = "linux")]
+    origin_ns: u64,
+}
+
+#[cfg(target_os = "linux")]
+fn monotonic_ns() -> u64 {
+    let t = rustix::time::clock_gettime(rustix::time::ClockId::Monotonic);
+    u64::try_from(t.tv_sec)
+        .unwrap_or(0)
+        .saturating_mul(1_000_000_000)
+        .saturating_add(u64::try_from(t.tv_nsec).unwrap_or(0))
 }
 
 impl SystemClock {
     /// A clock whose origin is now.
     pub fn new() -> Self {
         Self {
+            #[cfg(not(target_os = "linux"))]
             origin: Instant::now(),
+            #[cfg(target_os = "linux")]
+            origin_ns: monotonic_ns(),
+        }
+    }
+
+    /// How the clock sleeps (reported by `rt-check`).
+    pub fn sleep_kind() -> &'static str {
+        if cfg!(target_os = "linux") {
+            "clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME)"
+        } else {
+            "thread::sleep(deadline - now)"
         }
     }
 }
@@ -33,10 +61,31 @@ impl Default for SystemClock {
 }
 
 impl Clock for SystemClock {
+    #[cfg(target_os = "linux")]
+    fn now_ns(&self) -> u64 {
+        monotonic_ns().saturating_sub(self.origin_ns)
+    }
+
+    #[cfg(not(target_os = "linux"))]
     fn now_ns(&self) -> u64 {
         u64::try_from(self.origin.elapsed().as_nanos()).unwrap_or(u64::MAX)
     }
 
+    #[cfg(target_os = "linux")]
+    fn sleep_until_ns(&mut self, deadline_ns: u64) {
+        let at = self.origin_ns.saturating_add(deadline_ns);
+        let request = rustix::time::Timespec {
+            tv_sec: i64::try_from(at / 1_000_000_000).unwrap_or(i64::MAX),
+            tv_nsec: i64::try_from(at % 1_000_000_000).unwrap_or(0),
+        };
+        // EINTR (a signal): sleep again to the same absolute deadline.
+        while let Err(rustix::io::Errno::INTR) =
+            rustix::thread::clock_nanosleep_absolute(rustix::time::ClockId::Monotonic, &request)
+        {
+        }
+    }
+
+    #[cfg(not(target_os = "linux"))]
     fn sleep_until_ns(&mut self, deadline_ns: u64) {
         let now = self.now_ns();
         if deadline_ns > now {
