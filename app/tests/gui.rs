@@ -30,19 +30,7 @@ fn harness(b: Workbench) -> Harness<'static, Workbench> {
 
 /// Steps the UI (real time passes for the loop) until `done` holds, at most 15 s.
 fn step_until(h: &mut Harness<'static, Workbench>, what: &str, done: impl Fn(&Workbench) -> bool) {
-    let end = Instant::now() + Duration::from_secs(15);
-    while Instant::now() < end {
-        h.step();
-        if done(h.state()) {
-            return;
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    panic!(
-        "timed out waiting for {what}; streaming {:?}; events {:?}",
-        h.state().streaming,
-        h.state().events.iter().rev().take(5).collect::<Vec<_>>()
-    );
+    step_until_for(h, 15, what, done);
 }
 
 fn type_into(h: &mut Harness<'static, Workbench>, label: &str, text: &str) {
@@ -275,7 +263,7 @@ fn a_loaded_value_beyond_the_slider_range_reaches_the_loop_unchanged() {
     assert!(b.last.is_some_and(|s| s.params_version == version));
 }
 
-/// As [`step_until`], with a longer limit for whole runs.
+/// Steps the UI until `done` holds, at most `secs` seconds.
 fn step_until_for(
     h: &mut Harness<'static, Workbench>,
     secs: u64,
@@ -291,7 +279,8 @@ fn step_until_for(
         std::thread::sleep(Duration::from_millis(10));
     }
     panic!(
-        "timed out waiting for {what}; events {:?}",
+        "timed out waiting for {what}; streaming {:?}; events {:?}",
+        h.state().streaming,
         h.state().events.iter().rev().take(5).collect::<Vec<_>>()
     );
 }

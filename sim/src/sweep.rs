@@ -8,6 +8,8 @@
 //! would have made. A run inside a sweep is [`RunSetup::run`] with the point's values set: the
 //! same metrics, bit for bit, as `contourlab run` with those values in a parameter file.
 
+use crate::calibrate::metric;
+pub use crate::calibrate::numeric_metric_names;
 use crate::metrics::Metrics;
 use crate::setup::RunSetup;
 use control::{ControllerParams, ParamError, ParamSpec, param};
@@ -440,51 +442,10 @@ pub fn spread(runs: &[SweepRun], params: &BTreeMap<String, f64>, metric: &str) -
     })
 }
 
-/// The keys of [`Metrics`] that have a number (booleans as 0 or 1), in the struct's order.
-pub const NUMERIC_METRICS: [&str; 18] = [
-    "mean_tangent_velocity_mm_s",
-    "rms_velocity_error_mm_s",
-    "rms_tangent_velocity_error_mm_s",
-    "mean_normal_force_n",
-    "rms_force_error_n",
-    "mean_abs_tangent_force_n",
-    "max_abs_tangent_disturbance_n",
-    "velocity_overshoot_mm_s",
-    "torque_chatter_nm",
-    "jam_time_s",
-    "contact_loss_time_s",
-    "separation_time_s",
-    "motion_start_s",
-    "last_junction_stall_s",
-    "last_junction_min_tangent_force_n",
-    "distance_mm",
-    "end_reached",
-    "tracking_start_s",
-];
-
-/// A metric by key, as a number (booleans 0 or 1; `None` if absent or not numeric).
+/// A metric by key (a key of [`Metrics`]), as a number (booleans 0 or 1; `None` if absent or
+/// not numeric). The keys a sweep can use: [`numeric_metric_names`].
 pub fn metric_value(m: &Metrics, key: &str) -> Option<f64> {
-    Some(match key {
-        "mean_tangent_velocity_mm_s" => m.mean_tangent_velocity_mm_s,
-        "rms_velocity_error_mm_s" => m.rms_velocity_error_mm_s,
-        "rms_tangent_velocity_error_mm_s" => m.rms_tangent_velocity_error_mm_s,
-        "mean_normal_force_n" => m.mean_normal_force_n,
-        "rms_force_error_n" => m.rms_force_error_n,
-        "mean_abs_tangent_force_n" => m.mean_abs_tangent_force_n,
-        "max_abs_tangent_disturbance_n" => m.max_abs_tangent_disturbance_n,
-        "velocity_overshoot_mm_s" => m.velocity_overshoot_mm_s,
-        "torque_chatter_nm" => m.torque_chatter_nm,
-        "jam_time_s" => m.jam_time_s,
-        "contact_loss_time_s" => m.contact_loss_time_s,
-        "separation_time_s" => m.separation_time_s,
-        "motion_start_s" => m.motion_start_s?,
-        "last_junction_stall_s" => m.last_junction_stall_s,
-        "last_junction_min_tangent_force_n" => m.last_junction_min_tangent_force_n?,
-        "distance_mm" => m.distance_mm,
-        "end_reached" => f64::from(u8::from(m.end_reached)),
-        "tracking_start_s" => m.tracking_start_s?,
-        _ => return None,
-    })
+    metric(m, key)?.number()
 }
 
 /// What a sweep was, as its report states it: enough to tell whether two shards belong to the

@@ -137,6 +137,15 @@ fn parse_duration(s: &str) -> Result<f64, String> {
     }
 }
 
+/// The parameter set: `--params FILE`, else `--preset NAME`, else the default preset.
+pub(crate) fn load_config(preset: Option<&str>, params: Option<&Path>) -> Result<sim::RunConfig> {
+    Ok(match (preset, params) {
+        (_, Some(p)) => sim::RunConfig::load(p)?,
+        (Some(name), None) => sim::RunConfig::preset(name)?,
+        (None, None) => sim::RunConfig::preset(sim::DEFAULT_PRESET)?,
+    })
+}
+
 /// The workpiece: a file (checked against the arm's reach with the tool) or the thesis's.
 pub(crate) fn load_workpiece(path: Option<&Path>, plant: &PlantParams) -> Result<Arc<Workpiece>> {
     let arm = &plant.arm;

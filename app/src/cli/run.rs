@@ -4,7 +4,7 @@ use super::{SimArgs, load_workpiece, out};
 use anyhow::{Result, bail};
 use contourlab::rerun_log::RrdSink;
 use serde_json::json;
-use sim::{CsvSink, DEFAULT_PRESET, Metrics, Recording, RunConfig, RunSetup, Tee};
+use sim::{CsvSink, Metrics, Recording, RunSetup, Tee};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -35,11 +35,7 @@ pub(crate) struct RunArgs {
 }
 
 pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
-    let cfg = match (&a.preset, &a.params) {
-        (_, Some(p)) => RunConfig::load(p)?,
-        (Some(name), None) => RunConfig::preset(name)?,
-        (None, None) => RunConfig::preset(DEFAULT_PRESET)?,
-    };
+    let cfg = super::load_config(a.preset.as_deref(), a.params.as_deref())?;
     let plant = a.sim.plant()?;
     let wp = load_workpiece(a.workpiece.as_deref(), &plant)?;
     let setup = RunSetup::new(cfg.params, plant, wp.clone(), a.sim.seed);

@@ -6,10 +6,9 @@ use super::{load_workpiece, out, parse_duration};
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use sim::sweep::{
-    Axis, NUMERIC_METRICS, Shard, Sweep, SweepHeader, SweepReport, SweepRun, SweepSpec, merge,
-    spread,
+    Axis, Shard, Sweep, SweepHeader, SweepReport, SweepRun, SweepSpec, merge, spread,
 };
-use sim::{DEFAULT_PRESET, PlantParams, RunConfig, RunSetup};
+use sim::{PlantParams, RunSetup};
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -99,12 +98,13 @@ fn parse_shard(s: &str) -> Result<Shard, String> {
 }
 
 fn parse_metric(s: &str) -> Result<String, String> {
-    if NUMERIC_METRICS.contains(&s) {
+    let names = sim::sweep::numeric_metric_names();
+    if names.iter().any(|n| n == s) {
         Ok(s.to_string())
     } else {
         Err(format!(
             "{s:?} is not a numeric metric; one of: {}",
-            NUMERIC_METRICS.join(", ")
+            names.join(", ")
         ))
     }
 }
@@ -113,11 +113,7 @@ pub(crate) fn sweep_cmd(a: SweepArgs) -> Result<()> {
     if let Some(SweepCommand::Merge { files, output }) = a.command {
         return merge_cmd(&files, &output);
     }
-    let cfg = match (&a.preset, &a.params) {
-        (_, Some(p)) => RunConfig::load(p)?,
-        (Some(name), None) => RunConfig::preset(name)?,
-        (None, None) => RunConfig::preset(DEFAULT_PRESET)?,
-    };
+    let cfg = super::load_config(a.preset.as_deref(), a.params.as_deref())?;
     let plant = match &a.rig {
         Some(p) => PlantParams::load(p)?,
         None => PlantParams::shipped()?,
@@ -219,6 +215,17 @@ fn write_report(report: &SweepReport, output: &OutputArgs) -> Result<()> {
     Ok(())
 }
 
+/// The swept parameters' paths.
+fn axis_paths(report: &SweepReport) -> Vec<&str> {
+    report
+        .sweep
+        .spec
+        .axes
+        .iter()
+        .map(|a| a.path.as_str())
+        .collect()
+}
+
 /// One row per grid point: the values, then each metric's mean and [min, max] over the seeds,
 /// and how many runs reached the end of the contour.
 fn print_table(report: &SweepReport, metrics: &[String]) -> Result<()> {
@@ -227,13 +234,7 @@ fn print_table(report: &SweepReport, metrics: &[String]) -> Result<()> {
     } else {
         metrics.iter().map(String::as_str).collect()
     };
-    let axes: Vec<&str> = report
-        .sweep
-        .spec
-        .axes
-        .iter()
-        .map(|a| a.path.as_str())
-        .collect();
+    let axes = axis_paths(report);
     let mut points: Vec<&BTreeMap<String, f64>> = Vec::new();
     for r in &report.runs {
         if !points.contains(&&r.params) {
@@ -299,13 +300,7 @@ fn csv_field(s: &str) -> String {
 
 /// One row per run: number, the axes' values, the seed, every metric (empty when absent).
 fn write_csv(path: &Path, report: &SweepReport) -> Result<()> {
-    let axes: Vec<&str> = report
-        .sweep
-        .spec
-        .axes
-        .iter()
-        .map(|a| a.path.as_str())
-        .collect();
+    let axes = axis_paths(report);
     let mut text = String::new();
     let mut keys: Vec<String> = Vec::new();
     for (i, r) in report.runs.iter().enumerate() {

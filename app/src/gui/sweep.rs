@@ -12,7 +12,7 @@ use control::PARAMS;
 use egui::{Color32, RichText};
 use egui_plot::{Line, Plot, PlotPoints, Points, VLine};
 use sim::RunSetup;
-use sim::sweep::{Axis, NUMERIC_METRICS, Sweep, SweepSpec, spread};
+use sim::sweep::{Axis, Sweep, SweepSpec, numeric_metric_names, spread};
 
 /// The panel's fields and the sweep it ran.
 pub struct SweepPanel {
@@ -29,7 +29,9 @@ pub struct SweepPanel {
     /// Simulated seconds per run.
     pub duration_s: f64,
     /// The metric plotted and chosen on (a key of `run --json`).
-    pub metric: &'static str,
+    pub metric: String,
+    /// The metrics that can be plotted.
+    metrics: Vec<String>,
     /// Whether the best value is the one with the highest mean (else the lowest).
     pub best_highest: bool,
     /// The sweep running, if one is.
@@ -70,7 +72,8 @@ impl SweepPanel {
             count: 8,
             seeds: "1-4".into(),
             duration_s: 150.0,
-            metric: "rms_tangent_velocity_error_mm_s",
+            metric: "rms_tangent_velocity_error_mm_s".into(),
+            metrics: numeric_metric_names(),
             best_highest: false,
             task: None,
             result: None,
@@ -92,7 +95,7 @@ impl SweepPanel {
             .iter()
             .filter_map(|p| {
                 let params = [(path.clone(), p[0])].into_iter().collect();
-                spread(&result.runs, &params, self.metric).map(|s| (p[0], s))
+                spread(&result.runs, &params, &self.metric).map(|s| (p[0], s))
             })
             .collect()
     }
@@ -293,19 +296,19 @@ impl Workbench {
     fn sweep_result_ui(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             let l = ui.label("metric");
-            let before = (self.sweep.metric, self.sweep.best_highest);
+            let before = (self.sweep.metric.clone(), self.sweep.best_highest);
             egui::ComboBox::from_id_salt("sweep metric")
-                .selected_text(self.sweep.metric)
+                .selected_text(self.sweep.metric.as_str())
                 .height(400.0)
                 .show_ui(ui, |ui| {
-                    for m in NUMERIC_METRICS {
-                        ui.selectable_value(&mut self.sweep.metric, m, m);
+                    for m in &self.sweep.metrics {
+                        ui.selectable_value(&mut self.sweep.metric, m.clone(), m);
                     }
                 })
                 .response
                 .labelled_by(l.id);
             ui.checkbox(&mut self.sweep.best_highest, "best = highest");
-            if before != (self.sweep.metric, self.sweep.best_highest) {
+            if before.0 != self.sweep.metric || before.1 != self.sweep.best_highest {
                 self.sweep.chosen = self.sweep.best();
             }
         });
@@ -326,7 +329,7 @@ impl Workbench {
         Plot::new("sweep plot")
             .height(170.0)
             .x_axis_label(format!("{symbol} [{unit}]"))
-            .y_axis_label(self.sweep.metric)
+            .y_axis_label(self.sweep.metric.as_str())
             .show(ui, |p| {
                 for (x, s) in &curve {
                     p.line(

@@ -15,6 +15,7 @@ pub use evaluate::{Evaluation, TargetResult, evaluate};
 pub use space::{Dimension, SPACE_TOML, Space};
 pub use targets::{
     Condition, MetricValue, SECTION_3_3_TOML, Target, Targets, metric, metric_names,
+    numeric_metric_names,
 };
 
 use crate::rig_params::PlantParams;

@@ -170,21 +170,34 @@ pub fn metric(m: &Metrics, key: &str) -> Option<MetricValue> {
     })
 }
 
-/// Every metric key (the fields of [`Metrics`]).
-pub fn metric_names() -> Vec<String> {
-    // The field names, read off a serialisation of a value whose optional fields are set.
-    let probe = Metrics {
+/// A value of [`Metrics`] whose optional fields are all set, so that its serialisation has
+/// every key with a value of its type.
+fn probe() -> Metrics {
+    Metrics {
         safety_stop: Some(String::new()),
         stop: Some(String::new()),
         motion_start_s: Some(0.0),
         last_junction_min_tangent_force_n: Some(0.0),
         tracking_start_s: Some(0.0),
         ..Metrics::default()
-    };
-    toml::Value::try_from(&probe)
+    }
+}
+
+/// Every metric key (the fields of [`Metrics`]).
+pub fn metric_names() -> Vec<String> {
+    toml::Value::try_from(probe())
         .ok()
         .and_then(|v| v.as_table().map(|t| t.keys().cloned().collect()))
         .unwrap_or_default()
+}
+
+/// The metric keys that have a number (yes/no as 1/0): what a sweep can plot and average.
+pub fn numeric_metric_names() -> Vec<String> {
+    let p = probe();
+    metric_names()
+        .into_iter()
+        .filter(|k| metric(&p, k).is_some_and(|v| v.number().is_some()))
+        .collect()
 }
 
 impl Targets {
