@@ -4,10 +4,11 @@
 use crate::error::FileError;
 use crate::presets::{ConfigError, DEFAULT_PRESET, RunConfig};
 use crate::rig::CONTROL_DT_SECS;
+use crate::rig::Rig;
 use crate::rig_params::PlantParams;
 use crate::setup::RunSetup;
 use crate::workpiece::Workpiece;
-use control::{Phase, SensorReadings};
+use control::{DriveCommand, Phase, SensorReadings};
 use serde::Serialize;
 use std::hint::black_box;
 use std::sync::Arc;
@@ -39,6 +40,9 @@ pub struct BenchResult {
     pub tick_ns: f64,
     /// Median cost of one plant step (one 1 ms tick's worth of substeps) while tracking, ns.
     pub plant_step_ns: f64,
+    /// Plant steps of 1 ms (one control period, all its substeps) per wall second: the figure
+    /// compared with MuJoCo's steps per second at dt 1 ms (`tools/mujoco/`).
+    pub plant_steps_per_s: f64,
     /// Plant substeps per tick.
     pub substeps_per_tick: u32,
     /// Simulated duration of the timed run, s.
@@ -52,70 +56,109 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// The run every benchmark times: the shipped Table 3.2 P+DOB preset on the shipped rig and
+/// the thesis workpiece, seed 1.
+pub fn bench_setup() -> Result<RunSetup, BenchError> {
+    let cfg = RunConfig::preset(DEFAULT_PRESET)?;
+    let plant = PlantParams::shipped()?;
+    Ok(RunSetup::new(
+        cfg.params,
+        plant,
+        Arc::new(Workpiece::thesis()?.clone()),
+        1,
+    ))
+}
+
+/// Simulated length of the timed run, s (the thesis's 150 s).
+pub const BENCH_RUN_SECS: f64 = 150.0;
+
+/// A rig 10 s into tracking on [`bench_setup`], with the sensor readings and drive commands of
+/// the next ticks recorded, so the two halves of a tick (controller, plant) can be timed apart
+/// on copies of the same state.
+#[derive(Clone, Debug)]
+pub struct TrackingProbe {
+    /// The rig, 10 s into tracking (moving along the first line).
+    pub rig: Rig,
+    /// The readings the controller got on the recorded ticks.
+    pub readings: Vec<SensorReadings>,
+    /// The commands the plant got on the recorded ticks.
+    pub commands: Vec<DriveCommand>,
+}
+
+impl TrackingProbe {
+    /// Brings the rig into tracking and records `ticks` ticks from there.
+    pub fn new(setup: &RunSetup, ticks: usize) -> Result<Self, BenchError> {
+        let mut rig = setup.rig();
+        let mut guard = 0;
+        while rig.phase() != Phase::Tracking {
+            rig.step();
+            guard += 1;
+            if guard >= 200_000 {
+                return Err(BenchError::NoTracking);
+            }
+        }
+        for _ in 0..10_000 {
+            rig.step();
+        }
+        let mut readings = Vec::with_capacity(ticks);
+        let mut commands = Vec::with_capacity(ticks);
+        let mut plant = rig.plant().clone();
+        let mut supervisor = rig.supervisor().clone();
+        for _ in 0..ticks {
+            let r = plant.sense();
+            let t = supervisor.step(&r);
+            plant.step(&t.command);
+            readings.push(r);
+            commands.push(t.command);
+        }
+        Ok(Self {
+            rig,
+            readings,
+            commands,
+        })
+    }
+}
+
 /// Runs the benchmark with `repeats` repeats of each measurement.
 pub fn bench(repeats: usize) -> Result<BenchResult, BenchError> {
     let repeats = repeats.max(1);
-    let cfg = RunConfig::preset(DEFAULT_PRESET)?;
-    let plant = PlantParams::shipped()?;
-    let setup = RunSetup::new(cfg.params, plant, Arc::new(Workpiece::thesis()?.clone()), 1);
-    let duration = 150.0;
+    let setup = bench_setup()?;
     let mut walls = Vec::with_capacity(repeats);
     let mut simulated = 0.0;
     for _ in 0..repeats {
         let t0 = Instant::now();
-        let out = setup.run(duration, || false, |_| {});
+        let out = setup.run(BENCH_RUN_SECS, || false, |_| {});
         walls.push(t0.elapsed().as_secs_f64());
         simulated = out.ticks as f64 * CONTROL_DT_SECS;
     }
-    // Bring a rig into tracking, then time the two halves of a tick separately on copies.
-    let mut rig = setup.rig();
-    let mut guard = 0;
-    while rig.phase() != Phase::Tracking {
-        rig.step();
-        guard += 1;
-        if guard >= 200_000 {
-            return Err(BenchError::NoTracking);
-        }
-    }
-    for _ in 0..10_000 {
-        rig.step(); // 10 s into tracking: moving along the first line
-    }
     let n = 20_000;
-    let mut readings: Vec<SensorReadings> = Vec::with_capacity(n);
-    let mut commands = Vec::with_capacity(n);
-    let mut probe_plant = rig.plant().clone();
-    let mut probe_supervisor = rig.supervisor().clone();
-    for _ in 0..n {
-        let r = probe_plant.sense();
-        let t = probe_supervisor.step(&r);
-        probe_plant.step(&t.command);
-        readings.push(r);
-        commands.push(t.command);
-    }
+    let probe = TrackingProbe::new(&setup, n)?;
     let mut ticks = Vec::with_capacity(repeats);
     let mut steps = Vec::with_capacity(repeats);
     for _ in 0..repeats {
-        let mut sup = rig.supervisor().clone();
+        let mut sup = probe.rig.supervisor().clone();
         let t0 = Instant::now();
-        for r in &readings {
+        for r in &probe.readings {
             black_box(sup.step(black_box(r)));
         }
         ticks.push(t0.elapsed().as_secs_f64() * 1e9 / n as f64);
-        let mut pl = rig.plant().clone();
+        let mut pl = probe.rig.plant().clone();
         let t0 = Instant::now();
-        for c in &commands {
+        for c in &probe.commands {
             pl.step(black_box(c));
         }
         black_box(pl.truth());
         steps.push(t0.elapsed().as_secs_f64() * 1e9 / n as f64);
     }
     let wall_s = median(walls);
+    let plant_step_ns = median(steps);
     Ok(BenchResult {
         wall_s,
         realtime_factor: simulated / wall_s,
         tick_ns: median(ticks),
-        plant_step_ns: median(steps),
-        substeps_per_tick: plant.substeps_per_tick,
+        plant_step_ns,
+        plant_steps_per_s: 1e9 / plant_step_ns,
+        substeps_per_tick: setup.rig.substeps_per_tick,
         simulated_s: simulated,
         repeats,
     })

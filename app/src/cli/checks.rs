@@ -321,6 +321,10 @@ pub(crate) fn bench_cmd(json: bool, repeats: u32) -> Result<()> {
     out!("  real-time factor {:>10.0} x", b.realtime_factor)?;
     out!("  control tick     {:>10.0} ns", b.tick_ns)?;
     out!("  plant step (1 ms){:>10.0} ns", b.plant_step_ns)?;
+    out!(
+        "  plant steps/s    {:>10.2} M (1 ms steps)",
+        b.plant_steps_per_s * 1e-6
+    )?;
     Ok(())
 }
 
