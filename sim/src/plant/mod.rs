@@ -6,7 +6,7 @@ mod friction;
 use crate::rig_params::PlantParams;
 use crate::workpiece::{Contact, Contour};
 use control::math::{sgn, sqrt};
-use control::{ArmModel, DriveCommand, DriveLimits, SensorReadings, Vec2};
+use control::{ArmModel, ArmTerms, DriveCommand, DriveLimits, SensorReadings, Vec2};
 use rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -57,6 +57,9 @@ pub struct Plant {
     truth: PlantTruth,
     contacts: [Contact; MAX_CONTACTS],
     last: SubstepResult,
+    /// D, C, J, J̇ and the tip at the current (q, q̇): computed once at the end of each
+    /// substep and used by the tick's truth and by the next substep (one `terms` per substep).
+    terms: ArmTerms,
 }
 
 /// What the last substep computed, kept for the tick's truth and the sensor.
@@ -76,6 +79,7 @@ impl Plant {
             params.home_deg[0].to_radians(),
             params.home_deg[1].to_radians(),
         );
+        let terms = model.terms(&[q.x, q.y], &[0.0; 2]);
         let mut p = Self {
             drives: DriveLimits {
                 torque_max_nm: params.torque_max_nm,
@@ -91,6 +95,7 @@ impl Plant {
             truth: PlantTruth::default(),
             contacts: [Contact::default(); MAX_CONTACTS],
             last: SubstepResult::default(),
+            terms,
         };
         p.update_truth([0.0; 2]);
         p
@@ -109,6 +114,7 @@ impl Plant {
         self.q = Vec2::new(q_rad[0], q_rad[1]);
         self.qd = Vec2::new(qd_rad_s[0], qd_rad_s[1]);
         self.last = SubstepResult::default();
+        self.refresh_terms();
         self.update_truth([0.0; 2]);
     }
 
@@ -176,10 +182,14 @@ impl Plant {
         self.update_truth(tau_a);
     }
 
+    fn refresh_terms(&mut self) {
+        self.terms = self
+            .model
+            .terms(&[self.q.x, self.q.y], &[self.qd.x, self.qd.y]);
+    }
+
     fn substep(&mut self, tau: &Vec2) {
-        let q = [self.q.x, self.q.y];
-        let qd = [self.qd.x, self.qd.y];
-        let terms = self.model.terms(&q, &qd);
+        let terms = self.terms;
         let (d, c, j, tip) = (terms.inertia, terms.coriolis, terms.jacobian, terms.tip);
         let v = j * self.qd;
 
@@ -223,6 +233,7 @@ impl Plant {
             friction: tau_f,
             contacts: n_contacts,
         };
+        self.refresh_terms();
     }
 
     fn update_truth(&mut self, tau_a: [f64; 2]) {
@@ -233,7 +244,7 @@ impl Plant {
             contacts: n_contacts,
         } = self.last;
         let q = [self.q.x, self.q.y];
-        let terms = self.model.terms(&q, &[self.qd.x, self.qd.y]);
+        let terms = self.terms;
         let tip = terms.tip;
         let (s_m, normal_rad) = if n_contacts > 0 {
             let fc = f_c.norm();

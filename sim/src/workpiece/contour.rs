@@ -168,7 +168,9 @@ impl Contour {
                     ..
                 } => {
                     // Off the circle's annulus, the arc is out of reach too.
-                    if ((c - center).norm() - radius).abs() > reach {
+                    let d = c - center;
+                    let dn = d.norm();
+                    if (dn - radius).abs() > reach {
                         continue;
                     }
                     let u = seg.closest(c);
@@ -177,8 +179,7 @@ impl Contour {
                     } else if u >= 1.0 {
                         (1.0, k.end, k.end_tangent)
                     } else {
-                        let d = c - center;
-                        let radial = d / d.norm();
+                        let radial = d / dn;
                         (
                             u,
                             center + radial * radius,
