@@ -1,5 +1,6 @@
 //! Rerun logging: one [`RerunLogger`] per Rerun stream (live viewer or `.rrd` file), fed with
-//! every tick. Time series go out in batches of [`BATCH_TICKS`] with `send_columns`; geometry
+//! every tick. Time series go out in batches of [`BATCH_TICKS`] (live) or [`FILE_BATCH_TICKS`]
+//! (file) with `send_columns`; geometry
 //! (the [`Scene`]) at a rate the user sets, changeable on a running stream; the traversed path
 //! incrementally, whatever the geometry rate.
 //!
@@ -53,6 +54,7 @@ pub struct RerunLogger {
     last_phase: Option<Phase>,
     stop_logged: bool,
     pushed: u64,
+    batch_ticks: usize,
 }
 
 /// Ticks between two geometry frames at `hz` (0.1 to 1000 Hz; 50 Hz if not finite).
@@ -113,7 +115,14 @@ impl RerunLogger {
             last_phase: None,
             stop_logged: false,
             pushed: 0,
+            batch_ticks: BATCH_TICKS,
         })
+    }
+
+    /// Sends the time series every `ticks` ticks instead of every [`BATCH_TICKS`].
+    pub fn with_batch_ticks(mut self, ticks: usize) -> Self {
+        self.batch_ticks = ticks.max(1);
+        self
     }
 
     /// The underlying stream.
@@ -160,7 +169,7 @@ impl RerunLogger {
         if s.tick.is_multiple_of(PATH_LOG_EVERY_TICKS) {
             self.log_path(t.time_s)?;
         }
-        if self.times.len() >= BATCH_TICKS {
+        if self.times.len() >= self.batch_ticks {
             self.flush()?;
         }
         Ok(())
@@ -295,11 +304,31 @@ pub fn series_path(p: &signals::Plot) -> String {
     format!("plots/{}/{}", p.group.name(), p.leaf)
 }
 
-/// A stream that writes an `.rrd` file (refusing an existing one).
+/// Batch size of `send_columns` in a file recording, ticks (ten seconds at 1 kHz; a file is
+/// not watched live, so bigger batches cost nothing).
+pub const FILE_BATCH_TICKS: usize = 10_000;
+
+/// Batching of file streams: rerun's chunk batcher cuts the geometry's chunks every 10 s of
+/// wall time instead of its default 0.2 s.
+///
+/// Why: rerun's file sink keeps one manifest entry per chunk in memory until the file closes,
+/// to write the footer (upstream issue #12623), about 1 KB each. With rerun's defaults and
+/// one-second series batches a recording made ~3,700 chunks a minute and the process grew by
+/// ~3.4 MiB a minute; with these batches ~20x fewer chunks (README, "Streaming and recording
+/// cost"). The footer is kept: `rerun rrd verify` requires it, and it gives the viewer fast
+/// random access.
+pub const FILE_BATCHER: rerun::log::ChunkBatcherConfig = rerun::log::ChunkBatcherConfig {
+    flush_tick: std::time::Duration::from_secs(10),
+    ..rerun::log::ChunkBatcherConfig::DEFAULT
+};
+
+/// A stream that writes an `.rrd` file (refusing an existing one), batched by
+/// [`FILE_BATCHER`].
 pub fn file_stream(path: &Path, recording_id: &str) -> Result<RecordingStream, RecordError> {
     sim::sink::check_new_file(path)?;
     rerun::RecordingStreamBuilder::new(APP_ID)
         .recording_id(recording_id)
+        .batcher_config(FILE_BATCHER)
         .save(path)
         .map_err(|e| RecordError::Rerun {
             path: path.to_path_buf(),
@@ -323,12 +352,12 @@ impl RrdSink {
         geometry_hz: f64,
     ) -> Result<Self, RecordError> {
         let rec = file_stream(path, recording_id)?;
-        let logger = RerunLogger::new(rec, workpiece, plant, geometry_hz).map_err(|source| {
-            RecordError::Rerun {
+        let logger = RerunLogger::new(rec, workpiece, plant, geometry_hz)
+            .map_err(|source| RecordError::Rerun {
                 path: path.to_path_buf(),
                 source,
-            }
-        })?;
+            })?
+            .with_batch_ticks(FILE_BATCH_TICKS);
         Ok(Self {
             logger,
             path: path.to_path_buf(),
