@@ -216,11 +216,6 @@ impl<S: TickSink> Recording<S> {
     }
 
     /// The sink.
-    pub fn sink(&self) -> &S {
-        &self.sink
-    }
-
-    /// The sink, mutably.
     pub fn sink_mut(&mut self) -> &mut S {
         &mut self.sink
     }

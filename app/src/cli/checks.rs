@@ -81,7 +81,7 @@ pub(crate) fn stream_check_cmd(a: StreamCheckArgs) -> Result<()> {
         RecordingState::Done { paths, summary } => out!(
             "recorded {} ticks to {} and {}",
             summary.ticks,
-            paths.rrd_label(),
+            paths.rrd.display(),
             paths.csv.display()
         )?,
         RecordingState::Failed { error, summary, .. } => bail!(

@@ -89,7 +89,7 @@ fn recording_ui(ui: &mut egui::Ui, state: &RecordingState) {
                 RichText::new(format!(
                     "recorded {} ticks to {} and {}",
                     summary.ticks,
-                    paths.rrd_label(),
+                    paths.rrd.display(),
                     paths.csv.display()
                 ))
                 .color(GREEN),

@@ -44,8 +44,6 @@ pub type RerunError = Box<dyn std::error::Error + Send + Sync>;
 /// Feeds one Rerun stream.
 pub struct RerunLogger {
     rec: RecordingStream,
-    /// The workpiece outline, mm (logged static on every stream the logger writes).
-    outline: Vec<[f32; 2]>,
     arm: control::ArmModel,
     tool_radius_m: f64,
     geometry_every_ticks: u64,
@@ -90,10 +88,21 @@ impl RerunLogger {
             .into_iter()
             .map(f32s)
             .collect();
-        log_statics(&rec, &outline)?;
+        rec.log_static(
+            "workspace/workpiece",
+            &rerun::LineStrips2D::new([outline]).with_colors([colour([170, 170, 170])]),
+        )?;
+        for (_, p) in signals::plotted() {
+            rec.log_static(
+                series_path(p),
+                &rerun::SeriesLines::new()
+                    .with_names([p.label])
+                    .with_colors([colour(p.colour)]),
+            )?;
+        }
+        send_blueprint(&rec)?;
         Ok(Self {
             rec,
-            outline,
             arm: plant.arm,
             tool_radius_m: plant.contact.tool_radius_m,
             geometry_every_ticks: geometry_every_ticks(geometry_hz),
@@ -119,15 +128,6 @@ impl RerunLogger {
     /// The underlying stream.
     pub fn stream(&self) -> &RecordingStream {
         &self.rec
-    }
-
-    /// Sends what is buffered to the current stream, then continues on `rec` (after logging
-    /// the static workpiece, series styles and blueprint on it) and returns the old stream,
-    /// for the caller to flush and drop.
-    pub fn replace_stream(&mut self, rec: RecordingStream) -> Result<RecordingStream, RerunError> {
-        self.flush()?;
-        log_statics(&rec, &self.outline)?;
-        Ok(std::mem::replace(&mut self.rec, rec))
     }
 
     /// Ticks pushed so far.
@@ -293,24 +293,6 @@ impl RerunLogger {
     }
 }
 
-/// What every stream starts with: the workpiece, the series' names and colours, the blueprint.
-fn log_statics(rec: &RecordingStream, outline: &[[f32; 2]]) -> Result<(), RerunError> {
-    rec.log_static(
-        "workspace/workpiece",
-        &rerun::LineStrips2D::new([outline.to_vec()]).with_colors([colour([170, 170, 170])]),
-    )?;
-    for (_, p) in signals::plotted() {
-        rec.log_static(
-            series_path(p),
-            &rerun::SeriesLines::new()
-                .with_names([p.label])
-                .with_colors([colour(p.colour)]),
-        )?;
-    }
-    send_blueprint(rec)?;
-    Ok(())
-}
-
 fn arrow(a: &Arrow, rgb: [u8; 3]) -> rerun::Arrows2D {
     rerun::Arrows2D::from_vectors([f32s(a.vector)])
         .with_origins([f32s(a.origin)])
@@ -354,35 +336,10 @@ pub fn file_stream(path: &Path, recording_id: &str) -> Result<RecordingStream, R
         })
 }
 
-/// Ticks per part of a `.rrd` recording (20 minutes at 1 kHz); see [`RrdSink`].
-pub const ROLL_EVERY_TICKS: u64 = 1_200_000;
-
-/// The file of part `n` (1-based) of a recording whose first part is `first`:
-/// `run.rrd`, `run.2.rrd`, `run.3.rrd`, ...
-pub fn part_path(first: &Path, n: u32) -> PathBuf {
-    if n <= 1 {
-        return first.to_path_buf();
-    }
-    let stem = first
-        .file_stem()
-        .map_or_else(|| "recording".into(), |s| s.to_string_lossy().into_owned());
-    first.with_file_name(format!("{stem}.{n}.rrd"))
-}
-
 /// A `.rrd` recording of every tick: a [`RerunLogger`] on a file stream.
-///
-/// A long recording is written in parts of [`ROLL_EVERY_TICKS`] ticks, `run.rrd`, `run.2.rrd`,
-/// ... ([`part_path`]), each a complete file with its own footer and the static workpiece,
-/// all with the same recording id, so that `rerun run*.rrd` opens them as one recording.
-/// Rerun's file sink keeps an index entry per chunk in memory until its file closes (upstream
-/// issue #12623); closing a part frees it, so memory stays flat however long the recording.
 pub struct RrdSink {
     logger: RerunLogger,
     path: PathBuf,
-    recording_id: String,
-    roll_every_ticks: u64,
-    ticks_in_part: u64,
-    parts: u32,
 }
 
 impl RrdSink {
@@ -404,33 +361,12 @@ impl RrdSink {
         Ok(Self {
             logger,
             path: path.to_path_buf(),
-            recording_id: recording_id.to_owned(),
-            roll_every_ticks: ROLL_EVERY_TICKS,
-            ticks_in_part: 0,
-            parts: 1,
         })
     }
 
-    /// Starts a new part every `ticks` ticks instead of every [`ROLL_EVERY_TICKS`] (at least
-    /// one batch of series, [`FILE_BATCH_TICKS`]).
-    pub fn with_roll_every_ticks(mut self, ticks: u64) -> Self {
-        self.roll_every_ticks = ticks.max(FILE_BATCH_TICKS as u64);
-        self
-    }
-
-    /// The first part's file.
+    /// The file.
     pub fn path(&self) -> &Path {
         &self.path
-    }
-
-    /// How many parts were started so far.
-    pub fn part_count(&self) -> u32 {
-        self.parts
-    }
-
-    /// The files written so far, first part first.
-    pub fn parts(&self) -> Vec<PathBuf> {
-        (1..=self.parts).map(|n| part_path(&self.path, n)).collect()
     }
 
     /// The logger (for events and the geometry rate).
@@ -440,33 +376,15 @@ impl RrdSink {
 
     fn error(&self, source: RerunError) -> RecordError {
         RecordError::Rerun {
-            path: part_path(&self.path, self.parts),
+            path: self.path.clone(),
             source,
         }
-    }
-
-    /// Closes the current part (its footer written, its index freed) and continues in the
-    /// next file.
-    fn roll(&mut self) -> Result<(), RecordError> {
-        let next = part_path(&self.path, self.parts + 1);
-        let rec = file_stream(&next, &self.recording_id)?;
-        let old = self.logger.replace_stream(rec).map_err(|e| self.error(e))?;
-        old.flush_blocking().map_err(|e| self.error(Box::new(e)))?;
-        drop(old);
-        self.parts += 1;
-        self.ticks_in_part = 0;
-        Ok(())
     }
 }
 
 impl TickSink for RrdSink {
     fn push(&mut self, s: &Sample) -> Result<(), RecordError> {
-        self.logger.push(s).map_err(|e| self.error(e))?;
-        self.ticks_in_part += 1;
-        if self.ticks_in_part >= self.roll_every_ticks {
-            self.roll()?;
-        }
-        Ok(())
+        self.logger.push(s).map_err(|e| self.error(e))
     }
     fn finish(&mut self) -> Result<(), RecordError> {
         self.logger.finish().map_err(|e| self.error(e))

@@ -335,7 +335,7 @@ impl Worker {
         }
         if let Some(r) = &self.recorder {
             self.local.recording = RecordingState::Recording {
-                paths: r.paths(),
+                paths: r.paths.clone(),
                 summary: r.summary(),
             };
         }
@@ -406,13 +406,13 @@ impl Worker {
         let Some(r) = self.recorder.take() else {
             return;
         };
-        let paths = r.paths();
+        let paths = r.paths.clone();
         match r.finish() {
             Ok(summary) => {
                 let text = format!(
                     "recorded {} ticks to {} and {}",
                     summary.ticks,
-                    paths.rrd_label(),
+                    paths.rrd.display(),
                     paths.csv.display()
                 );
                 self.local.recording = RecordingState::Done { paths, summary };
