@@ -33,7 +33,7 @@ enum SegmentFile {
 #[serde(deny_unknown_fields)]
 struct WorkpieceFile {
     name: String,
-    fixture: Fixture,
+    fixture: Option<Fixture>,
     roughness: Option<RoughnessFile>,
     segment: Vec<SegmentFile>,
 }
@@ -197,14 +197,30 @@ impl Workpiece {
                 ));
             }
         }
-        let f = &wf.fixture;
+        let (fixture, derived) = match wf.fixture {
+            Some(f) => (f, ""),
+            None => (
+                Fixture::derived(&segments[0]),
+                " (no [fixture] in the file: derived from the first segment)",
+            ),
+        };
+        let f = &fixture;
         for (k, v) in [
             ("fixture.start_tip_mm", f.start_tip_mm),
             ("fixture.approach_target_mm", f.approach_target_mm),
         ] {
             let p = Vec2::new(fin(k.into(), v[0])?, fin(k.into(), v[1])?) * 1e-3;
             if p.norm() > reach_max_m || p.norm() < reach_min_m {
-                return Err(invalid(file, k, format!("{v:?}"), "out of the arm's reach"));
+                return Err(invalid(
+                    file,
+                    k,
+                    format!("[{:.3}, {:.3}]{derived}", v[0], v[1]),
+                    format!(
+                        "out of the arm's reach [{:.0}, {:.0}] mm",
+                        reach_min_m * 1e3,
+                        reach_max_m * 1e3
+                    ),
+                ));
             }
         }
         if f.elbow_sign != 1.0 && f.elbow_sign != -1.0 {
@@ -243,7 +259,7 @@ impl Workpiece {
         };
         Ok(Self {
             name: wf.name,
-            fixture: wf.fixture,
+            fixture,
             contour: Contour::new(segments, |length_m| match roughness {
                 Some(r) => roughness::from_spec(r.rms_mm, &r.wavelengths_mm, r.seed, length_m),
                 None => Roughness::new(Vec::new(), length_m),
@@ -365,6 +381,56 @@ mod tests {
                 &mut out
             ),
             0
+        );
+    }
+
+    /// Without `[fixture]`, the fixture derived from the first segment is the one the thesis
+    /// piece's file gives (25 mm off, 12 mm along, 35 mm behind, elbow up).
+    #[test]
+    fn a_missing_fixture_is_derived_as_the_thesis_pieces_is() {
+        let start = THESIS_WORKPIECE_TOML
+            .find("[fixture]")
+            .expect("fixture section");
+        let end = THESIS_WORKPIECE_TOML
+            .find("[roughness]")
+            .expect("roughness section");
+        let bare = format!(
+            "{}{}",
+            &THESIS_WORKPIECE_TOML[..start],
+            &THESIS_WORKPIECE_TOML[end..]
+        );
+        let derived = Workpiece::from_toml("bare.toml", &bare, 0.77, 0.03).unwrap();
+        let given = wp();
+        for (d, g) in [
+            (derived.fixture.start_tip_mm, given.fixture.start_tip_mm),
+            (
+                derived.fixture.approach_target_mm,
+                given.fixture.approach_target_mm,
+            ),
+        ] {
+            assert!(
+                (d[0] - g[0]).abs() < 1e-2 && (d[1] - g[1]).abs() < 1e-2,
+                "{d:?} vs {g:?}"
+            );
+        }
+        assert_eq!(derived.fixture.elbow_sign, 1.0);
+        // A derived fixture out of reach is refused, naming the field and saying it was derived.
+        let at_the_rim = r#"
+name = "at the rim of the reach"
+[[segment]]
+kind = "line"
+from_mm = [100.0, 750.0]
+to_mm = [-100.0, 750.0]
+"#;
+        let e = Workpiece::from_toml("rim.toml", at_the_rim, 0.77, 0.03)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("rim.toml")
+                && e.contains("fixture.approach_target_mm")
+                && e.contains("derived")
+                && e.contains("reach"),
+            "{e}"
         );
     }
 

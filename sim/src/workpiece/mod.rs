@@ -28,7 +28,31 @@ pub struct Fixture {
     pub elbow_sign: f64,
 }
 
+/// Distance along the first segment at which a derived fixture starts, mm.
+pub const FIXTURE_ALONG_MM: f64 = 12.0;
+/// Distance of a derived fixture's start off the edge, on the tool side, mm.
+pub const FIXTURE_OFF_MM: f64 = 25.0;
+/// Distance behind the edge of a derived fixture's approach target, mm.
+pub const FIXTURE_BEHIND_MM: f64 = 35.0;
+
 impl Fixture {
+    /// The fixture of a workpiece file without `[fixture]`, made as the thesis piece's is: at
+    /// [`FIXTURE_ALONG_MM`] along the first segment (or half its length if shorter), the tool
+    /// starts [`FIXTURE_OFF_MM`] off the edge on the tool side and approaches along the normal
+    /// toward a point [`FIXTURE_BEHIND_MM`] behind it; elbow up (q2 > 0).
+    pub fn derived(first: &Segment) -> Self {
+        let len_mm = first.length() * 1e3;
+        let u = (FIXTURE_ALONG_MM / len_mm).min(0.5);
+        let p = first.point(u) * 1e3;
+        let n = first.normal(u); // from the tool side into the workpiece
+        let at = |d: f64| [p.x + n.x * d, p.y + n.y * d];
+        Self {
+            start_tip_mm: at(-FIXTURE_OFF_MM),
+            approach_target_mm: at(FIXTURE_BEHIND_MM),
+            elbow_sign: 1.0,
+        }
+    }
+
     /// The fixture in the controller's SI units.
     pub fn to_si(&self) -> control::Fixture {
         let m = |p: [f64; 2]| Vec2::new(p[0], p[1]) * 1e-3;
@@ -54,6 +78,29 @@ pub struct Workpiece {
 /// The shipped thesis workpiece, compiled in.
 pub const THESIS_WORKPIECE_TOML: &str = include_str!("../../../assets/workpieces/thesis.toml");
 
+/// The shipped workpieces (`assets/workpieces/*.toml`, compiled in): file stem and text, the
+/// thesis piece first. Each file's first comment line says what it exercises.
+pub const LIBRARY: &[(&str, &str)] = &[
+    ("thesis", THESIS_WORKPIECE_TOML),
+    (
+        "straight",
+        include_str!("../../../assets/workpieces/straight.toml"),
+    ),
+    (
+        "convex-blob",
+        include_str!("../../../assets/workpieces/convex-blob.toml"),
+    ),
+    ("wavy", include_str!("../../../assets/workpieces/wavy.toml")),
+    (
+        "inside-corner-60",
+        include_str!("../../../assets/workpieces/inside-corner-60.toml"),
+    ),
+    (
+        "outside-rounded-90",
+        include_str!("../../../assets/workpieces/outside-rounded-90.toml"),
+    ),
+];
+
 /// The thesis workpiece, parsed once.
 static THESIS: LazyLock<Result<Workpiece, FileError>> = LazyLock::new(|| {
     Workpiece::from_toml(
@@ -69,5 +116,29 @@ impl Workpiece {
     /// unit test checks that it is valid; the error is there so that nothing can panic.
     pub fn thesis() -> Result<&'static Workpiece, &'static FileError> {
         THESIS.as_ref()
+    }
+
+    /// A shipped workpiece by its name in [`LIBRARY`] (`"wavy"`), checked against the reach
+    /// like a file; `None` if there is no such name.
+    pub fn shipped(
+        name: &str,
+        reach_max_m: f64,
+        reach_min_m: f64,
+    ) -> Option<Result<Workpiece, FileError>> {
+        let (stem, text) = LIBRARY.iter().find(|(stem, _)| *stem == name)?;
+        Some(Self::from_toml(
+            &format!("assets/workpieces/{stem}.toml"),
+            text,
+            reach_max_m,
+            reach_min_m,
+        ))
+    }
+
+    /// What a shipped workpiece exercises: its file's first comment line.
+    pub fn library_summary(name: &str) -> Option<&'static str> {
+        let (_, text) = LIBRARY.iter().find(|(stem, _)| *stem == name)?;
+        text.lines()
+            .next()
+            .map(|l| l.trim_start_matches('#').trim())
     }
 }
