@@ -413,3 +413,43 @@ fn sweep_runs_are_runs_and_shards_merge_into_the_sweep() {
         assert!(err.contains(says), "{bad}: {err}");
     }
 }
+
+#[test]
+fn shipped_workpieces_are_listed_and_taken_by_name() {
+    let (code, out, _) = contourlab(&["workpieces"]);
+    assert_eq!(code, 0);
+    let names: Vec<&str> = out
+        .lines()
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "thesis",
+            "straight",
+            "convex-blob",
+            "wavy",
+            "inside-corner-60",
+            "outside-rounded-90"
+        ]
+    );
+    let (code, out, err) = contourlab(&["run", "--workpiece", "wavy", "--duration", "2", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+    assert!(
+        v["workpiece"].as_str().is_some_and(|n| n.contains("wavy")),
+        "{v}"
+    );
+    // A name that is neither a file nor a shipped piece says both.
+    let (code, out, err) = contourlab(&["run", "--workpiece", "wavvy", "--json"]);
+    assert_ne!(code, 0);
+    assert!(out.is_empty(), "something ran: {out}");
+    assert!(
+        err.contains("wavvy") && err.contains("contourlab workpieces"),
+        "{err}"
+    );
+    // The window's command line refuses a bad workpiece before opening anything.
+    let (code, _, err) = contourlab(&["gui", "--workpiece", "wavvy", "--no-viewer"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("wavvy"), "{err}");
+}

@@ -328,6 +328,14 @@ pub(crate) fn bench_cmd(json: bool, repeats: u32) -> Result<()> {
     Ok(())
 }
 
+pub(crate) fn workpieces_cmd() -> Result<()> {
+    for (name, _) in sim::WORKPIECES {
+        let what = Workpiece::library_summary(name).unwrap_or("");
+        out!("{name:20} {what}")?;
+    }
+    Ok(())
+}
+
 pub(crate) fn presets_cmd() -> Result<()> {
     for (name, _) in PRESETS {
         let c = RunConfig::preset(name)?;

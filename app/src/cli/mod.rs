@@ -57,6 +57,9 @@ enum Command {
     Calibrate(calibrate::CalibrateArgs),
     /// Lists the shipped presets.
     Presets,
+    /// Lists the shipped workpieces (`--workpiece NAME` takes any of them) and what each
+    /// exercises.
+    Workpieces,
     /// The parameter table: every key of a parameter file, its unit, range and default.
     Params,
     /// Runs the 1 kHz loop without the GUI and prints its own timing measurements.
@@ -99,6 +102,18 @@ enum Command {
         /// Stream nowhere (by default a viewer is spawned when `rerun` is on PATH).
         #[arg(long)]
         no_viewer: bool,
+        /// A workpiece file, or a shipped one by name (`contourlab workpieces`).
+        #[arg(long)]
+        workpiece: Option<PathBuf>,
+        /// A shipped preset to load (see `contourlab presets`).
+        #[arg(long, conflicts_with = "params")]
+        preset: Option<String>,
+        /// A parameter file to load (TOML, sections as in assets/presets/).
+        #[arg(long)]
+        params: Option<PathBuf>,
+        /// Press Start at launch.
+        #[arg(long)]
+        start: bool,
     },
 }
 
@@ -146,16 +161,31 @@ pub(crate) fn load_config(preset: Option<&str>, params: Option<&Path>) -> Result
     })
 }
 
-/// The workpiece: a file (checked against the arm's reach with the tool) or the thesis's.
+/// The workpiece: a file or the name of a shipped one (`wavy`; checked against the arm's reach
+/// with the tool), or the thesis's.
 pub(crate) fn load_workpiece(path: Option<&Path>, plant: &PlantParams) -> Result<Arc<Workpiece>> {
     let arm = &plant.arm;
+    let (max, min) = (
+        arm.reach_max() - plant.contact.tool_radius_m,
+        arm.reach_min() + plant.contact.tool_radius_m,
+    );
     Ok(Arc::new(match path {
         None => Workpiece::thesis()?.clone(),
-        Some(p) => Workpiece::load(
-            p,
-            arm.reach_max() - plant.contact.tool_radius_m,
-            arm.reach_min() + plant.contact.tool_radius_m,
-        )?,
+        Some(p) => {
+            let shipped = p
+                .to_str()
+                .filter(|_| !p.exists())
+                .and_then(|name| Workpiece::shipped(name, max, min));
+            match shipped {
+                Some(w) => w?,
+                None if !p.exists() && p.extension().is_none() => bail!(
+                    "--workpiece {}: no such file, and no shipped workpiece of that name \
+                     (contourlab workpieces lists them)",
+                    p.display()
+                ),
+                None => Workpiece::load(p, max, min)?,
+            }
+        }
     }))
 }
 
@@ -174,23 +204,29 @@ fn default_viewer() -> ViewerTarget {
 /// Parses the command line and runs the command.
 pub(crate) fn main() -> Result<()> {
     let cli = Cli::parse();
-    let window = |report, window_s, time_scale, viewer| {
-        contourlab::gui::run_window(contourlab::gui::WindowOptions {
-            report_every_s: report,
-            window_s,
-            time_scale,
-            viewer,
-        })
-        .context("no window (for a headless run: contourlab run)")
+    let window = |opts| {
+        contourlab::gui::run_window(opts).context("no window (for a headless run: contourlab run)")
     };
     match cli.command {
-        None => window(None, 30.0, 1.0, default_viewer()),
+        None => window(contourlab::gui::WindowOptions {
+            report_every_s: None,
+            window_s: 30.0,
+            time_scale: 1.0,
+            viewer: default_viewer(),
+            loaded: None,
+            workpiece: None,
+            start: false,
+        }),
         Some(Command::Gui {
             report,
             window: window_s,
             time_scale,
             connect,
             no_viewer,
+            workpiece,
+            preset,
+            params,
+            start,
         }) => {
             if !(0.1..=20.0).contains(&time_scale) {
                 bail!("--time-scale {time_scale}: must be in [0.1, 20]");
@@ -200,7 +236,19 @@ pub(crate) fn main() -> Result<()> {
                 (None, true) => ViewerTarget::None,
                 (None, false) => default_viewer(),
             };
-            window(report, window_s, time_scale, viewer)
+            // Bad files are refused here, before a window opens, with the same errors as `run`.
+            let loaded = load_config(preset.as_deref(), params.as_deref())?;
+            let plant = PlantParams::shipped()?;
+            let workpiece = load_workpiece(workpiece.as_deref(), &plant)?;
+            window(contourlab::gui::WindowOptions {
+                report_every_s: report,
+                window_s,
+                time_scale,
+                viewer,
+                loaded: Some(loaded),
+                workpiece: Some(workpiece),
+                start,
+            })
         }
         Some(Command::StreamCheck(a)) => checks::stream_check_cmd(a),
         Some(Command::RtCheck {
@@ -222,6 +270,7 @@ pub(crate) fn main() -> Result<()> {
         Some(Command::Calibrate(a)) => calibrate::calibrate_cmd(a),
         Some(Command::Sweep(a)) => sweep::sweep_cmd(a),
         Some(Command::Presets) => checks::presets_cmd(),
+        Some(Command::Workpieces) => checks::workpieces_cmd(),
         Some(Command::Params) => params::params_cmd(),
     }
 }
