@@ -427,3 +427,65 @@ fn metrics_go_live_summarise_the_run_and_stay_as_the_previous_run() {
             .is_some()
     );
 }
+
+#[test]
+fn the_workpiece_selector_loads_shipped_pieces_and_refuses_bad_files() {
+    let mut h = harness(bench());
+    step_until(&mut h, "first samples", |b| b.last.is_some());
+    let thesis = h.state().workpiece.name.clone();
+    assert_eq!(h.state().workpiece_choice, "thesis");
+    // A shipped piece from the list: the rig restarts on it, idle, and draws its outline.
+    h.get_by_role_and_label(Role::ComboBox, "workpiece").click();
+    h.step();
+    h.step();
+    h.step();
+    h.get_by_label("wavy").click();
+    h.step();
+    let wavy = Workpiece::shipped("wavy", 1.0, 0.0).unwrap().unwrap();
+    assert_eq!(h.state().workpiece.name, wavy.name);
+    assert_eq!(h.state().workpiece_choice, "wavy");
+    assert!(
+        h.state()
+            .workpiece_message
+            .as_ref()
+            .is_some_and(|m| m.level == NoticeLevel::Info),
+        "{:?}",
+        h.state().workpiece_message
+    );
+    step_until(&mut h, "samples from the new rig", |b| {
+        b.last
+            .is_some_and(|s| s.tick > 100 && s.tel.phase == Phase::Idle)
+    });
+    // Start runs on the new piece: the move to start heads for its fixture.
+    h.get_by_label("Start").click();
+    h.step();
+    step_until(&mut h, "the run leaves idle", |b| {
+        b.last.is_some_and(|s| s.tel.phase != Phase::Idle)
+    });
+    // A bad file: the command line's error in the box, the piece unchanged.
+    let dir = std::env::temp_dir().join(format!("contourlab-gui-wp-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("gap.toml");
+    std::fs::write(
+        &bad,
+        sim::THESIS_WORKPIECE_TOML.replace(
+            "from_mm = [-184.9660, 487.0803]",
+            "from_mm = [-180.0, 487.0803]",
+        ),
+    )
+    .unwrap();
+    type_into(&mut h, "workpiece file", bad.to_str().unwrap());
+    h.get_by_label("Load file").click();
+    h.step();
+    let b = h.state();
+    assert_eq!(b.workpiece.name, wavy.name);
+    let msg = match &b.workpiece_message {
+        Some(m) if m.level == NoticeLevel::Error => m.text.clone(),
+        other => panic!("no error shown: {other:?}"),
+    };
+    assert!(
+        msg.contains("gap.toml") && msg.contains("segment 4") && msg.contains("join"),
+        "{msg}"
+    );
+    assert_ne!(b.workpiece.name, thesis);
+}

@@ -84,6 +84,12 @@ pub enum ActionError {
         /// The file.
         path: String,
     },
+    /// A workpiece file that cannot be used (same errors as the command line's).
+    #[error(transparent)]
+    Workpiece(#[from] sim::FileError),
+    /// The loop or telemetry thread could not be restarted on another workpiece.
+    #[error("cannot restart the loop on the new workpiece")]
+    Restart(#[source] std::io::Error),
     /// Save failed.
     #[error("{path}: cannot write")]
     Write {
@@ -112,6 +118,16 @@ pub struct Workbench {
     pub streaming: TelemetryStatus,
     /// The viewer URL field.
     pub viewer_url: String,
+    /// The live target the telemetry thread streams to.
+    viewer: ViewerTarget,
+    /// Whether the loop asked for SCHED_FIFO (kept for a restart on another workpiece).
+    realtime: bool,
+    /// The workpiece selector's choice: a shipped name or the file loaded.
+    pub workpiece_choice: String,
+    /// Path field of the workpiece box.
+    pub workpiece_path: String,
+    /// Result of the last workpiece load.
+    pub workpiece_message: Option<StatusLine>,
     /// The recording folder field.
     pub record_dir: String,
     /// Geometry rate of the Rerun streams, Hz.
@@ -219,8 +235,21 @@ impl Workbench {
             ViewerTarget::Connect(u) => u.clone(),
             _ => "rerun+http://127.0.0.1:9876/proxy".to_string(),
         };
-        let telemetry =
-            telemetry::spawn(samples, (*workpiece).clone(), plant, viewer, geometry_hz)?;
+        let telemetry = telemetry::spawn(
+            samples,
+            (*workpiece).clone(),
+            plant,
+            viewer.clone(),
+            geometry_hz,
+        )?;
+        let workpiece_choice = sim::WORKPIECES
+            .iter()
+            .find(|(name, _)| {
+                Workpiece::shipped(name, f64::INFINITY, 0.0)
+                    .and_then(Result::ok)
+                    .is_some_and(|w| w == *workpiece)
+            })
+            .map_or_else(|| workpiece.name.clone(), |(name, _)| (*name).to_string());
         let shown_plots = PlotGroup::ALL.map(PlotGroup::shown_by_default);
         let outline_mm = sim::scene::outline_mm(&workpiece.contour);
         Ok(Self {
@@ -228,6 +257,11 @@ impl Workbench {
             telemetry,
             streaming: TelemetryStatus::default(),
             viewer_url,
+            viewer,
+            realtime,
+            workpiece_choice,
+            workpiece_path: String::from("piece.toml"),
+            workpiece_message: None,
             record_dir: ".".to_string(),
             geometry_hz,
             workpiece,
@@ -535,7 +569,84 @@ impl Workbench {
 
     /// Changes the live viewer target.
     pub fn set_viewer(&mut self, target: ViewerTarget) {
+        self.viewer = target.clone();
         self.telemetry.send(TelemetryCommand::SetViewer(target));
+    }
+
+    /// The reach a workpiece must lie in: the arm's, less the tool radius (as on the command
+    /// line).
+    fn reach_m(&self) -> (f64, f64) {
+        let (arm, r) = (&self.plant.arm, self.plant.contact.tool_radius_m);
+        (arm.reach_max() - r, arm.reach_min() + r)
+    }
+
+    /// Puts a shipped workpiece (by name) on the rig; see [`Workbench::set_workpiece`].
+    pub fn load_shipped_workpiece(&mut self, name: &str) -> Result<(), ActionError> {
+        let (max, min) = self.reach_m();
+        let wp = Workpiece::shipped(name, max, min).ok_or_else(|| {
+            ActionError::Workpiece(sim::FileError::Invalid {
+                file: "workpiece".into(),
+                field: "name".into(),
+                value: name.into(),
+                reason: "no shipped workpiece of that name".into(),
+            })
+        })??;
+        self.set_workpiece(Arc::new(wp), name.to_string())
+    }
+
+    /// Puts the workpiece of a file on the rig; see [`Workbench::set_workpiece`].
+    pub fn load_workpiece_file(&mut self, path: &str) -> Result<(), ActionError> {
+        let (max, min) = self.reach_m();
+        let wp = Workpiece::load(&PathBuf::from(path), max, min)?;
+        self.set_workpiece(Arc::new(wp), path.to_string())
+    }
+
+    /// Puts another workpiece on the rig: the loop and the telemetry thread are restarted on it
+    /// (a recording in progress is completed first), idle at the home pose with the parameter
+    /// set in force and the time scale kept. The run so far becomes the previous run.
+    pub fn set_workpiece(&mut self, wp: Arc<Workpiece>, choice: String) -> Result<(), ActionError> {
+        self.rt.shutdown();
+        self.telemetry.shutdown();
+        for n in self.telemetry.take_notices() {
+            self.log_level(self.now_s(), n.level, n.text);
+        }
+        let setup = RunSetup::new(self.applied, self.plant, wp.clone(), 1);
+        let cfg = RtConfig {
+            realtime: self.realtime,
+            telemetry_capacity: 1 << 14,
+            lock_memory: false,
+            ..RtConfig::new(setup)
+        };
+        let mut rt = rt::spawn(cfg).map_err(ActionError::Restart)?;
+        let samples = rt.take_samples();
+        // A viewer spawned at launch is still there: connect to it instead of spawning another.
+        let viewer = match &self.viewer {
+            ViewerTarget::Spawn => ViewerTarget::Connect(self.viewer_url.clone()),
+            v => v.clone(),
+        };
+        let telemetry = telemetry::spawn(
+            samples,
+            (*wp).clone(),
+            self.plant,
+            viewer.clone(),
+            self.geometry_hz,
+        )
+        .map_err(ActionError::Restart)?;
+        self.rt = rt;
+        self.telemetry = telemetry;
+        self.viewer = viewer;
+        self.outline_mm = sim::scene::outline_mm(&wp.contour);
+        self.workpiece = wp;
+        self.workpiece_choice = choice;
+        self.sent_version = 0;
+        self.applied_version = 0;
+        self.paused = false;
+        if self.time_scale != 1.0 {
+            self.command(Command::SetTimeScale(self.time_scale));
+        }
+        let text = format!("workpiece: {}", self.workpiece.name);
+        self.log(self.now_s(), text);
+        Ok(())
     }
 
     /// Changes the geometry rate of the Rerun streams (running ones too).
@@ -592,6 +703,15 @@ impl eframe::App for WorkbenchApp {
                 st.tick_allocations
                     .map_or_else(|| "not counted".to_string(), |n| n.to_string())
             );
+            // What the run is doing, for scripts: phase="tracking" end_reached=false stop=none.
+            let tel = self.bench.last.as_ref().map(|s| &s.tel);
+            let stop = tel.and_then(|t| t.stop);
+            println!(
+                "t={t:.0}s phase={:?} end_reached={} stop={}",
+                tel.map_or("idle", |t| t.phase.label()),
+                stop == Some(control::StopReason::EndOfContour),
+                stop.map_or_else(|| "none".to_string(), |s| format!("{:?}", s.to_string()))
+            );
         }
         // The loop runs on; redraw continuously so the plots move.
         ctx.request_repaint();
@@ -616,18 +736,34 @@ pub struct WindowOptions {
     pub time_scale: f64,
     /// The live Rerun target.
     pub viewer: ViewerTarget,
+    /// The parameter set loaded at start (default: the default preset).
+    pub loaded: Option<RunConfig>,
+    /// The workpiece (default: the thesis piece).
+    pub workpiece: Option<Arc<Workpiece>>,
+    /// Press Start at launch.
+    pub start: bool,
 }
 
-/// Opens the window on the default preset, the shipped rig and the thesis workpiece (blocks
-/// until it is closed; the loop ends with it).
+/// Opens the window on the given (default: the default preset's) parameters, the shipped rig
+/// and the given (default: the thesis) workpiece; blocks until it is closed (the loop ends
+/// with it).
 pub fn run_window(opts: WindowOptions) -> anyhow::Result<()> {
-    let loaded = RunConfig::preset(sim::DEFAULT_PRESET)?;
+    let loaded = match opts.loaded {
+        Some(c) => c,
+        None => RunConfig::preset(sim::DEFAULT_PRESET)?,
+    };
     let plant = PlantParams::shipped()?;
-    let workpiece = Arc::new(Workpiece::thesis()?.clone());
+    let workpiece = match opts.workpiece {
+        Some(w) => w,
+        None => Arc::new(Workpiece::thesis()?.clone()),
+    };
     let mut bench = Workbench::with_viewer(loaded, plant, workpiece, true, opts.viewer)?;
     bench.window_s = opts.window_s.clamp(1.0, HISTORY_SECS);
     if opts.time_scale != 1.0 {
         bench.command(Command::SetTimeScale(opts.time_scale));
+    }
+    if opts.start {
+        bench.command(Command::Start);
     }
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()

@@ -1,8 +1,8 @@
 //! The workspace view: workpiece, arm, tool, contact, normals, velocity vectors, path, drawn
 //! from the same [`Scene`] that Rerun logs.
 
-use super::Workbench;
 use super::top_bar::{AMBER, GREEN, RED};
+use super::{StatusLine, Workbench};
 use egui::Color32;
 use egui_plot::{Arrows, Legend, Line, Plot, Points};
 use sim::scene::{Arrow, Scene};
@@ -10,6 +10,7 @@ use sim::scene::{Arrow, Scene};
 impl Workbench {
     pub(super) fn workspace_ui(&mut self, ui: &mut egui::Ui) {
         ui.heading("Workspace");
+        self.workpiece_ui(ui);
         let scene = self
             .last
             .map(|s| Scene::of(&s, &self.plant.arm, self.plant.contact.tool_radius_m));
@@ -52,6 +53,55 @@ impl Workbench {
                     }
                 }
             });
+    }
+}
+
+impl Workbench {
+    /// The workpiece selector: the shipped library, or a file (TOML). Loading one restarts the
+    /// rig on it, idle; bad files get the command line's errors.
+    fn workpiece_ui(&mut self, ui: &mut egui::Ui) {
+        let mut chosen: Option<&'static str> = None;
+        ui.horizontal(|ui| {
+            let l = ui.label("workpiece");
+            egui::ComboBox::from_id_salt("workpiece")
+                .selected_text(self.workpiece_choice.clone())
+                .show_ui(ui, |ui| {
+                    for (name, _) in sim::WORKPIECES {
+                        let r = ui.selectable_label(self.workpiece_choice == *name, *name);
+                        let r = match sim::Workpiece::library_summary(name) {
+                            Some(what) => r.on_hover_text(what),
+                            None => r,
+                        };
+                        if r.clicked() {
+                            chosen = Some(name);
+                        }
+                    }
+                })
+                .response
+                .labelled_by(l.id)
+                .on_hover_text("Loading a workpiece resets the rig to idle on it");
+        });
+        if let Some(name) = chosen {
+            self.workpiece_message = Some(match self.load_shipped_workpiece(name) {
+                Ok(()) => StatusLine::ok(format!("workpiece {name} loaded: press Start")),
+                Err(e) => StatusLine::error(&e),
+            });
+        }
+        ui.horizontal(|ui| {
+            let l = ui.label("workpiece file");
+            ui.add(egui::TextEdit::singleline(&mut self.workpiece_path).desired_width(180.0))
+                .labelled_by(l.id);
+            if ui.button("Load file").clicked() {
+                let path = self.workpiece_path.trim().to_string();
+                self.workpiece_message = Some(match self.load_workpiece_file(&path) {
+                    Ok(()) => StatusLine::ok(format!("workpiece {path} loaded: press Start")),
+                    Err(e) => StatusLine::error(&e),
+                });
+            }
+        });
+        if let Some(m) = &self.workpiece_message {
+            ui.label(super::top_bar::status_text(m));
+        }
     }
 }
 
