@@ -25,6 +25,14 @@ pub enum FileError {
         #[source]
         source: toml::de::Error,
     },
+    /// An SVG drawing that cannot be read as a workpiece (not XML, no path).
+    #[error("{file}: {what}")]
+    Svg {
+        /// The file.
+        file: String,
+        /// What is wrong with it.
+        what: String,
+    },
     /// A value out of range or a geometry that cannot be simulated.
     #[error("{file}: {field} = {value}: {reason}")]
     Invalid {

@@ -49,6 +49,6 @@ pub use scene::{PathTrace, Scene};
 pub use setup::{RunOutcome, RunSetup};
 pub use sink::{CsvSink, Recording, RecordingSummary, Tee, TickSink};
 pub use workpiece::{
-    Contact, Contour, Fixture, LIBRARY as WORKPIECES, ROUGHNESS_TABLE_STEP_M, Roughness, Segment,
-    THESIS_WORKPIECE_TOML, Workpiece,
+    Contact, Contour, Fixture, LIBRARY as WORKPIECES, ROUGHNESS_TABLE_STEP_M, Roughness,
+    SVG_TOLERANCE_MM, Segment, THESIS_WORKPIECE_TOML, Workpiece,
 };

@@ -1,6 +1,7 @@
-//! Every shipped workpiece (`assets/workpieces/`, `contourlab workpieces`) is tracked to its end
-//! by the default Table 3.2 P+DOB preset with the shipped rig, on every seed: no safety stop,
-//! the tool in contact, near the commanded force and speed.
+//! Every shipped workpiece (`assets/workpieces/`, `contourlab workpieces`, and the SVG example)
+//! is tracked to its end by the default Table 3.2 P+DOB preset with the shipped rig, on every
+//! seed: no safety stop, near the commanded force and speed. An SVG and the TOML of the same
+//! contour give the same run.
 
 use sim::{DEFAULT_PRESET, PlantParams, RunConfig, RunSetup, WORKPIECES, Workpiece};
 use std::sync::Arc;
@@ -20,7 +21,7 @@ fn every_shipped_workpiece_is_tracked_to_its_end() {
         WORKPIECES.len() >= 6,
         "the thesis piece and at least five more"
     );
-    let mut failures = Vec::new();
+    let mut pieces = Vec::new();
     for (name, _) in WORKPIECES {
         let wp = Workpiece::shipped(name, max, min)
             .expect("listed")
@@ -29,6 +30,15 @@ fn every_shipped_workpiece_is_tracked_to_its_end() {
             Workpiece::library_summary(name).is_some_and(|s| s.len() > 20),
             "{name} says what it exercises"
         );
+        pieces.push((name.to_string(), wp));
+    }
+    // The shipped SVG example, read as a user's file is.
+    let svg = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../assets/workpieces/bezier-edge.svg");
+    let wp = Workpiece::load(&svg, max, min).unwrap_or_else(|e| panic!("{}", sim::report(&e)));
+    pieces.push(("bezier-edge.svg".into(), wp));
+    let mut failures = Vec::new();
+    for (name, wp) in &pieces {
         for seed in contourlab_tests::SEEDS {
             let setup = RunSetup::new(params, rig, Arc::new(wp.clone()), seed);
             let m = setup.run(DURATION_S, || false, |_| {}).metrics;
@@ -45,4 +55,89 @@ fn every_shipped_workpiece_is_tracked_to_its_end() {
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// The SVG path of a contour: SVG user units are mm, y flipped (`sim::Workpiece::from_svg`).
+fn svg_of(wp: &Workpiece) -> String {
+    use sim::Segment;
+    let mm = |v: control::Vec2| (v.x * 1e3, -v.y * 1e3);
+    let segs = wp.contour.segments();
+    let (x0, y0) = mm(segs[0].point(0.0));
+    let mut d = format!("M {x0} {y0}");
+    for s in segs {
+        let (x, y) = mm(s.point(1.0));
+        match *s {
+            Segment::Line { .. } => d.push_str(&format!(" L {x} {y}")),
+            Segment::Arc {
+                radius, sweep_rad, ..
+            } => {
+                let r = radius * 1e3;
+                let large = u8::from(sweep_rad.abs() > core::f64::consts::PI);
+                // y flipped: a clockwise arc of the base frame is SVG's positive-angle sweep.
+                let sweep = u8::from(sweep_rad < 0.0);
+                d.push_str(&format!(" A {r} {r} 0 {large} {sweep} {x} {y}"));
+            }
+        }
+    }
+    format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\"><title>{}</title><path d=\"{d}\"/></svg>",
+        wp.name
+    )
+}
+
+/// An SVG drawing of lines and circular arcs and the TOML file of the same contour give the
+/// same contour and the same run (the wavy piece without its roughness, which SVG lacks).
+#[test]
+fn an_svg_and_the_toml_of_the_same_contour_give_the_same_run() {
+    let rig = PlantParams::shipped().expect("shipped rig");
+    let params = RunConfig::preset(DEFAULT_PRESET).expect("preset").params;
+    let (max, min) = (
+        rig.arm.reach_max() - rig.contact.tool_radius_m,
+        rig.arm.reach_min() + rig.contact.tool_radius_m,
+    );
+    let (_, text) = WORKPIECES.iter().find(|(n, _)| *n == "wavy").expect("wavy");
+    let start = text.find("[roughness]").expect("roughness");
+    let end = text.find("[[segment]]").expect("segments");
+    let smooth = format!("{}{}", &text[..start], &text[end..]);
+    let toml = Workpiece::from_toml("wavy-smooth.toml", &smooth, max, min).expect("toml");
+    let svg = Workpiece::from_svg("wavy.svg", &svg_of(&toml), max, min).expect("svg");
+    assert_eq!(svg.name, toml.name);
+    assert_eq!(
+        svg.fixture, toml.fixture,
+        "both derived from the first segment"
+    );
+    let (a, b) = (toml.contour.segments(), svg.contour.segments());
+    assert_eq!(a.len(), b.len());
+    for (i, (sa, sb)) in a.iter().zip(b).enumerate() {
+        for u in [0.0, 0.25, 0.5, 0.75, 1.0] {
+            let gap = (sa.point(u) - sb.point(u)).norm();
+            assert!(gap < 1e-6, "segment {i} at {u}: {} mm apart", gap * 1e3);
+        }
+    }
+    let run = |w: &Workpiece| {
+        RunSetup::new(params, rig, Arc::new(w.clone()), 1).run(DURATION_S, || false, |_| {})
+    };
+    let (rt, rs) = (run(&toml), run(&svg));
+    assert!(rt.metrics.end_reached && rs.metrics.end_reached);
+    let (mt, ms) = (&rt.metrics, &rs.metrics);
+    eprintln!(
+        "ticks {} {}; force {} {}; velocity {} {}; rms v {} {}",
+        rt.ticks,
+        rs.ticks,
+        mt.mean_normal_force_n,
+        ms.mean_normal_force_n,
+        mt.mean_tangent_velocity_mm_s,
+        ms.mean_tangent_velocity_mm_s,
+        mt.rms_velocity_error_mm_s,
+        ms.rms_velocity_error_mm_s
+    );
+    assert!(
+        rt.ticks.abs_diff(rs.ticks) <= 10,
+        "{} vs {} ticks",
+        rt.ticks,
+        rs.ticks
+    );
+    assert!((mt.mean_normal_force_n - ms.mean_normal_force_n).abs() < 1e-3);
+    assert!((mt.mean_tangent_velocity_mm_s - ms.mean_tangent_velocity_mm_s).abs() < 1e-3);
+    assert!((mt.rms_velocity_error_mm_s - ms.rms_velocity_error_mm_s).abs() < 5e-3);
 }

@@ -102,7 +102,7 @@ enum Command {
         /// Stream nowhere (by default a viewer is spawned when `rerun` is on PATH).
         #[arg(long)]
         no_viewer: bool,
-        /// A workpiece file, or a shipped one by name (`contourlab workpieces`).
+        /// A workpiece file (TOML or SVG), or a shipped one by name (`contourlab workpieces`).
         #[arg(long)]
         workpiece: Option<PathBuf>,
         /// A shipped preset to load (see `contourlab presets`).

@@ -15,7 +15,7 @@ pub(crate) struct RunArgs {
     /// A parameter file (TOML, sections as in assets/presets/).
     #[arg(long)]
     params: Option<PathBuf>,
-    /// A workpiece file (TOML, see assets/workpieces/thesis.toml) or a shipped one by name (`contourlab workpieces`).
+    /// A workpiece file (TOML as assets/workpieces/thesis.toml, or SVG) or a shipped one by name (`contourlab workpieces`).
     #[arg(long)]
     workpiece: Option<PathBuf>,
     #[command(flatten)]

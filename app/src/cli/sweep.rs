@@ -38,7 +38,7 @@ pub(crate) struct SweepArgs {
     /// A parameter file the other parameters come from.
     #[arg(long)]
     params: Option<PathBuf>,
-    /// A workpiece file or a shipped one by name (default: the thesis piece).
+    /// A workpiece file (TOML or SVG) or a shipped one by name (default: the thesis piece).
     #[arg(long)]
     workpiece: Option<PathBuf>,
     /// A rig file replacing the shipped assets/rig.toml.

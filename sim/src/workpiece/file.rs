@@ -8,7 +8,7 @@ use serde::Deserialize;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RoughnessFile {
+pub(super) struct RoughnessFile {
     rms_mm: f64,
     wavelengths_mm: Vec<f64>,
     seed: u64,
@@ -42,13 +42,20 @@ struct WorkpieceFile {
 const GAP_TOLERANCE_M: f64 = 1e-5;
 
 impl Workpiece {
-    /// Reads and validates a workpiece file for an arm of the given reach (m).
+    /// Reads and validates a workpiece file for an arm of the given reach (m): TOML, or SVG
+    /// for a `.svg` file ([`Workpiece::from_svg`]).
     pub fn load(
         path: &std::path::Path,
         reach_max_m: f64,
         reach_min_m: f64,
     ) -> Result<Self, FileError> {
         let (file, text) = read(path)?;
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
+        {
+            return Self::from_svg(&file, &text, reach_max_m, reach_min_m);
+        }
         Self::from_toml(&file, &text, reach_max_m, reach_min_m)
     }
 
@@ -135,6 +142,35 @@ impl Workpiece {
             };
             segments.push(seg);
         }
+        Self::validated(
+            file,
+            wf.name,
+            wf.fixture,
+            wf.roughness.as_ref(),
+            segments,
+            reach_max_m,
+            reach_min_m,
+        )
+    }
+
+    /// Checks joined segments (gaps, self-intersection, reach), the fixture (given or derived)
+    /// and the roughness, and builds the workpiece; `file` names it in errors.
+    pub(super) fn validated(
+        file: &str,
+        name: String,
+        fixture: Option<Fixture>,
+        roughness: Option<&RoughnessFile>,
+        segments: Vec<Segment>,
+        reach_max_m: f64,
+        reach_min_m: f64,
+    ) -> Result<Self, FileError> {
+        let fin = |k: String, v: f64| {
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(invalid(file, k, v, "must be finite"))
+            }
+        };
         // Gaps: each segment must start where the previous one ends.
         for i in 1..segments.len() {
             let gap = (segments[i].point(0.0) - segments[i - 1].point(1.0)).norm();
@@ -197,7 +233,7 @@ impl Workpiece {
                 ));
             }
         }
-        let (fixture, derived) = match wf.fixture {
+        let (fixture, derived) = match fixture {
             Some(f) => (f, ""),
             None => (
                 Fixture::derived(&segments[0]),
@@ -231,7 +267,7 @@ impl Workpiece {
                 "must be 1 or -1",
             ));
         }
-        let roughness = match &wf.roughness {
+        let roughness = match roughness {
             None => None,
             Some(r) => {
                 if !(r.rms_mm.is_finite() && (0.0..=5.0).contains(&r.rms_mm)) {
@@ -258,7 +294,7 @@ impl Workpiece {
             }
         };
         Ok(Self {
-            name: wf.name,
+            name,
             fixture,
             contour: Contour::new(segments, |length_m| match roughness {
                 Some(r) => roughness::from_spec(r.rms_mm, &r.wavelengths_mm, r.seed, length_m),

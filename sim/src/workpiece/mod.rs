@@ -5,10 +5,12 @@ mod contour;
 mod file;
 mod roughness;
 mod segment;
+mod svg;
 
 pub use contour::{Contact, Contour};
 pub use roughness::{ROUGHNESS_TABLE_STEP_M, Roughness};
 pub use segment::Segment;
+pub use svg::SVG_TOLERANCE_MM;
 
 use crate::error::FileError;
 use control::Vec2;
