@@ -58,8 +58,8 @@ pub struct StreamCheckReport {
 }
 
 /// Runs loop and telemetry without a window for `seconds`, optionally streaming and recording,
-/// calling `report` every `every_s` seconds; returns the last report. The recording (if any)
-/// is completed before returning.
+/// calling `report` every `every_s` seconds; returns the last report. Ctrl+C ends it early. The
+/// recording (if any) is completed before returning.
 pub fn stream_check(
     cfg: crate::rt::RtConfig,
     viewer: ViewerTarget,
@@ -99,7 +99,8 @@ pub fn stream_check(
         recording_gaps: st.recording.gaps(),
         rss_mib: resident_bytes() as f64 / (1024.0 * 1024.0),
     };
-    while start.elapsed().as_secs_f64() < seconds {
+    // Ctrl+C ends the check early, as it ends a run: the recording is completed below.
+    while start.elapsed().as_secs_f64() < seconds && !crate::interrupted() {
         while tel.window.pop().is_ok() {}
         while let Ok(s) = rt.stats.pop() {
             loop_stats = s;
