@@ -430,7 +430,8 @@ fn shipped_workpieces_are_listed_and_taken_by_name() {
             "convex-blob",
             "wavy",
             "inside-corner-60",
-            "outside-rounded-90"
+            "outside-rounded-90",
+            "step-60"
         ]
     );
     let (code, out, err) = contourlab(&["run", "--workpiece", "wavy", "--duration", "2", "--json"]);

@@ -101,6 +101,10 @@ pub const LIBRARY: &[(&str, &str)] = &[
         "outside-rounded-90",
         include_str!("../../../assets/workpieces/outside-rounded-90.toml"),
     ),
+    (
+        "step-60",
+        include_str!("../../../assets/workpieces/step-60.toml"),
+    ),
 ];
 
 /// The thesis workpiece, parsed once.
