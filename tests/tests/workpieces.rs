@@ -141,3 +141,57 @@ fn an_svg_and_the_toml_of_the_same_contour_give_the_same_run() {
     assert!((mt.mean_tangent_velocity_mm_s - ms.mean_tangent_velocity_mm_s).abs() < 1e-3);
     assert!((mt.rms_velocity_error_mm_s - ms.rms_velocity_error_mm_s).abs() < 5e-3);
 }
+
+/// A step: a face along y = 470 mm travelled toward −x, then a sharp right (convex) turn by
+/// `angle_deg` onto a 90 mm face.
+fn step_toml(angle_deg: f64) -> String {
+    let (cx, cy) = (40.0, 470.0);
+    let a = angle_deg.to_radians();
+    // Heading (−1, 0) turned clockwise by the angle.
+    let (hx, hy) = (-a.cos(), a.sin());
+    format!(
+        "name = \"step {angle_deg}\"\n[[segment]]\nkind = \"line\"\nfrom_mm = [170.0, 470.0]\n\
+         to_mm = [{cx}, {cy}]\n[[segment]]\nkind = \"line\"\nfrom_mm = [{cx}, {cy}]\n\
+         to_mm = [{}, {}]\n",
+        cx + 90.0 * hx,
+        cy + 90.0 * hy
+    )
+}
+
+/// Sharp outside corners of 30, 60 and 90 degrees are tracked to the end by the default preset
+/// on every seed: the tool pivots on the corner point (the plant's contact with a convex joint)
+/// and the normal estimate follows.
+#[test]
+fn sharp_outside_corners_of_30_to_90_degrees_are_tracked_to_the_end() {
+    let rig = PlantParams::shipped().expect("shipped rig");
+    let params = RunConfig::preset(DEFAULT_PRESET).expect("preset").params;
+    let (max, min) = (
+        rig.arm.reach_max() - rig.contact.tool_radius_m,
+        rig.arm.reach_min() + rig.contact.tool_radius_m,
+    );
+    let mut failures = Vec::new();
+    for angle in [30.0, 60.0, 90.0] {
+        let wp = Workpiece::from_toml("step.toml", &step_toml(angle), max, min)
+            .unwrap_or_else(|e| panic!("step {angle}: {e}"));
+        for seed in contourlab_tests::SEEDS {
+            let mut peak_force_n: f64 = 0.0;
+            let setup = RunSetup::new(params, rig, Arc::new(wp.clone()), seed);
+            let m = setup
+                .run(
+                    DURATION_S,
+                    || false,
+                    |s| {
+                        peak_force_n = peak_force_n.max(s.truth.contact_force_n.norm());
+                    },
+                )
+                .metrics;
+            if !(m.end_reached && m.safety_stop.is_none() && peak_force_n < 50.0) {
+                failures.push(format!(
+                    "step {angle} seed {seed}: end {} stop {:?} peak force {peak_force_n:.1} N",
+                    m.end_reached, m.stop
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}

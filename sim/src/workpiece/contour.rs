@@ -29,7 +29,16 @@ struct SegCache {
     start_tangent: Vec2,
     end_tangent: Vec2,
     length: f64,
+    /// At a convex joint with the previous segment (the contour turns right there, toward the
+    /// workpiece, by more than [`CONVEX_JOINT_RAD`]): the previous segment's inward normal at
+    /// the joint. The workpiece near such a joint is the intersection of the two half-planes,
+    /// so a point counts as inside only if it is inside both.
+    convex_prev_inward: Option<Vec2>,
 }
+
+/// Turn at a joint above which it counts as a corner (0.06°): tangent joints of files written
+/// with rounded coordinates stay smooth.
+pub const CONVEX_JOINT_RAD: f64 = 1e-3;
 
 impl SegCache {
     fn of(seg: &Segment) -> Self {
@@ -47,6 +56,7 @@ impl SegCache {
             start_tangent: seg.tangent(0.0),
             end_tangent: seg.tangent(1.0),
             length: seg.length(),
+            convex_prev_inward: None,
         }
     }
 }
@@ -74,8 +84,16 @@ impl Contour {
             acc += s.length();
         }
         let roughness = roughness(acc);
+        let mut cache: Vec<SegCache> = segments.iter().map(SegCache::of).collect();
+        for i in 1..cache.len() {
+            let (ta, tb) = (cache[i - 1].end_tangent, cache[i].start_tangent);
+            // Right turn (cross < 0): the joint bulges toward the tool.
+            if ta.x * tb.y - ta.y * tb.x < -libm::sin(CONVEX_JOINT_RAD) {
+                cache[i].convex_prev_inward = Some(Vec2::new(ta.y, -ta.x));
+            }
+        }
         Self {
-            cache: segments.iter().map(SegCache::of).collect(),
+            cache,
             roughness_max_m: roughness.components.iter().map(|c| c.0.abs()).sum(),
             segments,
             starts_m,
@@ -200,7 +218,14 @@ impl Contour {
             let (clear, nout_nominal) = if interior || d < 1e-12 {
                 (-delta.dot(&nin), -nin)
             } else {
-                let sgn = if delta.dot(&nin) > 0.0 { -1.0 } else { 1.0 };
+                let mut inside = delta.dot(&nin) > 0.0;
+                // A convex joint: inside only if inside the previous segment's half-plane too
+                // (else a tool that has not yet reached the corner would count as deep inside
+                // the next face).
+                if let (true, Some(prev_in)) = (u <= 0.0, k.convex_prev_inward) {
+                    inside = inside && delta.dot(&prev_in) > 0.0;
+                }
+                let sgn = if inside { -1.0 } else { 1.0 };
                 (sgn * d, delta / d * sgn)
             };
             if r - clear + self.roughness_max_m <= 0.0 {
@@ -222,5 +247,53 @@ impl Contour {
             }
         }
         n
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn contour(segments: Vec<Segment>) -> Contour {
+        Contour::new(segments, |len| Roughness::new(Vec::new(), len))
+    }
+
+    /// A step: a face along y = 0.47 m travelled toward −x, then a sharp right turn (convex, the
+    /// workpiece is the block x > 0.04, y > 0.47) up the face x = 0.04.
+    fn step() -> Contour {
+        let corner = Vec2::new(0.04, 0.47);
+        contour(vec![
+            Segment::Line {
+                a: Vec2::new(0.17, 0.47),
+                b: corner,
+            },
+            Segment::Line {
+                a: corner,
+                b: Vec2::new(0.04, 0.67),
+            },
+        ])
+    }
+
+    /// Below the first face and short of the corner, the tool touches the first face only; the
+    /// second face's half-plane alone would count it 23 mm deep inside (the bug that threw the
+    /// tool off sharp outside corners).
+    #[test]
+    fn a_convex_corner_is_inside_only_where_both_faces_say_so() {
+        let c = step();
+        let mut out = [Contact::default(); 4];
+        let r = 0.010;
+        // Centre 9.8 mm below the first face, 9.2 mm short of the corner: 0.2 mm into it.
+        let n = c.contacts(&Vec2::new(0.0492, 0.4602), r, &mut out);
+        assert_eq!(n, 1, "{:?}", &out[..n]);
+        assert!((out[0].penetration_m - 0.0002).abs() < 1e-9, "{:?}", out[0]);
+        assert!((out[0].normal_out - Vec2::new(0.0, -1.0)).norm() < 1e-9);
+        // Round the corner, off both faces: the corner point pushes out along the diagonal.
+        let d = Vec2::new(-1.0, -1.0).normalize();
+        let n = c.contacts(&(Vec2::new(0.04, 0.47) + d * 0.0095), r, &mut out);
+        assert_eq!(n, 1);
+        assert!((out[0].penetration_m - 0.0005).abs() < 1e-9, "{:?}", out[0]);
+        assert!((out[0].normal_out - d).norm() < 1e-9);
+        // Far below the corner, out of reach of both faces: nothing.
+        assert_eq!(c.contacts(&Vec2::new(0.05, 0.40), r, &mut out), 0);
     }
 }

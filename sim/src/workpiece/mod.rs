@@ -102,8 +102,8 @@ pub const LIBRARY: &[(&str, &str)] = &[
         include_str!("../../../assets/workpieces/outside-rounded-90.toml"),
     ),
     (
-        "step-60",
-        include_str!("../../../assets/workpieces/step-60.toml"),
+        "step-90",
+        include_str!("../../../assets/workpieces/step-90.toml"),
     ),
 ];
 
