@@ -122,6 +122,13 @@ impl PlantParams {
         SHIPPED.as_ref().copied()
     }
 
+    /// The band of distances from the base a workpiece's contour must lie in, m: the arm's
+    /// reach less the tool radius at both ends, `(max, min)`, as `Workpiece::load` takes it.
+    pub fn workpiece_reach_m(&self) -> (f64, f64) {
+        let r = self.contact.tool_radius_m;
+        (self.arm.reach_max() - r, self.arm.reach_min() + r)
+    }
+
     /// Parses and validates a rig file's text; `file` names it in errors.
     pub fn from_toml(file: &str, text: &str) -> Result<Self, FileError> {
         let p: Self = parse(file, text)?;

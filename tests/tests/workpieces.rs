@@ -3,20 +3,26 @@
 //! seed: no safety stop, near the commanded force and speed. An SVG and the TOML of the same
 //! contour give the same run.
 
+use control::ControllerParams;
 use sim::{DEFAULT_PRESET, PlantParams, RunConfig, RunSetup, WORKPIECES, Workpiece};
 use std::sync::Arc;
+
+/// The shipped rig and the default Table 3.2 P+DOB preset.
+fn lab() -> (PlantParams, ControllerParams) {
+    let rig = PlantParams::shipped().expect("shipped rig");
+    (
+        rig,
+        RunConfig::preset(DEFAULT_PRESET).expect("preset").params,
+    )
+}
 
 /// Long enough for the longest shipped piece (350 mm at 3 mm/s plus the start sequence).
 const DURATION_S: f64 = 200.0;
 
 #[test]
 fn every_shipped_workpiece_is_tracked_to_its_end() {
-    let rig = PlantParams::shipped().expect("shipped rig");
-    let params = RunConfig::preset(DEFAULT_PRESET).expect("preset").params;
-    let (max, min) = (
-        rig.arm.reach_max() - rig.contact.tool_radius_m,
-        rig.arm.reach_min() + rig.contact.tool_radius_m,
-    );
+    let (rig, params) = lab();
+    let (max, min) = rig.workpiece_reach_m();
     assert!(
         WORKPIECES.len() >= 6,
         "the thesis piece and at least five more"
@@ -89,12 +95,8 @@ fn svg_of(wp: &Workpiece) -> String {
 /// same contour and the same run (the wavy piece without its roughness, which SVG lacks).
 #[test]
 fn an_svg_and_the_toml_of_the_same_contour_give_the_same_run() {
-    let rig = PlantParams::shipped().expect("shipped rig");
-    let params = RunConfig::preset(DEFAULT_PRESET).expect("preset").params;
-    let (max, min) = (
-        rig.arm.reach_max() - rig.contact.tool_radius_m,
-        rig.arm.reach_min() + rig.contact.tool_radius_m,
-    );
+    let (rig, params) = lab();
+    let (max, min) = rig.workpiece_reach_m();
     let (_, text) = WORKPIECES.iter().find(|(n, _)| *n == "wavy").expect("wavy");
     let start = text.find("[roughness]").expect("roughness");
     let end = text.find("[[segment]]").expect("segments");
@@ -163,12 +165,8 @@ fn step_toml(angle_deg: f64) -> String {
 /// and the normal estimate follows.
 #[test]
 fn sharp_outside_corners_of_30_to_90_degrees_are_tracked_to_the_end() {
-    let rig = PlantParams::shipped().expect("shipped rig");
-    let params = RunConfig::preset(DEFAULT_PRESET).expect("preset").params;
-    let (max, min) = (
-        rig.arm.reach_max() - rig.contact.tool_radius_m,
-        rig.arm.reach_min() + rig.contact.tool_radius_m,
-    );
+    let (rig, params) = lab();
+    let (max, min) = rig.workpiece_reach_m();
     let mut failures = Vec::new();
     for angle in [30.0, 60.0, 90.0] {
         let wp = Workpiece::from_toml("step.toml", &step_toml(angle), max, min)

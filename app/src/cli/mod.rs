@@ -164,11 +164,7 @@ pub(crate) fn load_config(preset: Option<&str>, params: Option<&Path>) -> Result
 /// The workpiece: a file or the name of a shipped one (`wavy`; checked against the arm's reach
 /// with the tool), or the thesis's.
 pub(crate) fn load_workpiece(path: Option<&Path>, plant: &PlantParams) -> Result<Arc<Workpiece>> {
-    let arm = &plant.arm;
-    let (max, min) = (
-        arm.reach_max() - plant.contact.tool_radius_m,
-        arm.reach_min() + plant.contact.tool_radius_m,
-    );
+    let (max, min) = plant.workpiece_reach_m();
     Ok(Arc::new(match path {
         None => Workpiece::thesis()?.clone(),
         Some(p) => {

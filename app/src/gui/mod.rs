@@ -219,37 +219,14 @@ impl Workbench {
         viewer: ViewerTarget,
     ) -> std::io::Result<Self> {
         let params = loaded.params;
-        let setup = RunSetup::new(params, plant, workpiece.clone(), 1);
-        let cfg = RtConfig {
-            realtime,
-            telemetry_capacity: 1 << 14,
-            // Locking the whole window process (Mesa, fonts, Rerun) made it 372 MB resident
-            // instead of about 150 MB; the headless loops (rt-check, stream-check) lock.
-            lock_memory: false,
-            ..RtConfig::new(setup)
-        };
-        let mut rt = rt::spawn(cfg)?;
-        let samples = rt.take_samples();
         let geometry_hz = 50.0;
+        let setup = RunSetup::new(params, plant, workpiece.clone(), 1);
+        let (rt, telemetry) = spawn_threads(setup, realtime, viewer.clone(), geometry_hz)?;
         let viewer_url = match &viewer {
             ViewerTarget::Connect(u) => u.clone(),
             _ => "rerun+http://127.0.0.1:9876/proxy".to_string(),
         };
-        let telemetry = telemetry::spawn(
-            samples,
-            (*workpiece).clone(),
-            plant,
-            viewer.clone(),
-            geometry_hz,
-        )?;
-        let workpiece_choice = sim::WORKPIECES
-            .iter()
-            .find(|(name, _)| {
-                Workpiece::shipped(name, f64::INFINITY, 0.0)
-                    .and_then(Result::ok)
-                    .is_some_and(|w| w == *workpiece)
-            })
-            .map_or_else(|| workpiece.name.clone(), |(name, _)| (*name).to_string());
+        let workpiece_choice = shipped_name(&workpiece);
         let shown_plots = PlotGroup::ALL.map(PlotGroup::shown_by_default);
         let outline_mm = sim::scene::outline_mm(&workpiece.contour);
         Ok(Self {
@@ -573,82 +550,6 @@ impl Workbench {
         self.telemetry.send(TelemetryCommand::SetViewer(target));
     }
 
-    /// The reach a workpiece must lie in: the arm's, less the tool radius (as on the command
-    /// line).
-    fn reach_m(&self) -> (f64, f64) {
-        let (arm, r) = (&self.plant.arm, self.plant.contact.tool_radius_m);
-        (arm.reach_max() - r, arm.reach_min() + r)
-    }
-
-    /// Puts a shipped workpiece (by name) on the rig; see [`Workbench::set_workpiece`].
-    pub fn load_shipped_workpiece(&mut self, name: &str) -> Result<(), ActionError> {
-        let (max, min) = self.reach_m();
-        let wp = Workpiece::shipped(name, max, min).ok_or_else(|| {
-            ActionError::Workpiece(sim::FileError::Invalid {
-                file: "workpiece".into(),
-                field: "name".into(),
-                value: name.into(),
-                reason: "no shipped workpiece of that name".into(),
-            })
-        })??;
-        self.set_workpiece(Arc::new(wp), name.to_string())
-    }
-
-    /// Puts the workpiece of a file on the rig; see [`Workbench::set_workpiece`].
-    pub fn load_workpiece_file(&mut self, path: &str) -> Result<(), ActionError> {
-        let (max, min) = self.reach_m();
-        let wp = Workpiece::load(&PathBuf::from(path), max, min)?;
-        self.set_workpiece(Arc::new(wp), path.to_string())
-    }
-
-    /// Puts another workpiece on the rig: the loop and the telemetry thread are restarted on it
-    /// (a recording in progress is completed first), idle at the home pose with the parameter
-    /// set in force and the time scale kept. The run so far becomes the previous run.
-    pub fn set_workpiece(&mut self, wp: Arc<Workpiece>, choice: String) -> Result<(), ActionError> {
-        self.rt.shutdown();
-        self.telemetry.shutdown();
-        for n in self.telemetry.take_notices() {
-            self.log_level(self.now_s(), n.level, n.text);
-        }
-        let setup = RunSetup::new(self.applied, self.plant, wp.clone(), 1);
-        let cfg = RtConfig {
-            realtime: self.realtime,
-            telemetry_capacity: 1 << 14,
-            lock_memory: false,
-            ..RtConfig::new(setup)
-        };
-        let mut rt = rt::spawn(cfg).map_err(ActionError::Restart)?;
-        let samples = rt.take_samples();
-        // A viewer spawned at launch is still there: connect to it instead of spawning another.
-        let viewer = match &self.viewer {
-            ViewerTarget::Spawn => ViewerTarget::Connect(self.viewer_url.clone()),
-            v => v.clone(),
-        };
-        let telemetry = telemetry::spawn(
-            samples,
-            (*wp).clone(),
-            self.plant,
-            viewer.clone(),
-            self.geometry_hz,
-        )
-        .map_err(ActionError::Restart)?;
-        self.rt = rt;
-        self.telemetry = telemetry;
-        self.viewer = viewer;
-        self.outline_mm = sim::scene::outline_mm(&wp.contour);
-        self.workpiece = wp;
-        self.workpiece_choice = choice;
-        self.sent_version = 0;
-        self.applied_version = 0;
-        self.paused = false;
-        if self.time_scale != 1.0 {
-            self.command(Command::SetTimeScale(self.time_scale));
-        }
-        let text = format!("workpiece: {}", self.workpiece.name);
-        self.log(self.now_s(), text);
-        Ok(())
-    }
-
     /// Changes the geometry rate of the Rerun streams (running ones too).
     pub fn set_geometry_hz(&mut self, hz: f64) {
         self.geometry_hz = hz;
@@ -664,6 +565,41 @@ impl Workbench {
     pub(crate) fn field_mut(&mut self, index: usize) -> &mut FieldState {
         &mut self.fields[index]
     }
+}
+
+/// Starts the 1 kHz loop on `setup` and the telemetry thread that drains it, as the window
+/// runs them (the process's memory is not locked: locking the whole window process, Mesa,
+/// fonts and Rerun included, made it 372 MB resident instead of about 150 MB; the headless
+/// loops, rt-check and stream-check, lock).
+pub(crate) fn spawn_threads(
+    setup: RunSetup,
+    realtime: bool,
+    viewer: ViewerTarget,
+    geometry_hz: f64,
+) -> std::io::Result<(RtHandle, TelemetryHandle)> {
+    let (workpiece, plant) = ((*setup.workpiece).clone(), setup.rig);
+    let cfg = RtConfig {
+        realtime,
+        telemetry_capacity: 1 << 14,
+        lock_memory: false,
+        ..RtConfig::new(setup)
+    };
+    let mut rt = rt::spawn(cfg)?;
+    let samples = rt.take_samples();
+    let telemetry = telemetry::spawn(samples, workpiece, plant, viewer, geometry_hz)?;
+    Ok((rt, telemetry))
+}
+
+/// The name in the shipped library of a workpiece, else its own name (a file's).
+fn shipped_name(workpiece: &Workpiece) -> String {
+    sim::WORKPIECES
+        .iter()
+        .find(|(name, _)| {
+            Workpiece::shipped(name, f64::INFINITY, 0.0)
+                .and_then(Result::ok)
+                .is_some_and(|w| w == *workpiece)
+        })
+        .map_or_else(|| workpiece.name.clone(), |(name, _)| (*name).to_string())
 }
 
 /// eframe wrapper.

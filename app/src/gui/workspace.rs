@@ -2,10 +2,14 @@
 //! from the same [`Scene`] that Rerun logs.
 
 use super::top_bar::{AMBER, GREEN, RED};
-use super::{StatusLine, Workbench};
+use super::{ActionError, Command, StatusLine, Workbench};
+use crate::telemetry::ViewerTarget;
 use egui::Color32;
 use egui_plot::{Arrows, Legend, Line, Plot, Points};
 use sim::scene::{Arrow, Scene};
+use sim::{RunSetup, Workpiece};
+use std::path::PathBuf;
+use std::sync::Arc;
 
 impl Workbench {
     pub(super) fn workspace_ui(&mut self, ui: &mut egui::Ui) {
@@ -57,6 +61,62 @@ impl Workbench {
 }
 
 impl Workbench {
+    /// Puts a shipped workpiece (by name) on the rig; see [`Workbench::set_workpiece`].
+    pub fn load_shipped_workpiece(&mut self, name: &str) -> Result<(), ActionError> {
+        let (max, min) = self.plant.workpiece_reach_m();
+        let wp = Workpiece::shipped(name, max, min).ok_or_else(|| {
+            ActionError::Workpiece(sim::FileError::Invalid {
+                file: "workpiece".into(),
+                field: "name".into(),
+                value: name.into(),
+                reason: "no shipped workpiece of that name".into(),
+            })
+        })??;
+        self.set_workpiece(Arc::new(wp), name.to_string())
+    }
+
+    /// Puts the workpiece of a file on the rig; see [`Workbench::set_workpiece`].
+    pub fn load_workpiece_file(&mut self, path: &str) -> Result<(), ActionError> {
+        let (max, min) = self.plant.workpiece_reach_m();
+        let wp = Workpiece::load(&PathBuf::from(path), max, min)?;
+        self.set_workpiece(Arc::new(wp), path.to_string())
+    }
+
+    /// Puts another workpiece on the rig: the loop and the telemetry thread are restarted on it
+    /// (a recording in progress is completed first), idle at the home pose with the parameter
+    /// set in force and the time scale kept. The run so far becomes the previous run.
+    pub fn set_workpiece(&mut self, wp: Arc<Workpiece>, choice: String) -> Result<(), ActionError> {
+        self.rt.shutdown();
+        self.telemetry.shutdown();
+        for n in self.telemetry.take_notices() {
+            self.log_level(self.now_s(), n.level, n.text);
+        }
+        // A viewer spawned at launch is still there: connect to it instead of spawning another.
+        let viewer = match &self.viewer {
+            ViewerTarget::Spawn => ViewerTarget::Connect(self.viewer_url.clone()),
+            v => v.clone(),
+        };
+        let setup = RunSetup::new(self.applied, self.plant, wp.clone(), 1);
+        let (rt, telemetry) =
+            super::spawn_threads(setup, self.realtime, viewer.clone(), self.geometry_hz)
+                .map_err(ActionError::Restart)?;
+        self.rt = rt;
+        self.telemetry = telemetry;
+        self.viewer = viewer;
+        self.outline_mm = sim::scene::outline_mm(&wp.contour);
+        self.workpiece = wp;
+        self.workpiece_choice = choice;
+        self.sent_version = 0;
+        self.applied_version = 0;
+        self.paused = false;
+        if self.time_scale != 1.0 {
+            self.command(Command::SetTimeScale(self.time_scale));
+        }
+        let text = format!("workpiece: {}", self.workpiece.name);
+        self.log(self.now_s(), text);
+        Ok(())
+    }
+
     /// The workpiece selector: the shipped library, or a file (TOML). Loading one restarts the
     /// rig on it, idle; bad files get the command line's errors.
     fn workpiece_ui(&mut self, ui: &mut egui::Ui) {
