@@ -160,15 +160,15 @@ fn step_toml(angle_deg: f64) -> String {
     )
 }
 
-/// Sharp outside corners of 30, 60 and 90 degrees are tracked to the end by the default preset
-/// on every seed: the tool pivots on the corner point (the plant's contact with a convex joint)
-/// and the normal estimate follows.
+/// Sharp outside corners of 30 to 150 degrees (the last a wedge of 30°) are tracked to the end
+/// by the default preset on every seed: the tool pivots on the corner point (the plant's
+/// contact with a convex joint) and the normal estimate follows.
 #[test]
-fn sharp_outside_corners_of_30_to_90_degrees_are_tracked_to_the_end() {
+fn sharp_outside_corners_of_30_to_150_degrees_are_tracked_to_the_end() {
     let (rig, params) = lab();
     let (max, min) = rig.workpiece_reach_m();
     let mut failures = Vec::new();
-    for angle in [30.0, 60.0, 90.0] {
+    for angle in [30.0, 60.0, 90.0, 120.0, 150.0] {
         let wp = Workpiece::from_toml("step.toml", &step_toml(angle), max, min)
             .unwrap_or_else(|e| panic!("step {angle}: {e}"));
         for seed in contourlab_tests::SEEDS {

@@ -34,6 +34,10 @@ struct SegCache {
     /// the joint. The workpiece near such a joint is the intersection of the two half-planes,
     /// so a point counts as inside only if it is inside both.
     convex_prev_inward: Option<Vec2>,
+    /// The same at the joint with the next segment: the next segment's inward normal there.
+    /// A wedge sharper than 90° leans each face's half-plane over the other face, so the
+    /// check is needed on both sides of the joint and along the whole face.
+    convex_next_inward: Option<Vec2>,
 }
 
 /// Turn at a joint above which it counts as a corner (0.06°): tangent joints of files written
@@ -57,6 +61,7 @@ impl SegCache {
             end_tangent: seg.tangent(1.0),
             length: seg.length(),
             convex_prev_inward: None,
+            convex_next_inward: None,
         }
     }
 }
@@ -90,6 +95,7 @@ impl Contour {
             // Right turn (cross < 0): the joint bulges toward the tool.
             if ta.x * tb.y - ta.y * tb.x < -libm::sin(CONVEX_JOINT_RAD) {
                 cache[i].convex_prev_inward = Some(Vec2::new(ta.y, -ta.x));
+                cache[i - 1].convex_next_inward = Some(Vec2::new(tb.y, -tb.x));
             }
         }
         Self {
@@ -164,6 +170,9 @@ impl Contour {
         let last = self.segments.len() - 1;
         let reach = r + self.roughness_max_m + 1e-4;
         let mut n = 0;
+        // The joint (index of the later segment) last reported, so that a joint reached from
+        // both of its faces counts once.
+        let mut reported_joint = None;
         for (i, (seg, k)) in self.segments.iter().zip(&self.cache).enumerate() {
             if n == out.len() {
                 break;
@@ -210,6 +219,28 @@ impl Contour {
             if u >= 1.0 && i < last {
                 continue;
             }
+            let (mut u, mut p, mut t) = (u, p, t);
+            let inside_joint = |joint: Vec2, neighbour_in: Option<Vec2>| {
+                neighbour_in.is_none_or(|n_in| (c - joint).dot(&n_in) > 0.0)
+            };
+            // Beside a convex joint the workpiece is the intersection of the two faces'
+            // half-planes: a centre on the inner side of this face but outside the neighbour's
+            // half-plane is outside the workpiece (a wedge sharper than 90° leans each face's
+            // half-plane over the other face), and what it can touch there is the joint.
+            let mut joint = (u <= 0.0).then_some(i);
+            if u > 0.0 && u < 1.0 && (c - p).dot(&Vec2::new(t.y, -t.x)) > 0.0 {
+                if !inside_joint(k.start, k.convex_prev_inward) {
+                    (u, p, t, joint) = (0.0, k.start, k.start_tangent, Some(i));
+                } else if !inside_joint(k.end, k.convex_next_inward) {
+                    (u, p, t, joint) = (1.0, k.end, k.end_tangent, Some(i + 1));
+                }
+            }
+            if let Some(j) = joint {
+                if reported_joint == Some(j) {
+                    continue;
+                }
+                reported_joint = Some(j);
+            }
             let nin = Vec2::new(t.y, -t.x);
             let delta = c - p;
             let d = delta.norm();
@@ -218,13 +249,9 @@ impl Contour {
             let (clear, nout_nominal) = if interior || d < 1e-12 {
                 (-delta.dot(&nin), -nin)
             } else {
-                let mut inside = delta.dot(&nin) > 0.0;
-                // A convex joint: inside only if inside the previous segment's half-plane too
-                // (else a tool that has not yet reached the corner would count as deep inside
-                // the next face).
-                if let (true, Some(prev_in)) = (u <= 0.0, k.convex_prev_inward) {
-                    inside = inside && delta.dot(&prev_in) > 0.0;
-                }
+                let inside = delta.dot(&nin) > 0.0
+                    && inside_joint(k.start, k.convex_prev_inward)
+                    && inside_joint(k.end, k.convex_next_inward);
                 let sgn = if inside { -1.0 } else { 1.0 };
                 (sgn * d, delta / d * sgn)
             };
@@ -295,5 +322,48 @@ mod tests {
         assert!((out[0].normal_out - d).norm() < 1e-9);
         // Far below the corner, out of reach of both faces: nothing.
         assert_eq!(c.contacts(&Vec2::new(0.05, 0.40), r, &mut out), 0);
+    }
+
+    /// A 30° wedge (the contour turns right by 150°): under the first face the second face's
+    /// half-plane leans over the tool, past the tip the first face's does. All round the
+    /// wedge, the deepest contact is as deep as the tool overlaps the nearest face, no deeper;
+    /// where the tip is the nearest point, it is the one contact and pushes straight off.
+    #[test]
+    fn beside_a_sharp_wedge_no_face_counts_the_tool_deeper_than_it_is() {
+        let tip = Vec2::new(0.04, 0.47);
+        // Travel −x along the first face, then a right turn of 150°: along (cos 30°, sin 30°).
+        let dir2 = Vec2::new(libm::cos(30f64.to_radians()), libm::sin(30f64.to_radians()));
+        let c = contour(vec![
+            Segment::Line {
+                a: Vec2::new(0.17, 0.47),
+                b: tip,
+            },
+            Segment::Line {
+                a: tip,
+                b: tip + dir2 * 0.09,
+            },
+        ]);
+        let r = 0.010;
+        let mut out = [Contact::default(); 4];
+        // Centres 9.5 mm from the tip, every 10° outside the wedge (its faces at 0° and 30°).
+        for away_deg in (4..36).map(|k| f64::from(k) * 10.0) {
+            let a = away_deg.to_radians();
+            let d = Vec2::new(libm::cos(a), libm::sin(a));
+            let centre = tip + d * 0.0095;
+            let n = c.contacts(&centre, r, &mut out);
+            let nearest_m = c.closest_point(&centre).2;
+            let deepest = out[..n].iter().map(|k| k.penetration_m).fold(0.0, f64::max);
+            assert!(
+                (deepest - (r - nearest_m)).abs() < 1e-9,
+                "away {away_deg} deg: deepest {deepest}, overlap {}: {:?}",
+                r - nearest_m,
+                &out[..n]
+            );
+            // The tip's own region: between the faces' outward normals (120° to 270°).
+            if (130.0..=260.0).contains(&away_deg) {
+                assert_eq!(n, 1, "away {away_deg} deg: {:?}", &out[..n]);
+                assert!((out[0].normal_out - d).norm() < 1e-9, "{:?}", out[0]);
+            }
+        }
     }
 }

@@ -105,6 +105,10 @@ pub const LIBRARY: &[(&str, &str)] = &[
         "step-90",
         include_str!("../../../assets/workpieces/step-90.toml"),
     ),
+    (
+        "wedge-30",
+        include_str!("../../../assets/workpieces/wedge-30.toml"),
+    ),
 ];
 
 /// The thesis workpiece, parsed once.
