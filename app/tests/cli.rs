@@ -155,10 +155,11 @@ fn short_run_writes_csv_with_header_and_every_tick() {
         "motion_start_s",
         "last_junction_stall_s",
         "last_junction_min_tangent_force_n",
+        "search_time_s",
     ] {
         assert!(v["metrics"].get(key).is_some(), "metric {key} missing");
     }
-    assert_eq!(v["metrics"].as_object().unwrap().len(), 20);
+    assert_eq!(v["metrics"].as_object().unwrap().len(), 21);
     // A second run never overwrites the first one's file.
     let (code, out, err) = contourlab(&["run", "--duration", "1", "--csv", csv.to_str().unwrap()]);
     assert_ne!(code, 0);

@@ -126,6 +126,35 @@ impl HybridController {
         self.last_tangent_force = Vec2::zeros();
     }
 
+    /// One step of the contact-loss search: velocity control toward `v_ref_m_s` in both task
+    /// directions with the observer compensating the disturbance (friction), the force bounded
+    /// by `force_limit_n`. P+DOB on `Λ K_v e` for P+DOB and dynamics PI (K_v in 1/s), on `K_v e`
+    /// for conventional PI (K_v in N s/m). The observer sees the whole command here (in tracking
+    /// it sees only the tangent part); the next contact resets it. Returns the task force, N.
+    pub fn search_step(
+        &mut self,
+        lambda: &Matrix2<f64>,
+        xd_m_s: &Vec2,
+        v_ref_m_s: &Vec2,
+        force_limit_n: f64,
+    ) -> Vec2 {
+        let g = &self.gains;
+        let e = v_ref_m_s - xd_m_s;
+        let feedback = match g.mode {
+            TangentController::ConventionalPi => e * g.k_v,
+            _ => lambda * e * g.k_v,
+        };
+        let lgx = lambda * xd_m_s * g.g_dob_rad_s;
+        let dis = self.dob.step(self.last_tangent_force + lgx) - lgx;
+        let mut f = feedback + dis;
+        let norm = f.norm();
+        if norm > force_limit_n {
+            f *= force_limit_n / norm;
+        }
+        self.last_tangent_force = f;
+        f
+    }
+
     /// One control step. Returns `None` at a kinematic singularity.
     pub fn step(&mut self, model: &ArmModel, inp: &HybridInputs) -> Option<HybridOutput> {
         let j = model.jacobian(&inp.q_rad);

@@ -47,8 +47,8 @@ pub use model::{ArmModel, ArmTerms};
 pub use normal::{NormalEstimator, NormalEstimatorOutput, NormalGains};
 pub use params::{
     ControllerParams, EstimationParams, ForceParams, MotionParams, ORDERED, PARAMS, Panel,
-    ParamError, ParamSpec, SafetyParams, SequenceParams, SiParams, Source, TangentController,
-    VelocityParams, param,
+    ParamError, ParamSpec, RecoveryGains, RecoveryParams, SafetyParams, SequenceParams, SiParams,
+    Source, TangentController, VelocityParams, param,
 };
 pub use phase::{Phase, StopReason};
 pub use safety::SafetyLimits;

@@ -66,6 +66,12 @@ impl NormalEstimator {
         self.theta
     }
 
+    /// Turns the estimate by `d_theta_rad` (kept in [-π, π]), as the contact-loss reaction
+    /// does while the tool is off the workpiece.
+    pub fn turn(&mut self, d_theta_rad: f64) {
+        self.theta = (self.theta + d_theta_rad).clamp(-PI, PI);
+    }
+
     /// Whether the hold-off has ended.
     pub fn is_armed(&self) -> bool {
         self.armed

@@ -81,6 +81,12 @@ pub enum StopReason {
     NoContact,
     /// The start pose is out of reach.
     Unreachable,
+    /// Contact was lost while tracking and the contact-loss reaction (`[recovery]`) searched
+    /// as far as it may without finding the surface.
+    ContactLost {
+        /// Distance from the last contact at which the search gave up, mm.
+        searched_mm: f64,
+    },
 }
 
 impl StopReason {
@@ -108,6 +114,10 @@ impl core::fmt::Display for StopReason {
             Self::Singular => write!(f, "kinematic singularity"),
             Self::NoContact => write!(f, "approach ended without contact"),
             Self::Unreachable => write!(f, "start pose out of reach"),
+            Self::ContactLost { searched_mm } => write!(
+                f,
+                "contact lost: no surface found in {searched_mm:.1} mm of search"
+            ),
             Self::Operator => write!(f, "stopped by operator"),
             Self::Emergency => write!(f, "emergency stop: drives off"),
             Self::EndOfContour => write!(f, "end of contour reached"),

@@ -60,6 +60,8 @@ pub struct Telemetry {
     pub estimator_updating: bool,
     /// Whether the measured force says the tool touches the workpiece.
     pub in_contact: bool,
+    /// Whether the contact-loss reaction is searching for the surface (`[recovery]`).
+    pub recovering: bool,
     /// Ramped velocity command, m/s.
     pub v_c_m_s: f64,
     /// Velocity reference x (2.38), m/s.

@@ -46,6 +46,8 @@ pub struct Metrics {
     pub contact_loss_time_s: f64,
     /// Time with the tool truly apart from the workpiece, s (the plant's truth).
     pub separation_time_s: f64,
+    /// Time the contact-loss reaction (`[recovery]`) spent searching for the surface, s.
+    pub search_time_s: f64,
     /// Seconds from the start of tracking until the tangent velocity first reached half of
     /// v_c (None if it never did).
     pub motion_start_s: Option<f64>,
@@ -107,6 +109,7 @@ pub struct MetricsAccumulator {
     jam_max: f64,
     loss: f64,
     separation: f64,
+    search: f64,
     motion_start_s: Option<f64>,
     tracking_start_s: Option<f64>,
     distance: f64,
@@ -220,6 +223,7 @@ impl MetricsAccumulator {
             jam_run: 0.0,
             jam_max: 0.0,
             loss: 0.0,
+            search: 0.0,
             separation: 0.0,
             motion_start_s: None,
             tracking_start_s: None,
@@ -279,6 +283,9 @@ impl MetricsAccumulator {
         if s.truth.contacts == 0 {
             self.separation += self.dt;
         }
+        if t.recovering {
+            self.search += self.dt;
+        }
         if let Some(j) = &mut self.junction {
             j.push(s, stalled, self.dt);
         }
@@ -316,6 +323,7 @@ impl MetricsAccumulator {
             jam_time_s: self.jam_max,
             contact_loss_time_s: self.loss,
             separation_time_s: self.separation,
+            search_time_s: self.search,
             motion_start_s: self.motion_start_s,
             last_junction_stall_s: self.junction.as_ref().map_or(0.0, |j| j.stall_max),
             last_junction_min_tangent_force_n: self

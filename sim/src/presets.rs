@@ -2,8 +2,8 @@
 
 use crate::error::{FileError, parse, read};
 use control::{
-    ControllerParams, EstimationParams, ForceParams, MotionParams, SafetyParams, SequenceParams,
-    VelocityParams,
+    ControllerParams, EstimationParams, ForceParams, MotionParams, RecoveryParams, SafetyParams,
+    SequenceParams, VelocityParams,
 };
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -117,6 +117,8 @@ struct ParamsFile {
     #[serde(default)]
     motion: MotionParams,
     #[serde(default)]
+    recovery: RecoveryParams,
+    #[serde(default)]
     safety: SafetyParams,
 }
 
@@ -139,6 +141,7 @@ impl RunConfig {
             estimation: f.estimation,
             sequence: f.sequence,
             motion: f.motion,
+            recovery: f.recovery,
             safety: f.safety,
         };
         params.validate().map_err(|source| ConfigError::Invalid {

@@ -142,6 +142,11 @@ impl Rig {
         &self.plant
     }
 
+    /// The simulated plant, to act on it as the world does (take the workpiece away).
+    pub fn plant_mut(&mut self) -> &mut Plant {
+        &mut self.plant
+    }
+
     /// Ticks stepped since the rig was built.
     pub fn ticks(&self) -> u64 {
         self.tick

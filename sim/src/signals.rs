@@ -208,6 +208,7 @@ pub const SIGNALS: &[Signal] = &[
     },
     Signal { name: "estimator_updating", unit: "1", get: |s| flag(s.tel.estimator_updating), plot: None },
     Signal { name: "in_contact", unit: "1", get: |s| flag(s.tel.in_contact), plot: None },
+    Signal { name: "recovering", unit: "1", get: |s| flag(s.tel.recovering), plot: None },
     Signal {
         name: "v_c_m_s",
         unit: "m/s",

@@ -54,7 +54,9 @@ impl Workbench {
                 row(
                     ui,
                     "contact",
-                    if t.in_contact {
+                    if t.recovering {
+                        "lost: searching".into()
+                    } else if t.in_contact {
                         "yes".into()
                     } else {
                         "no".into()

@@ -9,7 +9,7 @@
 mod si;
 mod spec;
 
-pub use si::SiParams;
+pub use si::{RecoveryGains, SiParams};
 pub use spec::{Panel, ParamSpec, Source};
 
 use serde::{Deserialize, Serialize};
@@ -171,6 +171,44 @@ param_table! {
             default 20.0 (Source::ThesisSilent), "", More;
     }
 
+    /// The reaction to a lost contact while tracking (beyond the thesis, which has none): when
+    /// the force has stayed below the contact-lost level and the tool has moved past where it
+    /// last touched, along the estimated normal, the surface is gone from there (an outside
+    /// corner sharper than the tool can follow, a part taken away). The tool then slows to a
+    /// search speed along the old tangent and moves along the estimated normal toward where
+    /// the surface must be, at a bounded speed and force, while θ_n turns the way the surface
+    /// turns at an outside corner; when the force returns, θ_n is re-acquired with (2.47) and
+    /// v_c ramps back. A search that goes as far as the give-up distance stops the run.
+    RecoveryParams recovery {
+        extra {
+            /// Whether the reaction runs; false: the thesis's law unchanged (the force integral
+            /// pushes along the old normal into free space until a safety stop).
+            enabled: bool = true;
+        }
+        /// Time the force must stay below the contact-lost level before the search may start.
+        delay_ms: "loss delay" ["ms"] in 0.0..=1000.0, slider 0.0..=200.0,
+            default 30.0 (Source::ThesisSilent), "", More;
+        /// Distance the tool must have moved along the estimated normal past its last contact
+        /// before the search starts (the tool's penetration at 20 N is 0.1 mm).
+        depth_mm: "loss depth" ["mm"] in 0.1..=50.0, slider 0.1..=10.0,
+            default 1.0 (Source::ThesisSilent), "", More;
+        /// Tangent speed while searching (in the commanded direction, at most the magnitude of v_c).
+        tangent_speed_mm_s: "search v_t" ["mm/s"] in 0.0..=100.0, slider 0.0..=10.0,
+            default 1.0 (Source::ThesisSilent), "(2.38)", More;
+        /// Speed along the estimated normal, toward the workpiece, while searching.
+        normal_speed_mm_s: "search v_n" ["mm/s"] in 0.1..=100.0, slider 0.1..=20.0,
+            default 3.0 (Source::ThesisSilent), "(2.38)", More;
+        /// Rate at which θ_n turns while searching, toward the direction of travel.
+        turn_rate_deg_s: "search turn rate" ["deg/s"] in 0.0..=360.0, slider 0.0..=60.0,
+            default 6.0 (Source::ThesisSilent), "(2.46)", More;
+        /// Largest task force commanded while searching.
+        force_limit_n: "search force limit" ["N"] in 0.0..=200.0, slider 0.0..=100.0,
+            default 20.0 (Source::ThesisSilent), "(2.45)", More;
+        /// Distance from where it started at which a search that found nothing stops the run.
+        give_up_mm: "search give-up" ["mm"] in 1.0..=200.0, slider 1.0..=50.0,
+            default 10.0 (Source::ThesisSilent), "", More;
+    }
+
     /// Safety stops (Section 3.3.4: the robot stops itself above a set velocity).
     SafetyParams safety {
         /// Tip speed that stops the robot while tracking: 15 times the 3 mm/s command.
@@ -260,6 +298,8 @@ pub struct ControllerParams {
     pub sequence: SequenceParams,
     /// Free-motion controllers.
     pub motion: MotionParams,
+    /// The reaction to a lost contact (beyond the thesis).
+    pub recovery: RecoveryParams,
     /// Safety stops.
     pub safety: SafetyParams,
 }

@@ -41,8 +41,31 @@ pub struct SiParams {
     pub task: TaskSpaceController,
     /// Safety limits.
     pub safety: SafetyLimits,
+    /// The reaction to a lost contact.
+    pub recovery: RecoveryGains,
     /// Timing of the run sequence.
     pub sequence: SequenceTiming,
+}
+
+/// The reaction to a lost contact while tracking, SI units (from `RecoveryParams`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RecoveryGains {
+    /// Whether it runs at all.
+    pub enabled: bool,
+    /// Time below the contact-lost force before it starts, s.
+    pub delay_s: f64,
+    /// Distance along the estimated normal past the last contact before it starts, m.
+    pub depth_m: f64,
+    /// Distance from where it started at which the search gives up, m.
+    pub give_up_m: f64,
+    /// Tangent speed while searching, m/s (in the commanded direction).
+    pub tangent_speed_m_s: f64,
+    /// Speed along the estimated normal while searching, m/s.
+    pub normal_speed_m_s: f64,
+    /// Rate at which θ_n turns while searching, rad/s.
+    pub turn_rate_rad_s: f64,
+    /// Largest task force while searching, N.
+    pub force_limit_n: f64,
 }
 
 impl ControllerParams {
@@ -57,6 +80,7 @@ impl ControllerParams {
             &self.motion,
             &self.safety,
         );
+        let r = &self.recovery;
         SiParams {
             f_ref_n: f.f_c_n,
             v_c_m_s: v.v_c_mm_s * 1e-3,
@@ -96,6 +120,16 @@ impl ControllerParams {
                 motion_velocity_m_s: y.motion_velocity_limit_mm_s * 1e-3,
                 radius_min_m: y.workspace_min_mm * 1e-3,
                 radius_max_m: y.workspace_max_mm * 1e-3,
+            },
+            recovery: RecoveryGains {
+                enabled: r.enabled,
+                delay_s: r.delay_ms * 1e-3,
+                depth_m: r.depth_mm * 1e-3,
+                give_up_m: r.give_up_mm * 1e-3,
+                tangent_speed_m_s: r.tangent_speed_mm_s * 1e-3,
+                normal_speed_m_s: r.normal_speed_mm_s * 1e-3,
+                turn_rate_rad_s: r.turn_rate_deg_s.to_radians(),
+                force_limit_n: r.force_limit_n,
             },
             sequence: SequenceTiming {
                 bias_secs: s.bias_secs,

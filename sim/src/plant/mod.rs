@@ -60,6 +60,8 @@ pub struct Plant {
     /// D, C, J, J̇ and the tip at the current (q, q̇): computed once at the end of each
     /// substep and used by the tick's truth and by the next substep (one `terms` per substep).
     terms: ArmTerms,
+    /// Whether the workpiece is there (false: taken away, nothing to touch).
+    workpiece_present: bool,
 }
 
 /// What the last substep computed, kept for the tick's truth and the sensor.
@@ -96,6 +98,7 @@ impl Plant {
             contacts: [Contact::default(); MAX_CONTACTS],
             last: SubstepResult::default(),
             terms,
+            workpiece_present: true,
         };
         p.update_truth([0.0; 2]);
         p
@@ -105,8 +108,21 @@ impl Plant {
     /// plant, without allocating.
     pub fn reset(&mut self, seed: u64) {
         self.rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        self.workpiece_present = true;
         let h = self.params.home_deg;
         self.set_state([h[0].to_radians(), h[1].to_radians()], [0.0; 2]);
+    }
+
+    /// Takes the workpiece away (false) or puts it back (true) from the next step on: a part
+    /// removed from its clamp, or a surface that ends. A workpiece put back where the tool is
+    /// pushes it out as any contact does.
+    pub fn set_workpiece_present(&mut self, present: bool) {
+        self.workpiece_present = present;
+    }
+
+    /// Whether the workpiece is there ([`Plant::set_workpiece_present`]).
+    pub fn workpiece_present(&self) -> bool {
+        self.workpiece_present
     }
 
     /// Puts the arm in a given state (joint angles rad, velocities rad/s), e.g. for tests.
@@ -195,9 +211,12 @@ impl Plant {
 
         // Contact: penalty normal force with damping, regularised Coulomb friction along it.
         let cp = &self.params.contact;
-        let n_contacts = self
-            .contour
-            .contacts(&tip, cp.tool_radius_m, &mut self.contacts);
+        let n_contacts = if self.workpiece_present {
+            self.contour
+                .contacts(&tip, cp.tool_radius_m, &mut self.contacts)
+        } else {
+            0
+        };
         let mut f_on_tool = Vec2::zeros();
         for k in &self.contacts[..n_contacts] {
             let n = k.normal_out;

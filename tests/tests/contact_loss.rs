@@ -1,0 +1,187 @@
+//! The contact-loss reaction (`[recovery]`, beyond the thesis): it never starts on the thesis's
+//! runs, it softens the return to the surface after the tool flies off a rounded corner at
+//! 20 mm/s, and when the workpiece is taken away it searches at a bounded speed and then stops
+//! the run, where the thesis's law runs into a velocity-limit stop.
+
+use control::{ControllerParams, Phase, StopReason};
+use sim::{PRESETS, PlantParams, RunConfig, RunSetup, Sample, Workpiece};
+use std::sync::Arc;
+
+fn with_recovery(mut params: ControllerParams, enabled: bool) -> ControllerParams {
+    params.recovery.enabled = enabled;
+    params
+}
+
+/// Every shipped preset on seeds 1-4 gives the same metrics with the reaction on (the default)
+/// and off: on the thesis piece, no loss of contact ever moves the tool 1 mm past its last
+/// contact (the bounce after first contact and the short losses where the fillet meets the
+/// arc move it away from the surface).
+#[test]
+fn the_reaction_never_starts_on_the_thesis_runs() {
+    let mut differ = Vec::new();
+    for (name, _) in PRESETS {
+        for seed in contourlab_tests::SEEDS {
+            let on = contourlab_tests::setup(name, seed);
+            assert!(on.params.recovery.enabled, "on by default");
+            let off = on.with_params(with_recovery(on.params, false));
+            let (m_on, m_off) = (
+                on.run(150.0, || false, |_| {}).metrics,
+                off.run(150.0, || false, |_| {}).metrics,
+            );
+            if m_on.search_time_s != 0.0 || format!("{m_on:?}") != format!("{m_off:?}") {
+                differ.push(format!(
+                    "{name} seed {seed}: searched {} s\n on {m_on:?}\noff {m_off:?}",
+                    m_on.search_time_s
+                ));
+            }
+        }
+    }
+    assert!(differ.is_empty(), "{differ:#?}");
+}
+
+/// The shipped rig and the default preset at 20 mm/s (velocity limit 100 mm/s, as the
+/// Section 3.3.5 preset sets for that speed).
+fn fast_on(workpiece: &str, seed: u64, recovery: bool) -> RunSetup {
+    let rig = PlantParams::shipped().expect("shipped rig");
+    let mut params = RunConfig::preset(sim::DEFAULT_PRESET)
+        .expect("preset")
+        .params;
+    params.velocity.v_c_mm_s = 20.0;
+    params.safety.velocity_limit_mm_s = 100.0;
+    let (max, min) = rig.workpiece_reach_m();
+    let wp = Workpiece::shipped(workpiece, max, min)
+        .expect("a shipped name")
+        .expect("a valid piece");
+    RunSetup::new(with_recovery(params, recovery), rig, Arc::new(wp), seed)
+}
+
+/// At 20 mm/s the estimate (2.46) with K_θ 0.005 lags the rounded outside corner and the tool
+/// flies off the surface; the thesis's law brings it back with the force integral wound up.
+/// With the reaction, the search comes back at 3 mm/s along the normal: the tool still tracks
+/// to the end, and the hardest contact of the run is at most 0.7 times as hard (measured:
+/// 17.7 against 39.0 N on seed 1).
+#[test]
+fn the_search_softens_the_return_after_a_rounded_corner_at_20_mm_s() {
+    let mut failures = Vec::new();
+    for seed in contourlab_tests::SEEDS {
+        let mut peaks = [0.0f64; 2];
+        let mut metrics = Vec::new();
+        for (k, recovery) in [false, true].into_iter().enumerate() {
+            let m = fast_on("outside-rounded-90", seed, recovery)
+                .run(
+                    60.0,
+                    || false,
+                    |s| {
+                        if s.tel.phase == Phase::Tracking {
+                            peaks[k] = peaks[k].max(s.truth.contact_force_n.norm());
+                        }
+                    },
+                )
+                .metrics;
+            metrics.push(m);
+        }
+        let (off, on) = (&metrics[0], &metrics[1]);
+        if !(off.end_reached && on.end_reached && on.search_time_s > 0.0)
+            || peaks[1] > 0.7 * peaks[0]
+        {
+            failures.push(format!(
+                "seed {seed}: end off {} on {}, searched {:.3} s, peak force off {:.1} N on {:.1} N",
+                off.end_reached, on.end_reached, on.search_time_s, peaks[0], peaks[1]
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// What a run does after the workpiece is taken away at 40 s, while tracking the first line.
+struct Gone {
+    /// First tick the reaction searched, s after the removal.
+    search_after_s: Option<f64>,
+    /// Fastest tip speed between the removal and the stop, mm/s.
+    peak_speed_mm_s: f64,
+    stop: Option<StopReason>,
+    /// Tip speed 2 s after the stop, mm/s.
+    speed_after_stop_mm_s: Option<f64>,
+}
+
+fn take_away(seed: u64, recovery: bool) -> Gone {
+    let setup = contourlab_tests::setup(sim::DEFAULT_PRESET, seed);
+    let setup = setup.with_params(with_recovery(setup.params, recovery));
+    let mut rig = setup.rig();
+    let removal_tick = 40_000;
+    let mut gone = Gone {
+        search_after_s: None,
+        peak_speed_mm_s: 0.0,
+        stop: None,
+        speed_after_stop_mm_s: None,
+    };
+    let mut stopped_at = None;
+    for tick in 0..60_000u64 {
+        if tick == removal_tick {
+            assert_eq!(rig.phase(), Phase::Tracking, "tracking when the part goes");
+            rig.plant_mut().set_workpiece_present(false);
+        }
+        let s: Sample = rig.step();
+        if tick < removal_tick {
+            continue;
+        }
+        let after_s = (tick - removal_tick) as f64 * 1e-3;
+        if s.tel.recovering && gone.search_after_s.is_none() {
+            gone.search_after_s = Some(after_s);
+        }
+        let speed = s.truth.tip_vel_m_s.norm() * 1e3;
+        match stopped_at {
+            None => {
+                gone.peak_speed_mm_s = gone.peak_speed_mm_s.max(speed);
+                if rig.phase() == Phase::Stopped {
+                    stopped_at = Some(tick);
+                    gone.stop = rig.stop_reason();
+                }
+            }
+            Some(t) if tick == t + 2_000 => {
+                gone.speed_after_stop_mm_s = Some(speed);
+                break;
+            }
+            Some(_) => {}
+        }
+    }
+    gone
+}
+
+/// Taken away at 40 s: the thesis's law pushes into free space with the force integral
+/// winding up until the velocity limit stops the run, the true tip speed reaching 178-187 mm/s
+/// (the limit watches the 3 Hz velocity estimate, which lags). The reaction starts searching
+/// within 0.2 s (measured 78-88 ms: 30 ms below 1 N and 1 mm past the last contact), slows the
+/// tool to the search speeds (3 mm/s along the normal, 1 mm/s along the tangent), its peak
+/// (26-32 mm/s, reached before the search begins) under the 45 mm/s limit and a quarter of the
+/// thesis law's, and stops the run with "contact lost" once it has searched 10 mm. In both
+/// cases the arm is at rest 2 s after the stop.
+#[test]
+fn a_workpiece_taken_away_is_searched_for_then_the_run_stops() {
+    let mut failures = Vec::new();
+    for seed in contourlab_tests::SEEDS {
+        let off = take_away(seed, false);
+        let on = take_away(seed, true);
+        let off_ok = matches!(off.stop, Some(StopReason::VelocityLimit { .. }))
+            && off.speed_after_stop_mm_s.is_some_and(|v| v < 0.5);
+        let on_ok = on.search_after_s.is_some_and(|t| t < 0.2)
+            && on.peak_speed_mm_s < 45.0
+            && on.peak_speed_mm_s < 0.25 * off.peak_speed_mm_s
+            && matches!(on.stop, Some(StopReason::ContactLost { searched_mm }) if searched_mm >= 10.0)
+            && on.speed_after_stop_mm_s.is_some_and(|v| v < 0.5);
+        if !(off_ok && on_ok) {
+            failures.push(format!(
+                "seed {seed}:\n off: stop {:?}, peak {:.1} mm/s, after stop {:?}\n on: search after \
+                 {:?} s, stop {:?}, peak {:.1} mm/s, after stop {:?}",
+                off.stop.map(|s| s.to_string()),
+                off.peak_speed_mm_s,
+                off.speed_after_stop_mm_s,
+                on.search_after_s,
+                on.stop.map(|s| s.to_string()),
+                on.peak_speed_mm_s,
+                on.speed_after_stop_mm_s
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
