@@ -13,6 +13,7 @@ pub mod rerun_log;
 pub mod rt;
 pub mod sweep_task;
 pub mod telemetry;
+pub mod web;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 

@@ -489,3 +489,43 @@ fn the_workpiece_selector_loads_shipped_pieces_and_refuses_bad_files() {
     );
     assert_ne!(b.workpiece.name, thesis);
 }
+
+/// "Open in browser" hosts the web viewer and streams to it: the URL shows in the Rerun box,
+/// the page is served there, and the live stream counts as connected (its server keeps the
+/// data for the browser). The system's browser is not opened here.
+#[test]
+fn open_in_browser_hosts_the_web_viewer_and_streams_to_it() {
+    let mut b = bench();
+    b.browser_opens = false;
+    let mut h = harness(b);
+    h.get_by_label("Start").click();
+    click(&mut h, "Open in browser");
+    assert_eq!(h.state().web_viewer_error, None);
+    let url = h.state().web_viewer_url().expect("hosted").to_string();
+    let web = contourlab::gui::BROWSER_WEB_PORT;
+    let grpc = contourlab::gui::BROWSER_GRPC_PORT;
+    assert_eq!(url, contourlab::web::viewer_url(web, grpc));
+    step_until(&mut h, "streaming to the served viewer", |b| {
+        b.streaming.viewer.contains("served on")
+            && b.streaming.connected
+            && b.streaming.live_sent > 0
+    });
+    assert!(
+        h.query_all_by_label_contains(&url).next().is_some(),
+        "URL shown"
+    );
+    let mut s = std::net::TcpStream::connect(("127.0.0.1", web)).expect("web viewer listens");
+    use std::io::{Read, Write};
+    write!(
+        s,
+        "GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n"
+    )
+    .unwrap();
+    let mut reply = String::new();
+    s.read_to_string(&mut reply).unwrap();
+    assert!(
+        reply.starts_with("HTTP/1.1 200"),
+        "{}",
+        &reply[..reply.len().min(200)]
+    );
+}

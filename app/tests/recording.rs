@@ -176,7 +176,7 @@ fn record_live(
 ) -> (PathBuf, PathBuf, telemetry::TelemetryStatus) {
     let dir = temp_dir(name);
     let setup = setup(1);
-    let (wp, plant) = ((*setup.workpiece).clone(), setup.rig);
+    let (wp, plant, set) = ((*setup.workpiece).clone(), setup.rig, setup.params);
     let cfg = RtConfig {
         autostart: true,
         realtime: false,
@@ -185,7 +185,7 @@ fn record_live(
     };
     let mut rt = spawn_loop(cfg).expect("loop");
     let samples = rt.take_samples();
-    let mut tel = telemetry::spawn(samples, wp, plant, viewer, 50.0).expect("telemetry");
+    let mut tel = telemetry::spawn(samples, wp, plant, set, viewer, 50.0).expect("telemetry");
     assert!(tel.send(TelemetryCommand::StartRecording(dir.clone())));
     let end = Instant::now() + Duration::from_secs_f64(secs);
     let mut during = Some(during);
@@ -297,7 +297,7 @@ fn bad_folders_and_existing_files_are_refused() {
     );
     // Through the telemetry thread: an error notice and a failed state, and the loop goes on.
     let setup = setup(1);
-    let (wp, plant) = ((*setup.workpiece).clone(), setup.rig);
+    let (wp, plant, set) = ((*setup.workpiece).clone(), setup.rig, setup.params);
     let mut rt = spawn_loop(RtConfig {
         autostart: true,
         realtime: false,
@@ -306,7 +306,7 @@ fn bad_folders_and_existing_files_are_refused() {
     .expect("loop");
     let samples = rt.take_samples();
     let mut tel =
-        telemetry::spawn(samples, wp, plant, ViewerTarget::None, 50.0).expect("telemetry");
+        telemetry::spawn(samples, wp, plant, set, ViewerTarget::None, 50.0).expect("telemetry");
     tel.send(TelemetryCommand::StartRecording(dir.join("missing")));
     let wait = Instant::now() + Duration::from_secs(5);
     let notice = loop {
@@ -349,7 +349,7 @@ fn parameter_edits_are_recorded_at_the_tick_they_take_effect() {
     .expect("loop");
     let samples = rt.take_samples();
     let mut tel =
-        telemetry::spawn(samples, wp, plant, ViewerTarget::None, 50.0).expect("telemetry");
+        telemetry::spawn(samples, wp, plant, params, ViewerTarget::None, 50.0).expect("telemetry");
     assert!(tel.send(TelemetryCommand::StartRecording(dir.clone())));
     let mut took_effect = None;
     let mut sent = false;
@@ -361,6 +361,7 @@ fn parameter_edits_are_recorded_at_the_tick_they_take_effect() {
                 params.velocity.k_v = 13.5;
                 assert!(tel.send(TelemetryCommand::ParamEdits {
                     version: 1,
+                    params: Box::new(params),
                     edits: vec!["K_v: 10 -> 13.5 1/s".into()],
                 }));
                 assert!(rt.send(contourlab::rt::Command::Apply { version: 1, params }));

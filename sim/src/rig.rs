@@ -66,15 +66,18 @@ impl Rig {
 
     /// One control tick. When the tool reaches the end of the contour while tracking, the run
     /// is finished here ([`StopReason::EndOfContour`]); the returned tick is the last one
-    /// tracked, and [`Rig::phase`] is [`Phase::Stopped`] after it.
+    /// tracked (its phase is still [`Phase::Tracking`], its `tel.stop` already says why the
+    /// run ends, so that a headless run's sinks see the reason), and [`Rig::phase`] is
+    /// [`Phase::Stopped`] after it.
     #[inline]
     pub fn step(&mut self) -> Sample {
         let readings = self.plant.sense();
-        let tel = self.supervisor.step(&readings);
+        let mut tel = self.supervisor.step(&readings);
         self.plant.step(&tel.command);
         let truth = *self.plant.truth();
         if tel.phase == Phase::Tracking && self.at_contour_end(truth.s_m) {
             self.supervisor.finish();
+            tel.stop = self.supervisor.stop_reason();
         }
         let sample = Sample {
             tick: self.tick,

@@ -50,6 +50,7 @@ fn default_loop() -> Result<RtConfig> {
 pub(crate) fn stream_check_cmd(a: StreamCheckArgs) -> Result<()> {
     let cfg = RtConfig {
         time_scale: a.time_scale,
+        autostart: true,
         ..default_loop()?
     };
     let viewer = match (a.connect, a.spawn_viewer) {

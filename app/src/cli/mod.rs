@@ -7,6 +7,7 @@ mod experiment;
 mod params;
 mod run;
 mod sweep;
+mod web;
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
@@ -85,6 +86,11 @@ enum Command {
     /// Runs loop and telemetry without a window, streaming and/or recording, and reports the
     /// telemetry thread's cost and the process's memory.
     StreamCheck(checks::StreamCheckArgs),
+    /// The 1 kHz loop without a window, streaming live to the Rerun web viewer that
+    /// contourlab hosts: prints `web viewer: URL`, serves until Ctrl+C.
+    Serve(web::ServeArgs),
+    /// A recording (`.rrd`) in the web viewer that contourlab hosts: prints `web viewer: URL`.
+    View(web::ViewArgs),
     /// Opens the workbench window (the default without a subcommand).
     Gui {
         /// Print frame rate and loop health to stdout every SECS seconds.
@@ -187,10 +193,7 @@ pub(crate) fn load_workpiece(path: Option<&Path>, plant: &PlantParams) -> Result
 
 /// Spawn a viewer when `rerun` is on PATH, else stream nowhere.
 fn default_viewer() -> ViewerTarget {
-    let on_path = std::env::var_os("PATH")
-        .map(|p| std::env::split_paths(&p).any(|d| d.join("rerun").is_file()))
-        .unwrap_or(false);
-    if on_path {
+    if contourlab::gui::rerun_box::rerun_on_path() {
         ViewerTarget::Spawn
     } else {
         ViewerTarget::None
@@ -247,6 +250,8 @@ pub(crate) fn main() -> Result<()> {
             })
         }
         Some(Command::StreamCheck(a)) => checks::stream_check_cmd(a),
+        Some(Command::Serve(a)) => web::serve_cmd(a),
+        Some(Command::View(a)) => web::view_cmd(a),
         Some(Command::RtCheck {
             seconds,
             json,

@@ -42,13 +42,16 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
     // Both files are created (and checked) before anything runs.
     let csv = a.csv.as_deref().map(CsvSink::create).transpose()?;
     let rrd = match &a.save {
-        Some(path) => Some(RrdSink::create(
-            path,
-            &format!("run-seed-{}", a.sim.seed),
-            &wp,
-            &plant,
-            a.geometry_hz,
-        )?),
+        Some(path) => Some(
+            RrdSink::create(
+                path,
+                &format!("run-seed-{}", a.sim.seed),
+                &wp,
+                &plant,
+                a.geometry_hz,
+            )?
+            .with_params(&cfg.params),
+        ),
         None => None,
     };
     let recording = (csv.is_some() || rrd.is_some()).then(|| Recording::new(Tee(csv, rrd)));

@@ -11,7 +11,7 @@ mod history;
 mod metrics;
 pub mod panel;
 mod plots;
-mod rerun_box;
+pub mod rerun_box;
 pub mod sweep;
 mod top_bar;
 mod workspace;
@@ -110,6 +110,13 @@ pub enum ActionError {
     },
 }
 
+/// Port of the web viewer that "Open in browser" hosts (HTTP, 127.0.0.1).
+pub const BROWSER_WEB_PORT: u16 = crate::web::DEFAULT_WEB_PORT;
+
+/// Port of the stream "Open in browser" serves (gRPC, 127.0.0.1): one above the native
+/// viewer's 9876, so that a spawned `rerun` and the browser can watch side by side.
+pub const BROWSER_GRPC_PORT: u16 = crate::web::DEFAULT_GRPC_PORT + 1;
+
 /// The workbench's state: the loop's handle, the parameter sets, the recorded history.
 pub struct Workbench {
     rt: RtHandle,
@@ -120,6 +127,13 @@ pub struct Workbench {
     pub viewer_url: String,
     /// The live target the telemetry thread streams to.
     viewer: ViewerTarget,
+    /// The web viewer hosted for "Open in browser", once opened (it serves until the window
+    /// closes).
+    web_viewer: Option<crate::web::WebViewer>,
+    /// Why the web viewer could not be hosted, if it could not.
+    pub web_viewer_error: Option<String>,
+    /// Whether "Open in browser" opens the system's browser (tests turn it off).
+    pub browser_opens: bool,
     /// Whether the loop asked for SCHED_FIFO (kept for a restart on another workpiece).
     realtime: bool,
     /// The workpiece selector's choice: a shipped name or the file loaded.
@@ -235,6 +249,9 @@ impl Workbench {
             streaming: TelemetryStatus::default(),
             viewer_url,
             viewer,
+            web_viewer: None,
+            web_viewer_error: None,
+            browser_opens: true,
             realtime,
             workpiece_choice,
             workpiece_path: String::from("piece.toml"),
@@ -438,8 +455,11 @@ impl Workbench {
         }
         // The edits go to the telemetry thread before the set goes to the loop, so that they
         // are waiting there when the first tick with the new set arrives.
-        self.telemetry
-            .send(TelemetryCommand::ParamEdits { version, edits });
+        self.telemetry.send(TelemetryCommand::ParamEdits {
+            version,
+            params: Box::new(candidate),
+            edits,
+        });
         self.command(Command::Apply {
             version,
             params: candidate,
@@ -544,6 +564,44 @@ impl Workbench {
         self.telemetry.send(TelemetryCommand::StopRecording);
     }
 
+    /// "Open in browser": hosts the web viewer (once) on [`BROWSER_WEB_PORT`], streams to it
+    /// over gRPC on [`BROWSER_GRPC_PORT`] (the stream from the start of the current run up to
+    /// the server's memory bound), and opens the system's browser on it where there is one.
+    /// Returns the URL; an error (a port in use) is kept in `web_viewer_error` too.
+    pub fn open_in_browser(&mut self) -> Result<String, String> {
+        if let Some(w) = &self.web_viewer {
+            let url = w.url().to_string();
+            self.set_viewer(ViewerTarget::Serve {
+                grpc_port: BROWSER_GRPC_PORT,
+            });
+            return Ok(url);
+        }
+        let hosted = crate::web::check_port("gRPC", BROWSER_GRPC_PORT).and_then(|()| {
+            crate::web::WebViewer::host(BROWSER_WEB_PORT, BROWSER_GRPC_PORT, self.browser_opens)
+        });
+        match hosted {
+            Ok(w) => {
+                let url = w.url().to_string();
+                self.web_viewer = Some(w);
+                self.web_viewer_error = None;
+                self.set_viewer(ViewerTarget::Serve {
+                    grpc_port: BROWSER_GRPC_PORT,
+                });
+                self.log(self.now_s(), format!("web viewer: {url}"));
+                Ok(url)
+            }
+            Err(e) => {
+                self.web_viewer_error = Some(e.clone());
+                Err(e)
+            }
+        }
+    }
+
+    /// The URL of the hosted web viewer, once "Open in browser" was pressed.
+    pub fn web_viewer_url(&self) -> Option<&str> {
+        self.web_viewer.as_ref().map(crate::web::WebViewer::url)
+    }
+
     /// Changes the live viewer target.
     pub fn set_viewer(&mut self, target: ViewerTarget) {
         self.viewer = target.clone();
@@ -577,7 +635,7 @@ pub(crate) fn spawn_threads(
     viewer: ViewerTarget,
     geometry_hz: f64,
 ) -> std::io::Result<(RtHandle, TelemetryHandle)> {
-    let (workpiece, plant) = ((*setup.workpiece).clone(), setup.rig);
+    let (workpiece, plant, params) = ((*setup.workpiece).clone(), setup.rig, setup.params);
     let cfg = RtConfig {
         realtime,
         telemetry_capacity: 1 << 14,
@@ -586,7 +644,7 @@ pub(crate) fn spawn_threads(
     };
     let mut rt = rt::spawn(cfg)?;
     let samples = rt.take_samples();
-    let telemetry = telemetry::spawn(samples, workpiece, plant, viewer, geometry_hz)?;
+    let telemetry = telemetry::spawn(samples, workpiece, plant, params, viewer, geometry_hz)?;
     Ok((rt, telemetry))
 }
 

@@ -9,7 +9,23 @@ impl Workbench {
     pub(super) fn rerun_ui(&mut self, ui: &mut egui::Ui) {
         ui.heading("Rerun");
         let st = self.streaming.clone();
+        let rerun_on_path = rerun_on_path();
         ui.horizontal(|ui| {
+            let open = egui::Button::new(if rerun_on_path {
+                RichText::new("Open in browser")
+            } else {
+                RichText::new("Open in browser").strong()
+            });
+            if ui
+                .add(open)
+                .on_hover_text(
+                    "hosts the Rerun web viewer here and streams to it (no install needed)",
+                )
+                .clicked()
+            {
+                // An error is shown below.
+                let _ = self.open_in_browser();
+            }
             if ui.button("No viewer").clicked() {
                 self.set_viewer(ViewerTarget::None);
             }
@@ -30,6 +46,20 @@ impl Workbench {
                 self.set_viewer(ViewerTarget::Connect(url));
             }
         });
+        if let Some(url) = self.web_viewer_url().map(str::to_string) {
+            ui.horizontal(|ui| {
+                ui.label("web viewer");
+                ui.hyperlink_to(&url, &url);
+            });
+        } else if !rerun_on_path {
+            ui.label(
+                RichText::new("`rerun` is not on PATH: Open in browser is the way to watch")
+                    .color(Color32::GRAY),
+            );
+        }
+        if let Some(e) = &self.web_viewer_error {
+            ui.label(RichText::new(format!("web viewer: {e}")).color(RED));
+        }
         let live = if st.viewer.is_empty() || st.viewer == "none" {
             RichText::new("live: none").color(Color32::GRAY)
         } else if st.connected {
@@ -68,6 +98,12 @@ impl Workbench {
         });
         recording_ui(ui, &st.recording);
     }
+}
+
+/// Whether a `rerun` executable is on PATH (the native viewer can be spawned).
+pub fn rerun_on_path() -> bool {
+    std::env::var_os("PATH")
+        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join("rerun").is_file()))
 }
 
 /// What the recording is doing, or how the last one ended.

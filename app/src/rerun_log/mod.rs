@@ -13,17 +13,19 @@
 //!   logged as it grows and then left alone;
 //! - `plots/<group>/<leaf>`: every plotted signal of `sim::signals` at 1 kHz, in its plot's
 //!   unit;
-//! - `events`: text for phase changes, parameter edits (old → new) and stops.
+//! - `events`: text for phase changes, parameter edits (old → new) and stops;
+//! - `metrics`: the run's metrics as a Markdown document when it stops (once the logger knows
+//!   the parameter set, [`RerunLogger::set_params`]).
 
 mod blueprint;
 
-pub use blueprint::send_blueprint;
+pub use blueprint::{Frame, PLOT_WINDOW_S, send_blueprint};
 
 use control::Phase;
 use rerun::RecordingStream;
 use sim::scene::{self, Arrow, PathTrace, Scene};
 use sim::signals::{self, PLOTTED_LEN};
-use sim::{PlantParams, RecordError, Sample, TickSink, Workpiece};
+use sim::{Contour, MetricsAccumulator, PlantParams, RecordError, Sample, TickSink, Workpiece};
 use std::path::{Path, PathBuf};
 
 /// Application id of every contourlab recording.
@@ -55,6 +57,11 @@ pub struct RerunLogger {
     stop_logged: bool,
     pushed: u64,
     batch_ticks: usize,
+    contour: Contour,
+    /// The parameter set in force (for the metrics' v_c), if known.
+    params: Option<control::ControllerParams>,
+    /// The run's metrics since its first tracking tick.
+    metrics: Option<MetricsAccumulator>,
 }
 
 /// Ticks between two geometry frames at `hz` (0.1 to 1000 Hz; 50 Hz if not finite).
@@ -84,10 +91,9 @@ impl RerunLogger {
         plant: &PlantParams,
         geometry_hz: f64,
     ) -> Result<Self, RerunError> {
-        let outline: Vec<[f32; 2]> = scene::outline_mm(&workpiece.contour)
-            .into_iter()
-            .map(f32s)
-            .collect();
+        let outline_mm = scene::outline_mm(&workpiece.contour);
+        let frame = Frame::around(&outline_mm, plant.arm.l1 * 1e3);
+        let outline: Vec<[f32; 2]> = outline_mm.into_iter().map(f32s).collect();
         rec.log_static(
             "workspace/workpiece",
             &rerun::LineStrips2D::new([outline]).with_colors([colour([170, 170, 170])]),
@@ -100,7 +106,7 @@ impl RerunLogger {
                     .with_colors([colour(p.colour)]),
             )?;
         }
-        send_blueprint(&rec)?;
+        send_blueprint(&rec, &frame)?;
         Ok(Self {
             rec,
             arm: plant.arm,
@@ -116,6 +122,9 @@ impl RerunLogger {
             stop_logged: false,
             pushed: 0,
             batch_ticks: BATCH_TICKS,
+            contour: workpiece.contour.clone(),
+            params: None,
+            metrics: None,
         })
     }
 
@@ -123,6 +132,13 @@ impl RerunLogger {
     pub fn with_batch_ticks(mut self, ticks: usize) -> Self {
         self.batch_ticks = ticks.max(1);
         self
+    }
+
+    /// The parameter set in force from now on: the run's metrics are accumulated with the set
+    /// in force at its first tracking tick (as `run` and the window's metrics panel do) and
+    /// logged as a document at `metrics` when it stops.
+    pub fn set_params(&mut self, params: &control::ControllerParams) {
+        self.params = Some(*params);
     }
 
     /// The underlying stream.
@@ -148,6 +164,15 @@ impl RerunLogger {
             col.push(v);
         }
         self.pushed += 1;
+        if t.phase == Phase::Idle {
+            self.metrics = None;
+        }
+        if let (None, Phase::Tracking, Some(p)) = (&self.metrics, t.phase, &self.params) {
+            self.metrics = Some(MetricsAccumulator::new(p, &self.contour));
+        }
+        if let Some(m) = &mut self.metrics {
+            m.push(s);
+        }
         if self.last_phase != Some(t.phase) {
             self.last_phase = Some(t.phase);
             let text = format!("phase: {}", t.phase.label());
@@ -161,6 +186,18 @@ impl RerunLogger {
                 rerun::TextLogLevel::INFO
             };
             self.event(t.time_s, &format!("stop: {stop}"), level)?;
+            if let Some(m) = self.metrics.take() {
+                let doc = metrics_markdown(&m.finish(Some(stop)));
+                self.rec.set_duration_secs("sim_time", t.time_s);
+                self.rec.log(
+                    "metrics",
+                    &rerun::TextDocument::new(doc).with_media_type(rerun::MediaType::markdown()),
+                )?;
+            }
+        }
+        if t.stop.is_none() {
+            // Reset: the next run's stop is logged too.
+            self.stop_logged = false;
         }
         if s.tick.is_multiple_of(self.geometry_every_ticks) {
             self.geometry(s)?;
@@ -293,6 +330,25 @@ impl RerunLogger {
     }
 }
 
+/// The metrics as a Markdown table, one row per metric, as `run --json` names them.
+pub fn metrics_markdown(m: &sim::Metrics) -> String {
+    let mut doc = String::from("| metric | value |\n|---|---|\n");
+    if let Ok(serde_json::Value::Object(map)) = serde_json::to_value(m) {
+        for (k, v) in map {
+            let v = match v {
+                serde_json::Value::Number(n) => n
+                    .as_f64()
+                    .map_or_else(|| n.to_string(), |x| format!("{x:.4}")),
+                serde_json::Value::String(s) => s,
+                serde_json::Value::Null => "-".into(),
+                v => v.to_string(),
+            };
+            doc.push_str(&format!("| `{k}` | {v} |\n"));
+        }
+    }
+    doc
+}
+
 fn arrow(a: &Arrow, rgb: [u8; 3]) -> rerun::Arrows2D {
     rerun::Arrows2D::from_vectors([f32s(a.vector)])
         .with_origins([f32s(a.origin)])
@@ -362,6 +418,13 @@ impl RrdSink {
             logger,
             path: path.to_path_buf(),
         })
+    }
+
+    /// The same sink with the run's parameter set known: the recording gets the run's metrics
+    /// ([`RerunLogger::set_params`]).
+    pub fn with_params(mut self, params: &control::ControllerParams) -> Self {
+        self.logger.set_params(params);
+        self
     }
 
     /// The file.

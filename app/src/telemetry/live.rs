@@ -18,6 +18,14 @@ pub enum ViewerTarget {
     Spawn,
     /// Connect to a running viewer, e.g. `rerun+http://127.0.0.1:9876/proxy`.
     Connect(String),
+    /// Serve the stream over gRPC on this port of 127.0.0.1, for the web viewer that
+    /// contourlab hosts ([`crate::web`]) or any viewer (`rerun --connect`). The server keeps
+    /// the stream from its start, up to [`crate::web::SERVE_MEMORY_LIMIT_BYTES`], so a viewer
+    /// that connects late still sees the run from its start.
+    Serve {
+        /// The gRPC port.
+        grpc_port: u16,
+    },
 }
 
 impl ViewerTarget {
@@ -27,6 +35,7 @@ impl ViewerTarget {
             Self::None => "none".into(),
             Self::Spawn => "spawned viewer".into(),
             Self::Connect(u) => format!("viewer at {u}"),
+            Self::Serve { grpc_port } => format!("served on {}", crate::web::proxy_url(*grpc_port)),
         }
     }
 }
@@ -39,6 +48,8 @@ pub(super) enum LiveMsg {
     Event(f64, String, &'static str),
     /// A new geometry rate.
     GeometryHz(f64),
+    /// The parameter set in force from now on.
+    Params(Box<control::ControllerParams>),
 }
 
 /// What the live thread tells the telemetry thread.
@@ -65,6 +76,7 @@ impl LiveSender {
         target: &ViewerTarget,
         workpiece: &Workpiece,
         plant: &PlantParams,
+        params: &control::ControllerParams,
         geometry_hz: f64,
     ) -> Result<Option<Self>, String> {
         let stream = match target {
@@ -73,17 +85,27 @@ impl LiveSender {
             ViewerTarget::Connect(url) => {
                 rerun::RecordingStreamBuilder::new(APP_ID).connect_grpc_opts(url.clone())
             }
+            ViewerTarget::Serve { grpc_port } => {
+                crate::web::check_port("gRPC", *grpc_port)?;
+                rerun::RecordingStreamBuilder::new(APP_ID).serve_grpc_opts(
+                    crate::web::BIND_IP,
+                    *grpc_port,
+                    crate::web::server_options(),
+                )
+            }
         };
+        let served = matches!(target, ViewerTarget::Serve { .. });
         let name = target.describe();
         let rec = stream.map_err(|e| format!("live viewer ({name}): {e}"))?;
-        let logger = RerunLogger::new(rec, workpiece, plant, geometry_hz)
+        let mut logger = RerunLogger::new(rec, workpiece, plant, geometry_hz)
             .map_err(|e| format!("live viewer ({name}): {e}"))?;
+        logger.set_params(params);
         let (tx, rx) = sync_channel::<LiveMsg>(32);
         let shared = Arc::new(LiveShared::default());
         let s2 = shared.clone();
         let thread = std::thread::Builder::new()
             .name("contourlab-live".into())
-            .spawn(move || live_thread(logger, rx, &s2, &name))
+            .spawn(move || live_thread(logger, rx, &s2, &name, served))
             .ok();
         Ok(Some(Self {
             tx: Some(tx),
@@ -135,8 +157,15 @@ fn grpc_connected(rec: &rerun::RecordingStream) -> Option<bool> {
 }
 
 /// Sends batches to the viewer while it is connected; while it is not, drops them (counted)
-/// and says so once.
-fn live_thread(mut logger: RerunLogger, rx: Receiver<LiveMsg>, shared: &LiveShared, name: &str) {
+/// and says so once. A served stream counts as connected: its server keeps what it is sent
+/// for the viewers that connect later.
+fn live_thread(
+    mut logger: RerunLogger,
+    rx: Receiver<LiveMsg>,
+    shared: &LiveShared,
+    name: &str,
+    served: bool,
+) {
     let started = Instant::now();
     let mut last_check: Option<Instant> = None;
     let mut connected = false;
@@ -144,7 +173,7 @@ fn live_thread(mut logger: RerunLogger, rx: Receiver<LiveMsg>, shared: &LiveShar
     while let Ok(msg) = rx.recv() {
         if last_check.is_none_or(|t| t.elapsed() >= Duration::from_millis(250)) {
             last_check = Some(Instant::now());
-            connected = grpc_connected(logger.stream()).unwrap_or(false);
+            connected = served || grpc_connected(logger.stream()).unwrap_or(false);
             shared.connected.store(connected, Ordering::Relaxed);
             if !connected && !said && started.elapsed() >= Duration::from_secs(2) {
                 said = true;
@@ -175,6 +204,7 @@ fn live_thread(mut logger: RerunLogger, rx: Receiver<LiveMsg>, shared: &LiveShar
                 }
             }
             LiveMsg::GeometryHz(hz) => logger.set_geometry_hz(hz),
+            LiveMsg::Params(p) => logger.set_params(&p),
         }
     }
     let _ = logger.flush();

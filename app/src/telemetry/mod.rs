@@ -39,6 +39,8 @@ pub enum TelemetryCommand {
     ParamEdits {
         /// The version the set was sent with.
         version: u64,
+        /// The set itself (the streams' run metrics use the set in force at tracking start).
+        params: Box<control::ControllerParams>,
         /// One line per changed value, old → new.
         edits: Vec<String>,
     },
@@ -206,6 +208,7 @@ pub fn spawn(
     samples: Consumer<Sample>,
     workpiece: Workpiece,
     plant: PlantParams,
+    params: control::ControllerParams,
     viewer: ViewerTarget,
     geometry_hz: f64,
 ) -> std::io::Result<TelemetryHandle> {
@@ -224,6 +227,7 @@ pub fn spawn(
                 shared: sh,
                 workpiece,
                 plant,
+                params,
                 geometry_hz,
                 live: None,
                 recorder: None,
@@ -254,6 +258,8 @@ struct Worker {
     shared: Arc<Mutex<Shared>>,
     workpiece: Workpiece,
     plant: PlantParams,
+    /// The newest parameter set sent (for the streams' run metrics).
+    params: control::ControllerParams,
     geometry_hz: f64,
     live: Option<LiveSender>,
     recorder: Option<Recorder>,
@@ -273,12 +279,25 @@ impl Worker {
     }
 
     fn set_viewer(&mut self, target: &ViewerTarget) {
+        // The same served stream again: keep it (its server holds the port and the history).
+        if self.live.is_some()
+            && matches!(target, ViewerTarget::Serve { .. })
+            && self.local.viewer == target.describe()
+        {
+            return;
+        }
         self.live = None;
         self.local.connected = false;
         self.local.live_sent = 0;
         self.local.live_drops = 0;
         self.local.viewer = target.describe();
-        match LiveSender::open(target, &self.workpiece, &self.plant, self.geometry_hz) {
+        match LiveSender::open(
+            target,
+            &self.workpiece,
+            &self.plant,
+            &self.params,
+            self.geometry_hz,
+        ) {
             Ok(live) => self.live = live,
             Err(e) => {
                 self.local.viewer = format!("{} (failed)", self.local.viewer);
@@ -362,7 +381,18 @@ impl Worker {
                     l.try_send(LiveMsg::GeometryHz(hz));
                 }
             }
-            TelemetryCommand::ParamEdits { version, edits } => {
+            TelemetryCommand::ParamEdits {
+                version,
+                params,
+                edits,
+            } => {
+                self.params = *params;
+                if let Some(r) = &mut self.recorder {
+                    r.rrd().logger_mut().set_params(&params);
+                }
+                if let Some(l) = &self.live {
+                    l.try_send(LiveMsg::Params(params));
+                }
                 let (seen, since_s) = self.last_version;
                 if version <= seen {
                     // Already in force: the loop's samples overtook this command. Logged at
@@ -381,7 +411,8 @@ impl Worker {
             return;
         }
         match Recorder::start(dir, &self.workpiece, &self.plant, self.geometry_hz) {
-            Ok(r) => {
+            Ok(mut r) => {
+                r.rrd().logger_mut().set_params(&self.params);
                 let text = format!("recording to {}", r.paths.rrd.display());
                 self.local.recording = RecordingState::Recording {
                     paths: r.paths.clone(),

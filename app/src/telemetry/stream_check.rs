@@ -59,7 +59,8 @@ pub struct StreamCheckReport {
 
 /// Runs loop and telemetry without a window for `seconds`, optionally streaming and recording,
 /// calling `report` every `every_s` seconds; returns the last report. Ctrl+C ends it early. The
-/// recording (if any) is completed before returning.
+/// recording (if any) is completed before returning. The run starts at once if
+/// `cfg.autostart`, else the arm stays idle at home.
 pub fn stream_check(
     cfg: crate::rt::RtConfig,
     viewer: ViewerTarget,
@@ -69,16 +70,17 @@ pub fn stream_check(
     every_s: f64,
     mut report: impl FnMut(&StreamCheckReport),
 ) -> Result<(StreamCheckReport, TelemetryStatus), StreamCheckError> {
-    let (wp, plant) = ((*cfg.setup.workpiece).clone(), cfg.setup.rig);
+    let (wp, plant, params) = (
+        (*cfg.setup.workpiece).clone(),
+        cfg.setup.rig,
+        cfg.setup.params,
+    );
     if let Some(d) = &record_dir {
         sim::sink::check_folder(d)?;
     }
-    let mut rt = crate::rt::spawn(crate::rt::RtConfig {
-        autostart: true,
-        ..cfg
-    })?;
+    let mut rt = crate::rt::spawn(cfg)?;
     let samples = rt.take_samples();
-    let mut tel = spawn(samples, wp, plant, viewer, geometry_hz)?;
+    let mut tel = spawn(samples, wp, plant, params, viewer, geometry_hz)?;
     if let Some(d) = record_dir {
         tel.send(TelemetryCommand::StartRecording(d));
     }
