@@ -78,7 +78,13 @@ pub(crate) fn stream_check_cmd(a: StreamCheckArgs) -> Result<()> {
         return Err(e.into());
     }
     out!("{}", serde_json::to_string(&last)?)?;
-    match st.recording {
+    report_recording(st.recording)
+}
+
+/// How a headless recording ended: its files, or the error (a non-zero exit) and what the
+/// files kept.
+pub(crate) fn report_recording(state: RecordingState) -> Result<()> {
+    match state {
         RecordingState::Done { paths, summary } => out!(
             "recorded {} ticks to {} and {}",
             summary.ticks,

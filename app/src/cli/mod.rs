@@ -108,19 +108,40 @@ enum Command {
         /// Stream nowhere (by default a viewer is spawned when `rerun` is on PATH).
         #[arg(long)]
         no_viewer: bool,
-        /// A workpiece file (TOML or SVG), or a shipped one by name (`contourlab workpieces`).
-        #[arg(long)]
-        workpiece: Option<PathBuf>,
-        /// A shipped preset to load (see `contourlab presets`).
-        #[arg(long, conflicts_with = "params")]
-        preset: Option<String>,
-        /// A parameter file to load (TOML, sections as in assets/presets/).
-        #[arg(long)]
-        params: Option<PathBuf>,
+        #[command(flatten)]
+        setup: SetupArgs,
         /// Press Start at launch.
         #[arg(long)]
         start: bool,
     },
+}
+
+/// What a run is made of, as every command that runs one takes it: the parameter set and the
+/// workpiece.
+#[derive(clap::Args)]
+pub(crate) struct SetupArgs {
+    /// A shipped preset (see `contourlab presets`; default: table-3.2-p-dob).
+    #[arg(long, conflicts_with = "params")]
+    preset: Option<String>,
+    /// A parameter file (TOML, sections as in assets/presets/).
+    #[arg(long)]
+    params: Option<PathBuf>,
+    /// A workpiece file (TOML as assets/workpieces/thesis.toml, or SVG) or a shipped one by
+    /// name (`contourlab workpieces`; default: the thesis piece).
+    #[arg(long)]
+    workpiece: Option<PathBuf>,
+}
+
+impl SetupArgs {
+    /// The parameter set ([`load_config`]).
+    pub(crate) fn config(&self) -> Result<sim::RunConfig> {
+        load_config(self.preset.as_deref(), self.params.as_deref())
+    }
+
+    /// The workpiece ([`load_workpiece`]).
+    pub(crate) fn workpiece(&self, plant: &PlantParams) -> Result<Arc<Workpiece>> {
+        load_workpiece(self.workpiece.as_deref(), plant)
+    }
 }
 
 /// The options every simulated run takes.
@@ -222,9 +243,7 @@ pub(crate) fn main() -> Result<()> {
             time_scale,
             connect,
             no_viewer,
-            workpiece,
-            preset,
-            params,
+            setup,
             start,
         }) => {
             if !(0.1..=20.0).contains(&time_scale) {
@@ -236,9 +255,9 @@ pub(crate) fn main() -> Result<()> {
                 (None, false) => default_viewer(),
             };
             // Bad files are refused here, before a window opens, with the same errors as `run`.
-            let loaded = load_config(preset.as_deref(), params.as_deref())?;
+            let loaded = setup.config()?;
             let plant = PlantParams::shipped()?;
-            let workpiece = load_workpiece(workpiece.as_deref(), &plant)?;
+            let workpiece = setup.workpiece(&plant)?;
             window(contourlab::gui::WindowOptions {
                 report_every_s: report,
                 window_s,

@@ -1,6 +1,6 @@
 //! `contourlab run`: one headless run, its metrics, and optionally every tick to CSV and `.rrd`.
 
-use super::{SimArgs, load_workpiece, out};
+use super::{SetupArgs, SimArgs, out};
 use anyhow::{Result, bail};
 use contourlab::rerun_log::RrdSink;
 use serde_json::json;
@@ -9,15 +9,8 @@ use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub(crate) struct RunArgs {
-    /// A shipped preset (see `contourlab presets`).
-    #[arg(long, conflicts_with = "params")]
-    preset: Option<String>,
-    /// A parameter file (TOML, sections as in assets/presets/).
-    #[arg(long)]
-    params: Option<PathBuf>,
-    /// A workpiece file (TOML as assets/workpieces/thesis.toml, or SVG) or a shipped one by name (`contourlab workpieces`).
-    #[arg(long)]
-    workpiece: Option<PathBuf>,
+    #[command(flatten)]
+    setup: SetupArgs,
     #[command(flatten)]
     sim: SimArgs,
     /// Write every 1 ms sample of every signal to this CSV file (must not exist).
@@ -35,9 +28,9 @@ pub(crate) struct RunArgs {
 }
 
 pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
-    let cfg = super::load_config(a.preset.as_deref(), a.params.as_deref())?;
+    let cfg = a.setup.config()?;
     let plant = a.sim.plant()?;
-    let wp = load_workpiece(a.workpiece.as_deref(), &plant)?;
+    let wp = a.setup.workpiece(&plant)?;
     let setup = RunSetup::new(cfg.params, plant, wp.clone(), a.sim.seed);
     // Both files are created (and checked) before anything runs.
     let csv = a.csv.as_deref().map(CsvSink::create).transpose()?;

@@ -2,7 +2,7 @@
 //! run, in parallel on every core; a table, JSON or CSV. `sweep merge` joins shard reports.
 
 use super::calibrate::{SeedList, parse_seeds};
-use super::{load_workpiece, out, parse_duration};
+use super::{out, parse_duration};
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use sim::sweep::{
@@ -32,15 +32,9 @@ pub(crate) struct SweepArgs {
     /// (`contourlab params`).
     #[arg(long = "param", value_name = "PATH=FROM:TO:COUNT", required = true, value_parser = parse_axis)]
     axes: Vec<Axis>,
-    /// A shipped preset the other parameters come from (default: table-3.2-p-dob).
-    #[arg(long, conflicts_with = "params")]
-    preset: Option<String>,
-    /// A parameter file the other parameters come from.
-    #[arg(long)]
-    params: Option<PathBuf>,
-    /// A workpiece file (TOML or SVG) or a shipped one by name (default: the thesis piece).
-    #[arg(long)]
-    workpiece: Option<PathBuf>,
+    /// The parameter set the other parameters come from, and the workpiece.
+    #[command(flatten)]
+    setup: super::SetupArgs,
     /// A rig file replacing the shipped assets/rig.toml.
     #[arg(long)]
     rig: Option<PathBuf>,
@@ -113,12 +107,12 @@ pub(crate) fn sweep_cmd(a: SweepArgs) -> Result<()> {
     if let Some(SweepCommand::Merge { files, output }) = a.command {
         return merge_cmd(&files, &output);
     }
-    let cfg = super::load_config(a.preset.as_deref(), a.params.as_deref())?;
+    let cfg = a.setup.config()?;
     let plant = match &a.rig {
         Some(p) => PlantParams::load(p)?,
         None => PlantParams::shipped()?,
     };
-    let wp = load_workpiece(a.workpiece.as_deref(), &plant)?;
+    let wp = a.setup.workpiece(&plant)?;
     let spec = SweepSpec {
         axes: a.axes,
         seeds: a.seeds.0,

@@ -1,9 +1,9 @@
 //! `contourlab serve` and `contourlab view`: the Rerun web viewer hosted by contourlab.
 
-use super::{load_config, load_workpiece, out};
+use super::out;
 use anyhow::{Result, anyhow, bail};
 use contourlab::rt::RtConfig;
-use contourlab::telemetry::{RecordingState, ViewerTarget, stream_check};
+use contourlab::telemetry::{ViewerTarget, stream_check};
 use contourlab::web::{self, DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, WebViewer};
 use sim::{PlantParams, RunSetup};
 use std::path::PathBuf;
@@ -11,15 +11,8 @@ use std::time::Duration;
 
 #[derive(clap::Args)]
 pub(crate) struct ServeArgs {
-    /// A shipped preset (see `contourlab presets`).
-    #[arg(long, conflicts_with = "params")]
-    preset: Option<String>,
-    /// A parameter file (TOML, sections as in assets/presets/).
-    #[arg(long)]
-    params: Option<PathBuf>,
-    /// A workpiece file (TOML or SVG), or a shipped one by name (`contourlab workpieces`).
-    #[arg(long)]
-    workpiece: Option<PathBuf>,
+    #[command(flatten)]
+    setup: super::SetupArgs,
     /// Time scale (simulated s per real s, 0.1 to 20).
     #[arg(long, default_value_t = 1.0)]
     time_scale: f64,
@@ -53,9 +46,9 @@ pub(crate) fn serve_cmd(a: ServeArgs) -> Result<()> {
             a.web_port
         );
     }
-    let loaded = load_config(a.preset.as_deref(), a.params.as_deref())?;
+    let loaded = a.setup.config()?;
     let plant = PlantParams::shipped()?;
-    let workpiece = load_workpiece(a.workpiece.as_deref(), &plant)?;
+    let workpiece = a.setup.workpiece(&plant)?;
     if let Some(d) = &a.record {
         sim::sink::check_folder(d).map_err(|e| anyhow!(sim::report(&e)))?;
     }
@@ -92,22 +85,8 @@ pub(crate) fn serve_cmd(a: ServeArgs) -> Result<()> {
         last.live_drops,
         last.rss_mib
     )?;
-    match st.recording {
-        RecordingState::Done { paths, summary } => out!(
-            "recorded {} ticks to {} and {}",
-            summary.ticks,
-            paths.rrd.display(),
-            paths.csv.display()
-        )?,
-        RecordingState::Failed { error, summary, .. } => bail!(
-            "{}; the {} ticks before it are in the files",
-            sim::report(error.as_ref()),
-            summary.ticks
-        ),
-        RecordingState::Off | RecordingState::Recording { .. } => {}
-    }
     drop(viewer);
-    Ok(())
+    super::checks::report_recording(st.recording)
 }
 
 #[derive(clap::Args)]
