@@ -456,3 +456,25 @@ fn shipped_workpieces_are_listed_and_taken_by_name() {
     assert_ne!(code, 0);
     assert!(err.contains("wavvy"), "{err}");
 }
+
+/// A workpiece whose start move would drive the tool through it is refused before anything
+/// runs, the error naming the file, the fixture's start and where the tool would touch.
+#[test]
+fn a_start_move_through_the_workpiece_is_refused_before_anything_runs() {
+    let p = temp(
+        "block.toml",
+        "name = \"block\"\n[fixture]\nstart_tip_mm = [300, 350]\napproach_target_mm = [215, 350]\n\
+         elbow_sign = 1\n[[segment]]\nkind = \"line\"\nfrom_mm = [120, 250]\nto_mm = [120, 450]\n\
+         [[segment]]\nkind = \"line\"\nfrom_mm = [120, 450]\nto_mm = [250, 450]\n\
+         [[segment]]\nkind = \"line\"\nfrom_mm = [250, 450]\nto_mm = [250, 250]\n",
+    );
+    let (code, out, err) = contourlab(&["run", "--workpiece", p.to_str().unwrap(), "--json"]);
+    assert_ne!(code, 0);
+    assert!(out.is_empty(), "something ran: {out}");
+    assert!(
+        err.contains("block.toml")
+            && err.contains("fixture.start_tip_mm")
+            && err.contains("passes through the workpiece"),
+        "{err}"
+    );
+}

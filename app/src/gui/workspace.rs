@@ -72,6 +72,7 @@ impl Workbench {
                 reason: "no shipped workpiece of that name".into(),
             })
         })??;
+        wp.check_start_move(&format!("assets/workpieces/{name}.toml"), &self.plant)?;
         self.set_workpiece(Arc::new(wp), name.to_string())
     }
 
@@ -79,6 +80,7 @@ impl Workbench {
     pub fn load_workpiece_file(&mut self, path: &str) -> Result<(), ActionError> {
         let (max, min) = self.plant.workpiece_reach_m();
         let wp = Workpiece::load(&PathBuf::from(path), max, min)?;
+        wp.check_start_move(path, &self.plant)?;
         self.set_workpiece(Arc::new(wp), path.to_string())
     }
 

@@ -12,7 +12,8 @@ pub use roughness::{ROUGHNESS_TABLE_STEP_M, Roughness};
 pub use segment::Segment;
 pub use svg::SVG_TOLERANCE_MM;
 
-use crate::error::FileError;
+use crate::error::{self, FileError};
+use crate::rig_params::PlantParams;
 use control::Vec2;
 use serde::Deserialize;
 use std::sync::LazyLock;
@@ -29,6 +30,13 @@ pub struct Fixture {
     /// Elbow configuration of the start pose (+1: q2 > 0).
     pub elbow_sign: f64,
 }
+
+/// Clearance the tool keeps from the workpiece along the joint move to the start pose, m.
+pub const START_MOVE_CLEARANCE_M: f64 = 1e-3;
+
+/// Points of the joint move checked by [`Workpiece::check_start_move`] (the move is sampled
+/// every 0.25% of the way: under 2 mm of tool travel for the thesis piece's move).
+pub const START_MOVE_SAMPLES: usize = 400;
 
 /// Distance along the first segment at which a derived fixture starts, mm.
 pub const FIXTURE_ALONG_MM: f64 = 12.0;
@@ -144,11 +152,134 @@ impl Workpiece {
         ))
     }
 
+    /// Checks the setup before anything moves: the tool at the rig's home pose, along the
+    /// joint move to this workpiece's start pose (a straight line in joint space, as the
+    /// supervisor's sequencer plans it) and at the start pose keeps [`START_MOVE_CLEARANCE_M`]
+    /// clear of the workpiece (its rough surface included). `file` names the workpiece in the
+    /// error, which names the fixture's start and where along the move the tool would touch.
+    /// Only the tool is checked, not the links: the arm moves above the workpiece's plane, the
+    /// tool in it.
+    pub fn check_start_move(&self, file: &str, plant: &PlantParams) -> Result<(), FileError> {
+        let f = self.fixture;
+        let start = Vec2::new(f.start_tip_mm[0], f.start_tip_mm[1]) * 1e-3;
+        let field = "fixture.start_tip_mm";
+        let value = format!("[{:.1}, {:.1}]", f.start_tip_mm[0], f.start_tip_mm[1]);
+        let Some(q_start) = plant.arm.inverse_kinematics(&start, f.elbow_sign) else {
+            return Err(error::invalid(file, field, value, "out of the arm's reach"));
+        };
+        let q_home = plant.home_deg.map(f64::to_radians);
+        let r = plant.contact.tool_radius_m + START_MOVE_CLEARANCE_M;
+        let mut contacts = [Contact::default(); 4];
+        for k in 0..=START_MOVE_SAMPLES {
+            let u = k as f64 / START_MOVE_SAMPLES as f64;
+            let q = [
+                q_home[0] + (q_start[0] - q_home[0]) * u,
+                q_home[1] + (q_start[1] - q_home[1]) * u,
+            ];
+            let tip = plant.arm.tip(&q);
+            if self.contour.contacts(&tip, r, &mut contacts) > 0 {
+                let where_ = match k {
+                    0 => "at the home pose".to_string(),
+                    k if k == START_MOVE_SAMPLES => "at the start pose".to_string(),
+                    _ => format!("{:.0}% of the way", u * 100.0),
+                };
+                return Err(error::invalid(
+                    file,
+                    field,
+                    value,
+                    format!(
+                        "the joint move from the home pose [{:.0}, {:.0}] deg to this start \
+                         passes through the workpiece: the tool (radius {:.0} mm, {:.0} mm \
+                         clearance) touches it at ({:.1}, {:.1}) mm, {where_}; put the start \
+                         (or the workpiece) where the move stays clear",
+                        plant.home_deg[0],
+                        plant.home_deg[1],
+                        plant.contact.tool_radius_m * 1e3,
+                        START_MOVE_CLEARANCE_M * 1e3,
+                        tip.x * 1e3,
+                        tip.y * 1e3
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// What a shipped workpiece exercises: its file's first comment line.
     pub fn library_summary(name: &str) -> Option<&'static str> {
         let (_, text) = LIBRARY.iter().find(|(stem, _)| *stem == name)?;
         text.lines()
             .next()
             .map(|l| l.trim_start_matches('#').trim())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rig() -> PlantParams {
+        PlantParams::shipped().expect("shipped rig")
+    }
+
+    /// Every shipped piece's start move is clear: the check refuses nothing that runs.
+    #[test]
+    fn the_shipped_pieces_start_moves_are_clear() {
+        let plant = rig();
+        let (max, min) = plant.workpiece_reach_m();
+        for (name, _) in LIBRARY {
+            let wp = Workpiece::shipped(name, max, min)
+                .expect("listed")
+                .expect("valid");
+            wp.check_start_move(name, &plant)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+        }
+    }
+
+    /// A block (x 120-250 mm, y 250-450 mm) between the home pose's tool (26, 385 mm) and a
+    /// start to its right: the move would drive the tool through it; refused, naming the file,
+    /// the fixture's start and where the tool would touch. The same block with the start on
+    /// the home side is accepted.
+    #[test]
+    fn a_start_move_through_the_workpiece_is_refused() {
+        let plant = rig();
+        let (max, min) = plant.workpiece_reach_m();
+        let block = |start: [f64; 2], target: [f64; 2]| {
+            format!(
+                "name = \"block\"\n[fixture]\nstart_tip_mm = [{}, {}]\n\
+                 approach_target_mm = [{}, {}]\nelbow_sign = 1\n\
+                 [[segment]]\nkind = \"line\"\nfrom_mm = [120, 250]\nto_mm = [120, 450]\n\
+                 [[segment]]\nkind = \"line\"\nfrom_mm = [120, 450]\nto_mm = [250, 450]\n\
+                 [[segment]]\nkind = \"line\"\nfrom_mm = [250, 450]\nto_mm = [250, 250]\n",
+                start[0], start[1], target[0], target[1]
+            )
+        };
+        let far = Workpiece::from_toml(
+            "block.toml",
+            &block([300.0, 350.0], [215.0, 350.0]),
+            max,
+            min,
+        )
+        .expect("valid file");
+        let e = far
+            .check_start_move("block.toml", &plant)
+            .expect_err("the move crosses the block")
+            .to_string();
+        assert!(
+            e.contains("block.toml")
+                && e.contains("fixture.start_tip_mm")
+                && e.contains("[300.0, 350.0]")
+                && e.contains("passes through the workpiece"),
+            "{e}"
+        );
+        let near = Workpiece::from_toml(
+            "block.toml",
+            &block([95.0, 350.0], [150.0, 350.0]),
+            max,
+            min,
+        )
+        .expect("valid file");
+        near.check_start_move("block.toml", &plant)
+            .unwrap_or_else(|e| panic!("home side: {e}"));
     }
 }
