@@ -528,4 +528,15 @@ fn open_in_browser_hosts_the_web_viewer_and_streams_to_it() {
         "{}",
         &reply[..reply.len().min(200)]
     );
+    // Another workpiece restarts the telemetry: the stream is served again on the same port
+    // (the old server frees it a moment after it is dropped).
+    h.state_mut()
+        .load_shipped_workpiece("straight")
+        .expect("shipped piece");
+    step_until(&mut h, "served again after the workpiece change", |b| {
+        b.streaming.viewer.contains("served on")
+            && !b.streaming.viewer.contains("failed")
+            && b.streaming.connected
+            && b.streaming.live_sent > 0
+    });
 }
