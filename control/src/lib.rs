@@ -29,6 +29,7 @@ mod hybrid;
 mod joint;
 pub mod math;
 mod model;
+pub mod monitor;
 mod normal;
 mod params;
 mod phase;
@@ -44,11 +45,12 @@ pub use filter::{LowPass, LowPass2, VelocityEstimator};
 pub use hybrid::{HybridController, HybridGains, HybridInputs, HybridOutput};
 pub use joint::{JointGains, JointOutput, JointSpaceController};
 pub use model::{ArmModel, ArmTerms};
+pub use monitor::{MonitorCounts, MonitorLimits, SensorMonitor};
 pub use normal::{NormalEstimator, NormalEstimatorOutput, NormalGains};
 pub use params::{
-    ControllerParams, EstimationParams, ForceParams, MotionParams, ORDERED, PARAMS, Panel,
-    ParamError, ParamSpec, RecoveryGains, RecoveryParams, SafetyParams, SequenceParams, SiParams,
-    Source, TangentController, VelocityParams, param,
+    ControllerParams, EstimationParams, ForceParams, MonitorParams, MotionParams, ORDERED, PARAMS,
+    Panel, ParamError, ParamSpec, RecoveryGains, RecoveryParams, SafetyParams, SequenceParams,
+    SiParams, Source, TangentController, VelocityParams, param,
 };
 pub use phase::{Phase, StopReason};
 pub use safety::SafetyLimits;

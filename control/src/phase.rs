@@ -81,6 +81,40 @@ pub enum StopReason {
     NoContact,
     /// The start pose is out of reach.
     Unreachable,
+    /// A sensor stopped updating: its sample counter stood still for the monitor's limit.
+    SensorStale {
+        /// Which sensor ("force sensor", "encoder 1", "encoder 2").
+        sensor: &'static str,
+        /// How long it had not updated, ms.
+        ms: f64,
+    },
+    /// An encoder reading jumped further in one tick than the arm can move.
+    EncoderJump {
+        /// Joint, 1 (shoulder) or 2 (elbow).
+        joint: u8,
+        /// The jump, degrees.
+        jump_deg: f64,
+    },
+    /// The force reading stayed at the sensor's range.
+    ForceSaturated {
+        /// The range, N.
+        range_n: f64,
+    },
+    /// Force readings jumped implausibly far from the last accepted one, tick after tick.
+    ForceImplausible {
+        /// The last jump, N.
+        jump_n: f64,
+    },
+    /// A motor drive dropped its ready signal: it gives no torque.
+    DriveFault {
+        /// Joint, 1 (shoulder) or 2 (elbow).
+        joint: u8,
+    },
+    /// The control loop missed more ticks at once than the monitor rides through.
+    LoopStall {
+        /// Time without a control tick, ms.
+        missed_ms: f64,
+    },
     /// Contact was lost while tracking and the contact-loss reaction (`[recovery]`) searched
     /// as far as it may without finding the surface.
     ContactLost {
@@ -94,6 +128,16 @@ impl StopReason {
     /// operator).
     pub fn is_fault(&self) -> bool {
         !matches!(self, Self::EndOfContour | Self::Operator | Self::Emergency)
+    }
+
+    /// Whether the stop switches the drives off instead of braking: the emergency stop, and a
+    /// stale encoder (braking needs the joint velocity the encoders no longer give).
+    pub fn drives_off(&self) -> bool {
+        match self {
+            Self::Emergency => true,
+            Self::SensorStale { sensor, .. } => sensor.starts_with("encoder"),
+            _ => false,
+        }
     }
 }
 
@@ -118,6 +162,23 @@ impl core::fmt::Display for StopReason {
                 f,
                 "contact lost: no surface found in {searched_mm:.1} mm of search"
             ),
+            Self::SensorStale { sensor, ms } => {
+                write!(f, "{sensor} stale: no new reading for {ms:.0} ms")
+            }
+            Self::EncoderJump { joint, jump_deg } => {
+                write!(f, "encoder {joint} jumped {jump_deg:.2} deg in one tick")
+            }
+            Self::ForceSaturated { range_n } => {
+                write!(f, "force sensor saturated at its {range_n:.0} N range")
+            }
+            Self::ForceImplausible { jump_n } => write!(
+                f,
+                "force sensor implausible: readings {jump_n:.0} N from the last accepted one"
+            ),
+            Self::DriveFault { joint } => write!(f, "drive {joint} not ready: no torque"),
+            Self::LoopStall { missed_ms } => {
+                write!(f, "control loop stalled: {missed_ms:.0} ms without a tick")
+            }
             Self::Operator => write!(f, "stopped by operator"),
             Self::Emergency => write!(f, "emergency stop: drives off"),
             Self::EndOfContour => write!(f, "end of contour reached"),

@@ -12,6 +12,7 @@ use crate::hybrid::{HybridController, HybridInputs, HybridOutput};
 use crate::joint::JointSpaceController;
 use crate::math::{sgn, sqrt};
 use crate::model::{ArmModel, ArmTerms};
+use crate::monitor::{MonitorCounts, SensorMonitor};
 use crate::normal::NormalEstimator;
 use crate::params::{ControllerParams, SiParams};
 use crate::phase::{Phase, StopReason};
@@ -24,8 +25,15 @@ use crate::types::{DriveCommand, DriveLimits, SensorReadings, Vec2};
 /// What one tick measured, computed once at its start.
 #[derive(Clone, Copy, Debug)]
 struct Measurement {
-    /// Whether every reading was finite (non-finite readings are replaced by zeros).
+    /// Whether every reading was finite (non-finite readings are replaced by the last good
+    /// ones).
     finite: bool,
+    /// What the sensor monitor found wrong, if anything.
+    fault: Option<StopReason>,
+    /// Control ticks missed before this one.
+    missed_ticks: u32,
+    /// Whether the force reading was rejected as a spike.
+    force_rejected: bool,
     q: [f64; 2],
     qd: Vec2,
     /// Raw force reading (bias included), N.
@@ -70,6 +78,8 @@ pub struct Supervisor {
     tracking_start_s: Option<f64>,
     /// The contact-loss reaction's state (`[recovery]`).
     recovery: RecoveryState,
+    /// The sensor and loop monitor.
+    monitor: SensorMonitor,
 }
 
 /// Where the contact-loss reaction stands.
@@ -120,6 +130,7 @@ impl Supervisor {
             v_c_now: 0.0,
             tracking_start_s: None,
             recovery: RecoveryState::default(),
+            monitor: SensorMonitor::default(),
         }
     }
 
@@ -193,6 +204,11 @@ impl Supervisor {
         self.tracking_start_s
     }
 
+    /// What the sensor and loop monitor rode through so far.
+    pub fn monitor_counts(&self) -> MonitorCounts {
+        self.monitor.counts()
+    }
+
     /// The captured force-sensor bias, N.
     pub fn force_bias(&self) -> Vec2 {
         self.bias.bias
@@ -200,8 +216,13 @@ impl Supervisor {
 
     /// One control tick: takes the sensors' readings, returns the drive command and telemetry.
     pub fn step(&mut self, readings: &SensorReadings) -> Telemetry {
-        let time_s = self.tick as f64 * self.dt_secs;
         let m = self.measure(readings);
+        // Ticks the loop missed: the supervisor's clock keeps the plant's time.
+        self.tick += u64::from(m.missed_ticks);
+        let time_s = self.tick as f64 * self.dt_secs;
+        if let Some(why) = m.fault.filter(|_| self.phase != Phase::Idle) {
+            self.fail(why);
+        }
         if let Some(why) = safety::check(
             self.phase,
             m.finite,
@@ -224,24 +245,32 @@ impl Supervisor {
         self.drive(tau, tel)
     }
 
-    /// Readings to joint angles, velocity estimate (3.3)-(3.4), bias-free filtered force (3.5)
-    /// and the arm's terms at this state.
+    /// Readings through the monitor ([`crate::monitor`]), then joint angles, velocity estimate
+    /// (3.3)-(3.4), bias-free filtered force (3.5) and the arm's terms at this state.
     fn measure(&mut self, s: &SensorReadings) -> Measurement {
         let finite = s
             .q_rad
             .iter()
             .chain(s.force_n.iter())
             .all(|v| v.is_finite());
-        let q = if finite { s.q_rad } else { [0.0; 2] };
+        let c = self.monitor.check(s, &self.si.monitor, self.dt_secs);
+        let q = c.q_rad;
         let qv = Vec2::new(q[0], q[1]);
-        let raw_force = if finite {
-            Vec2::new(s.force_n[0], s.force_n[1])
-        } else {
-            Vec2::zeros()
-        };
-        if !self.vel_est_started {
+        let raw_force = Vec2::new(c.force_n[0], c.force_n[1]);
+        if !self.vel_est_started || c.encoder_jumped {
+            // First reading, or counts lost: the estimate restarts where the encoders now are
+            // (a jump differentiated would kick the brake).
             self.vel_est.reset(qv);
             self.vel_est_started = true;
+        } else if c.missed_ticks > 0 {
+            // Ticks the loop missed: the filters advance over the gap, the joint angles
+            // interpolated between the last reading and this one.
+            let prev = Vec2::new(c.prev_q_rad[0], c.prev_q_rad[1]);
+            let n = f64::from(c.missed_ticks + 1);
+            for k in 1..=c.missed_ticks {
+                self.vel_est.step(prev + (qv - prev) * (f64::from(k) / n));
+                self.force_lpf.step(raw_force - self.bias.bias);
+            }
         }
         let qd = self.vel_est.step(qv);
         let force = self.force_lpf.step(raw_force - self.bias.bias);
@@ -249,6 +278,9 @@ impl Supervisor {
         let xd = terms.jacobian * qd;
         Measurement {
             finite,
+            fault: c.fault,
+            missed_ticks: c.missed_ticks,
+            force_rejected: c.force_rejected,
             q,
             qd,
             raw_force,
@@ -274,6 +306,8 @@ impl Supervisor {
             force_y_n: m.force.y,
             f_ref_n: self.si.f_ref_n,
             theta_n_rad: self.normal.theta_n_rad(),
+            force_rejected: m.force_rejected,
+            missed_ticks: m.missed_ticks,
             ..Telemetry::default()
         }
     }
@@ -511,9 +545,10 @@ impl Supervisor {
         out.tau_nm
     }
 
-    /// After a stop: joint damping to rest, or nothing at all after an emergency stop.
+    /// After a stop: joint damping to rest, or nothing at all after an emergency stop or a stop
+    /// whose reason leaves no velocity to brake on ([`StopReason::drives_off`]).
     fn brake(&self, m: &Measurement) -> Vec2 {
-        if self.stop == Some(StopReason::Emergency) {
+        if self.stop.is_some_and(|s| s.drives_off()) {
             Vec2::zeros()
         } else {
             -m.qd * self.si.brake_nm_s_rad
@@ -627,21 +662,15 @@ mod tests {
         for start in 0..4 {
             let mut sup = supervisor(&params);
             sup.start();
-            for i in 0..400 {
+            for i in 0..400u32 {
                 k = k
                     .wrapping_mul(6364136223846793005)
                     .wrapping_add(1442695040888963407);
                 let pick = |j: usize| specials[(k >> (8 * j)) % specials.len()];
                 let r = if i < 100 * start {
-                    SensorReadings {
-                        q_rad: [0.5, 2.0],
-                        force_n: [0.1, 0.2],
-                    }
+                    SensorReadings::new([0.5, 2.0], [0.1, 0.2], i)
                 } else {
-                    SensorReadings {
-                        q_rad: [pick(1), pick(2)],
-                        force_n: [pick(3), pick(4)],
-                    }
+                    SensorReadings::new([pick(1), pick(2)], [pick(3), pick(4)], i)
                 };
                 let t = sup.step(&r);
                 assert!(t.command.u.iter().all(|u| u.is_finite() && u.abs() <= 0.85));
@@ -654,10 +683,7 @@ mod tests {
     #[test]
     fn idle_supervisor_sends_nothing() {
         let mut sup = supervisor(&ControllerParams::default());
-        let t = sup.step(&SensorReadings {
-            q_rad: [0.5, 2.0],
-            force_n: [1.0, 1.0],
-        });
+        let t = sup.step(&SensorReadings::new([0.5, 2.0], [1.0, 1.0], 1));
         assert_eq!(t.command, DriveCommand::default());
         assert_eq!(t.phase, Phase::Idle);
     }
@@ -672,10 +698,7 @@ mod tests {
         sup.stop();
         assert_eq!(sup.stop_reason(), Some(StopReason::EndOfContour));
         assert!(!StopReason::EndOfContour.is_fault() && !StopReason::Operator.is_fault());
-        let still = SensorReadings {
-            q_rad: [0.5, 2.0],
-            force_n: [0.0, 0.0],
-        };
+        let still = SensorReadings::new([0.5, 2.0], [0.0, 0.0], 1);
         let t = sup.step(&still);
         assert_eq!(
             (t.phase, t.stop),

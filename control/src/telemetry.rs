@@ -60,6 +60,11 @@ pub struct Telemetry {
     pub estimator_updating: bool,
     /// Whether the measured force says the tool touches the workpiece.
     pub in_contact: bool,
+    /// Whether the sensor monitor rejected this tick's force reading as a spike (the last
+    /// accepted one was used).
+    pub force_rejected: bool,
+    /// Control ticks missed before this one (the drives held the last command over them).
+    pub missed_ticks: u32,
     /// Whether the contact-loss reaction is searching for the surface (`[recovery]`).
     pub recovering: bool,
     /// Ramped velocity command, m/s.

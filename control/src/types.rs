@@ -10,6 +10,29 @@ pub struct SensorReadings {
     pub q_rad: [f64; 2],
     /// Raw wrist force-sensor reading in the base frame (bias and noise included), N.
     pub force_n: [f64; 2],
+    /// Sample counter of the force sensor's interface: one more for every new reading (as the
+    /// sequence number of a networked force/torque sensor). A counter that stands still means
+    /// the sensor stopped updating; one that advances by more than one means the controller
+    /// missed ticks.
+    pub force_sample: u32,
+    /// Sample counters of the two encoder channels, as `force_sample`.
+    pub encoder_sample: [u32; 2],
+    /// The two motor drives' ready signals: false when an amplifier faults or loses its motor
+    /// (the drive then gives no torque).
+    pub drive_ready: [bool; 2],
+}
+
+impl SensorReadings {
+    /// Readings of sample number `sample` on every channel, both drives ready.
+    pub fn new(q_rad: [f64; 2], force_n: [f64; 2], sample: u32) -> Self {
+        Self {
+            q_rad,
+            force_n,
+            force_sample: sample,
+            encoder_sample: [sample; 2],
+            drive_ready: [true; 2],
+        }
+    }
 }
 
 /// What the motor drives receive: the normalised command `u` of (3.1)-(3.2).

@@ -27,6 +27,7 @@ pub mod bench;
 pub mod calibrate;
 mod error;
 pub mod experiments;
+pub mod faults;
 mod metrics;
 mod plant;
 mod presets;
@@ -40,13 +41,14 @@ pub mod sweep;
 mod workpiece;
 
 pub use error::{FileError, RecordError, report};
+pub use faults::{Fault, FaultKind, FaultPlan};
 pub use metrics::{Metrics, MetricsAccumulator};
 pub use plant::{Plant, PlantTruth};
 pub use presets::{ConfigError, DEFAULT_PRESET, PRESETS, PresetMeta, RunConfig, to_toml};
-pub use rig::{CONTROL_DT_SECS, END_MARGIN_M, Rig, Sample};
+pub use rig::{CONTROL_DT_SECS, END_MARGIN_M, REST_SPEED_M_S, Rig, Sample};
 pub use rig_params::{ContactParams, FrictionParams, PlantParams, RIG_TOML, SensorParams};
 pub use scene::{PathTrace, Scene};
-pub use setup::{RunOutcome, RunSetup};
+pub use setup::{REST_TIMEOUT_SECS, RunOutcome, RunSetup};
 pub use sink::{CsvSink, Recording, RecordingSummary, Tee, TickSink};
 pub use workpiece::{
     Contact, Contour, Fixture, LIBRARY as WORKPIECES, ROUGHNESS_TABLE_STEP_M, Roughness,

@@ -2,8 +2,8 @@
 
 use crate::error::{FileError, parse, read};
 use control::{
-    ControllerParams, EstimationParams, ForceParams, MotionParams, RecoveryParams, SafetyParams,
-    SequenceParams, VelocityParams,
+    ControllerParams, EstimationParams, ForceParams, MonitorParams, MotionParams, RecoveryParams,
+    SafetyParams, SequenceParams, VelocityParams,
 };
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -120,6 +120,8 @@ struct ParamsFile {
     recovery: RecoveryParams,
     #[serde(default)]
     safety: SafetyParams,
+    #[serde(default)]
+    monitor: MonitorParams,
 }
 
 /// A named, validated controller parameter set.
@@ -143,6 +145,7 @@ impl RunConfig {
             motion: f.motion,
             recovery: f.recovery,
             safety: f.safety,
+            monitor: f.monitor,
         };
         params.validate().map_err(|source| ConfigError::Invalid {
             file: file.to_string(),

@@ -36,6 +36,14 @@ pub struct SensorParams {
     /// Standard deviation of white noise on the encoder readings before quantisation, counts
     /// (vibration and electrical noise; Section 3.2: the encoders "exhibit significant noise").
     pub encoder_noise_counts: f64,
+    /// Range of the force sensor in x and y, N: readings clip at it (ATI Gamma SI-130-10:
+    /// 130 N). Optional in rig files (default 130).
+    #[serde(default = "default_force_range_n")]
+    pub force_range_n: f64,
+}
+
+fn default_force_range_n() -> f64 {
+    130.0
 }
 
 /// Tool and workpiece contact.

@@ -209,6 +209,10 @@ pub const SIGNALS: &[Signal] = &[
     Signal { name: "estimator_updating", unit: "1", get: |s| flag(s.tel.estimator_updating), plot: None },
     Signal { name: "in_contact", unit: "1", get: |s| flag(s.tel.in_contact), plot: None },
     Signal { name: "recovering", unit: "1", get: |s| flag(s.tel.recovering), plot: None },
+    Signal { name: "force_rejected", unit: "1", get: |s| flag(s.tel.force_rejected), plot: None },
+    Signal { name: "missed_ticks", unit: "1", get: |s| f64::from(s.tel.missed_ticks), plot: None },
+    Signal { name: "controller_held", unit: "1", get: |s| flag(s.held), plot: None },
+    Signal { name: "faults_injected", unit: "1", get: |s| f64::from(s.faults), plot: None },
     Signal {
         name: "v_c_m_s",
         unit: "m/s",

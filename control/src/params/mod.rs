@@ -226,6 +226,45 @@ param_table! {
         workspace_max_mm: "workspace max" ["mm"] in 0.0..=770.0, slider 0.0..=770.0,
             default 750.0 (Source::ThesisSilent), "", More;
     }
+
+    /// The sensor and loop monitor (beyond the thesis): every tick's readings are checked the
+    /// way a controller board checks its interfaces (sample counters, drive ready signals,
+    /// ranges, jumps no motion can make). A single bad force reading is ridden through (the
+    /// last accepted one is used); a fault that persists stops the run with a reason naming
+    /// it. See `control::monitor`.
+    MonitorParams monitor {
+        /// Range of the force sensor in x and y: a reading at it is saturated (ATI Gamma
+        /// SI-130-10, the thesis rig's sensor family: 130 N).
+        force_range_n: "force sensor range" ["N"] in 1.0..=10000.0, slider 10.0..=1000.0,
+            default 130.0 (Source::ThesisSilent), "", More;
+        /// Time a force reading may stay at the sensor's range before the run stops.
+        saturation_ms: "saturation time" ["ms"] in 1.0..=1000.0, slider 1.0..=100.0,
+            default 3.0 (Source::ThesisSilent), "", More;
+        /// Change of a force reading from the last accepted one, in one tick, beyond which it
+        /// is rejected as a spike (contact at 20 mm/s on the 2e5 N/m rig changes by 4 N a tick).
+        force_jump_n: "force jump" ["N"] in 1.0..=10000.0, slider 10.0..=500.0,
+            default 100.0 (Source::ThesisSilent), "", More;
+        /// Rejected force readings in a row after which the sensor counts as implausible and
+        /// the run stops.
+        spike_ticks: "spike ticks" ["ticks"] in 1.0..=1000.0, slider 1.0..=20.0,
+            default 3.0 (Source::ThesisSilent), "", More;
+        /// Time without a new force reading (its sample counter standing still) before the run
+        /// stops; shorter gaps are ridden through on the last reading.
+        force_stale_ms: "force stale time" ["ms"] in 1.0..=1000.0, slider 1.0..=100.0,
+            default 5.0 (Source::ThesisSilent), "", More;
+        /// Time without a new count from an encoder channel before the run stops (drives off:
+        /// braking needs the joint velocity).
+        encoder_stale_ms: "encoder stale time" ["ms"] in 1.0..=1000.0, slider 1.0..=100.0,
+            default 5.0 (Source::ThesisSilent), "", More;
+        /// Joint angle change in one tick that no motion of the arm can make (0.5 deg a tick
+        /// is 8.7 rad/s, over five times the fastest free motion's joint speed).
+        encoder_jump_deg: "encoder jump" ["deg"] in 0.001..=360.0, slider 0.01..=5.0,
+            default 0.5 (Source::ThesisSilent), "", More;
+        /// Longest gap of missed control ticks ridden through (the drives hold the last
+        /// command over it); a longer one stops the run.
+        loop_gap_ms: "loop gap" ["ms"] in 0.0..=1000.0, slider 0.0..=100.0,
+            default 10.0 (Source::ThesisSilent), "", More;
+    }
 }
 
 /// Pairs that must stay ordered, beyond each value's own range: `(lower, upper)` paths.
@@ -302,6 +341,8 @@ pub struct ControllerParams {
     pub recovery: RecoveryParams,
     /// Safety stops.
     pub safety: SafetyParams,
+    /// The sensor and loop monitor (beyond the thesis).
+    pub monitor: MonitorParams,
 }
 
 /// The table entry of a dotted path (`velocity.k_v`), if it names a numeric parameter.

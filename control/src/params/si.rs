@@ -4,6 +4,7 @@
 use super::ControllerParams;
 use crate::hybrid::HybridGains;
 use crate::joint::JointGains;
+use crate::monitor::MonitorLimits;
 use crate::normal::NormalGains;
 use crate::safety::SafetyLimits;
 use crate::sequencer::SequenceTiming;
@@ -41,6 +42,8 @@ pub struct SiParams {
     pub task: TaskSpaceController,
     /// Safety limits.
     pub safety: SafetyLimits,
+    /// The sensor and loop monitor's limits.
+    pub monitor: MonitorLimits,
     /// The reaction to a lost contact.
     pub recovery: RecoveryGains,
     /// Timing of the run sequence.
@@ -81,6 +84,7 @@ impl ControllerParams {
             &self.safety,
         );
         let r = &self.recovery;
+        let mo = &self.monitor;
         SiParams {
             f_ref_n: f.f_c_n,
             v_c_m_s: v.v_c_mm_s * 1e-3,
@@ -120,6 +124,16 @@ impl ControllerParams {
                 motion_velocity_m_s: y.motion_velocity_limit_mm_s * 1e-3,
                 radius_min_m: y.workspace_min_mm * 1e-3,
                 radius_max_m: y.workspace_max_mm * 1e-3,
+            },
+            monitor: MonitorLimits {
+                force_range_n: mo.force_range_n,
+                saturation_s: mo.saturation_ms * 1e-3,
+                force_jump_n: mo.force_jump_n,
+                spike_ticks: libm::round(mo.spike_ticks) as u32,
+                force_stale_s: mo.force_stale_ms * 1e-3,
+                encoder_stale_s: mo.encoder_stale_ms * 1e-3,
+                encoder_jump_rad: mo.encoder_jump_deg.to_radians(),
+                loop_gap_s: mo.loop_gap_ms * 1e-3,
             },
             recovery: RecoveryGains {
                 enabled: r.enabled,

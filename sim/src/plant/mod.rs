@@ -62,6 +62,10 @@ pub struct Plant {
     terms: ArmTerms,
     /// Whether the workpiece is there (false: taken away, nothing to touch).
     workpiece_present: bool,
+    /// Drives that give no torque (a failed amplifier or motor), shoulder and elbow.
+    drive_lost: [bool; 2],
+    /// Readings taken since the plant was built: the sensors' sample counter.
+    samples: u32,
 }
 
 /// What the last substep computed, kept for the tick's truth and the sensor.
@@ -99,6 +103,8 @@ impl Plant {
             last: SubstepResult::default(),
             terms,
             workpiece_present: true,
+            drive_lost: [false; 2],
+            samples: 0,
         };
         p.update_truth([0.0; 2]);
         p
@@ -109,6 +115,7 @@ impl Plant {
     pub fn reset(&mut self, seed: u64) {
         self.rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         self.workpiece_present = true;
+        self.drive_lost = [false; 2];
         let h = self.params.home_deg;
         self.set_state([h[0].to_radians(), h[1].to_radians()], [0.0; 2]);
     }
@@ -118,6 +125,12 @@ impl Plant {
     /// pushes it out as any contact does.
     pub fn set_workpiece_present(&mut self, present: bool) {
         self.workpiece_present = present;
+    }
+
+    /// Makes drive `joint` (0 shoulder, 1 elbow) give no torque (true) or work again (false),
+    /// from the next step on; its ready signal follows.
+    pub fn set_drive_lost(&mut self, joint: usize, lost: bool) {
+        self.drive_lost[joint] = lost;
     }
 
     /// Whether the workpiece is there ([`Plant::set_workpiece_present`]).
@@ -161,7 +174,9 @@ impl Plant {
     }
 
     /// What the sensors report now: quantised encoders and the biased, noisy wrist sensor,
-    /// which reads the contact force plus the tool's inertial force `m a`.
+    /// which reads the contact force plus the tool's inertial force `m a` and clips at its
+    /// range; every channel's sample counter one more than at the last reading, and the
+    /// drives' ready signals.
     pub fn sense(&mut self) -> SensorReadings {
         let s = &self.params.sensor;
         let mut q_rad = [0.0; 2];
@@ -174,12 +189,20 @@ impl Plant {
         let mut force_n = [0.0; 2];
         for (i, f) in force_n.iter_mut().enumerate() {
             let noise: f64 = StandardNormal.sample(&mut self.rng);
-            *f = self.truth.contact_force_n[i]
+            let reading = self.truth.contact_force_n[i]
                 + inertial[i]
                 + s.force_bias_n[i]
                 + s.force_noise_n * noise;
+            *f = reading.clamp(-s.force_range_n, s.force_range_n);
         }
-        SensorReadings { q_rad, force_n }
+        self.samples = self.samples.wrapping_add(1);
+        SensorReadings {
+            q_rad,
+            force_n,
+            force_sample: self.samples,
+            encoder_sample: [self.samples; 2],
+            drive_ready: [!self.drive_lost[0], !self.drive_lost[1]],
+        }
     }
 
     /// Advances one control period under a drive command held constant over it.
@@ -190,7 +213,12 @@ impl Plant {
                 *u = 0.0;
             }
         }
-        let tau_a = self.drives.torque_for(&safe);
+        let mut tau_a = self.drives.torque_for(&safe);
+        for (t, lost) in tau_a.iter_mut().zip(self.drive_lost) {
+            if lost {
+                *t = 0.0;
+            }
+        }
         let tau = Vec2::new(tau_a[0], tau_a[1]);
         for _ in 0..self.params.substeps_per_tick {
             self.substep(&tau);
