@@ -11,6 +11,7 @@ pub mod figures;
 pub mod gui;
 pub mod rerun_log;
 pub mod rt;
+pub mod soak;
 pub mod sweep_task;
 pub mod telemetry;
 pub mod web;

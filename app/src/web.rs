@@ -7,11 +7,12 @@
 //! gRPC server keeps the stream from its start up to [`SERVE_MEMORY_LIMIT_BYTES`] (then it
 //! drops the oldest data), so a browser opened late still shows the run from its start.
 
+use re_web_viewer_server::WebViewerServerError;
 use re_web_viewer_server::{WebViewerServer, WebViewerServerPort};
-use rerun::external::re_log_encoding::DecoderApp;
+use rerun::external::re_log_encoding::{DecodeError, DecoderApp};
 use rerun::sink::LogSink as _;
 use rerun::web_viewer::WebViewerConfig;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Address both servers bind to.
 pub const BIND_IP: &str = "127.0.0.1";
@@ -26,6 +27,74 @@ pub const DEFAULT_GRPC_PORT: u16 = 9876;
 /// default: the served stream of a run takes about 25 MiB per simulated minute, so the first
 /// ~40 simulated minutes; README "Watching in a browser").
 pub const SERVE_MEMORY_LIMIT_BYTES: u64 = 1 << 30;
+
+/// Why the web viewer could not be hosted or a recording not served. Each message names the
+/// port or file and carries its cause (the text `serve`, `view` and the window have always
+/// shown), so the cause is a field, not also the error's `source`: a chain printer such as
+/// `sim::report` would print it twice.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum WebError {
+    /// A port that cannot be bound (in use, or privileged).
+    #[error("{what} port {port} on {BIND_IP}: {cause} (choose another port)")]
+    Port {
+        /// Which server (`gRPC`, `web viewer`).
+        what: String,
+        /// The port.
+        port: u16,
+        /// Why it cannot be bound.
+        cause: std::io::Error,
+    },
+    /// The web viewer's HTTP server did not start.
+    #[error("web viewer port {port}: {cause}")]
+    WebViewer {
+        /// The port.
+        port: u16,
+        /// Why.
+        cause: WebViewerServerError,
+    },
+    /// The gRPC data server did not start.
+    #[error("gRPC port {port}: {cause}")]
+    Grpc {
+        /// The port.
+        port: u16,
+        /// Why.
+        cause: std::net::AddrParseError,
+    },
+    /// The recording cannot be opened.
+    #[error("{}: {cause}", path.display())]
+    Open {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        cause: std::io::Error,
+    },
+    /// The file does not start as a Rerun recording.
+    #[error("{}: not a Rerun recording ({cause})", path.display())]
+    NotARecording {
+        /// The file.
+        path: PathBuf,
+        /// What the decoder refused.
+        cause: DecodeError,
+    },
+    /// The recording does not decode to its end.
+    #[error("{}: cannot be read to the end ({cause})", path.display())]
+    Truncated {
+        /// The file.
+        path: PathBuf,
+        /// What the decoder refused.
+        cause: DecodeError,
+    },
+    /// The file decodes to no message at all.
+    #[error(
+        "{}: not a Rerun recording (nothing decodes; `run --save` and Record write one)",
+        path.display()
+    )]
+    Empty {
+        /// The file.
+        path: PathBuf,
+    },
+}
 
 /// The gRPC server's options: oldest data first to a new viewer, history bounded.
 pub fn server_options() -> rerun::ServerOptions {
@@ -57,10 +126,14 @@ pub fn viewer_url(web_port: u16, grpc_port: u16) -> String {
 
 /// Fails with a message naming the port if it cannot be bound (in use, or privileged). The
 /// servers bind in their own threads and would only log the failure.
-pub fn check_port(what: &str, port: u16) -> Result<(), String> {
+pub fn check_port(what: &str, port: u16) -> Result<(), WebError> {
     std::net::TcpListener::bind((BIND_IP, port))
         .map(drop)
-        .map_err(|e| format!("{what} port {port} on {BIND_IP}: {e} (choose another port)"))
+        .map_err(|cause| WebError::Port {
+            what: what.to_string(),
+            port,
+            cause,
+        })
 }
 
 /// The web viewer's HTTP server; it serves until dropped.
@@ -72,7 +145,7 @@ pub struct WebViewer {
 impl WebViewer {
     /// Hosts the web viewer on `web_port`, pointed at the data on `grpc_port`; opens the
     /// system's browser on it if `open_browser` (quietly nothing where there is none).
-    pub fn host(web_port: u16, grpc_port: u16, open_browser: bool) -> Result<Self, String> {
+    pub fn host(web_port: u16, grpc_port: u16, open_browser: bool) -> Result<Self, WebError> {
         check_port("web viewer", web_port)?;
         let server = rerun::serve_web_viewer(WebViewerConfig {
             bind_ip: BIND_IP.into(),
@@ -81,7 +154,10 @@ impl WebViewer {
             open_browser,
             ..Default::default()
         })
-        .map_err(|e| format!("web viewer port {web_port}: {e}"))?;
+        .map_err(|cause| WebError::WebViewer {
+            port: web_port,
+            cause,
+        })?;
         Ok(Self {
             _server: server,
             url: viewer_url(web_port, grpc_port),
@@ -104,23 +180,35 @@ pub struct ServedRecording {
 
 /// Reads `path` (an `.rrd`) and serves it on `grpc_port`. Errors name the file and say why;
 /// nothing is served from a file that does not decode to the end.
-pub fn serve_recording(path: &Path, grpc_port: u16) -> Result<ServedRecording, String> {
-    let name = path.display();
-    let file = std::fs::File::open(path).map_err(|e| format!("{name}: {e}"))?;
-    let decoder = DecoderApp::decode_eager(std::io::BufReader::new(file))
-        .map_err(|e| format!("{name}: not a Rerun recording ({e})"))?;
+pub fn serve_recording(path: &Path, grpc_port: u16) -> Result<ServedRecording, WebError> {
+    let file = std::fs::File::open(path).map_err(|cause| WebError::Open {
+        path: path.to_path_buf(),
+        cause,
+    })?;
+    let decoder = DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|cause| {
+        WebError::NotARecording {
+            path: path.to_path_buf(),
+            cause,
+        }
+    })?;
     let mut msgs = Vec::new();
     for msg in decoder {
-        msgs.push(msg.map_err(|e| format!("{name}: cannot be read to the end ({e})"))?);
+        msgs.push(msg.map_err(|cause| WebError::Truncated {
+            path: path.to_path_buf(),
+            cause,
+        })?);
     }
     if msgs.is_empty() {
-        return Err(format!(
-            "{name}: not a Rerun recording (nothing decodes; `run --save` and Record write one)"
-        ));
+        return Err(WebError::Empty {
+            path: path.to_path_buf(),
+        });
     }
     check_port("gRPC", grpc_port)?;
     let sink = rerun::grpc_server::GrpcServerSink::new(BIND_IP, grpc_port, server_options())
-        .map_err(|e| format!("gRPC port {grpc_port}: {e}"))?;
+        .map_err(|cause| WebError::Grpc {
+            port: grpc_port,
+            cause,
+        })?;
     let messages = msgs.len() as u64;
     for m in msgs {
         sink.send(m);
@@ -148,6 +236,33 @@ mod tests {
         let l = std::net::TcpListener::bind((BIND_IP, 0)).expect("a free port");
         let port = l.local_addr().expect("address").port();
         let e = check_port("gRPC", port).expect_err("in use");
-        assert!(e.contains(&format!("gRPC port {port}")), "{e}");
+        assert!(
+            matches!(e, WebError::Port { port: p, .. } if p == port),
+            "{e}"
+        );
+        let text = e.to_string();
+        assert!(
+            text.starts_with(&format!("gRPC port {port} on {BIND_IP}: ")),
+            "{text}"
+        );
+        assert!(text.ends_with(" (choose another port)"), "{text}");
+    }
+
+    #[test]
+    fn a_file_that_is_no_recording_is_named() {
+        let dir = std::env::temp_dir().join(format!("contourlab-web-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp folder");
+        let missing = dir.join("missing.rrd");
+        let e = serve_recording(&missing, 0).err().expect("missing");
+        assert!(matches!(e, WebError::Open { .. }), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with(&format!("{}: ", missing.display()))
+        );
+        let empty = dir.join("empty.rrd");
+        std::fs::write(&empty, b"").expect("empty file");
+        let e = serve_recording(&empty, 0).err().expect("empty");
+        assert!(e.to_string().contains("not a Rerun recording"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -478,3 +478,30 @@ fn a_start_move_through_the_workpiece_is_refused_before_anything_runs() {
         "{err}"
     );
 }
+
+/// `run --fault`: the fault acts, the controller's stop names what it detected, the JSON lists
+/// the faults and the monitor's counts; a fault written wrongly is refused before anything runs.
+#[test]
+fn run_injects_faults_and_names_the_reaction() {
+    let (code, out, err) = contourlab(&[
+        "run",
+        "--duration",
+        "20",
+        "--fault",
+        "force-spike@12",
+        "--fault",
+        "drive-loss:2@15",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    assert_eq!(v["metrics"]["stop"], "drive 2 not ready: no torque", "{out}");
+    assert_eq!(v["monitor"]["spikes_rejected"], 1, "{out}");
+    assert_eq!(v["faults"][1], "drive-loss:2@15", "{out}");
+    let (code, _, err) = contourlab(&["run", "--fault", "force-spiky@1"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("fault 'force-spiky@1': unknown kind 'force-spiky'"),
+        "{err}"
+    );
+}

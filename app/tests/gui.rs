@@ -540,3 +540,42 @@ fn open_in_browser_hosts_the_web_viewer_and_streams_to_it() {
             && b.streaming.live_sent > 0
     });
 }
+
+/// The Faults panel injects into the live run: the chosen kind acts, the controller's monitor
+/// stops the run naming it, and Reset drops the fault (the next run is clean).
+#[test]
+fn the_faults_panel_injects_into_the_live_run() {
+    let mut h = harness(bench());
+    step_until(&mut h, "first samples", |b| b.last.is_some());
+    h.get_by_label("Start").click();
+    step_until(&mut h, "the move to the start", |b| {
+        b.last.is_some_and(|s| s.tel.phase == Phase::MoveToStart)
+    });
+    scroll_to(&mut h, "Faults");
+    h.get_by_label("Faults").click();
+    h.step();
+    h.step();
+    scroll_to(&mut h, "Inject now");
+    h.get_by_label("kind").click();
+    for _ in 0..3 {
+        h.step();
+    }
+    h.get_by_label("drive-loss").click();
+    h.step();
+    h.get_by_label("Inject now").click();
+    step_until(&mut h, "the drive fault's stop", |b| {
+        b.last
+            .is_some_and(|s| s.tel.stop == Some(control::StopReason::DriveFault { joint: 1 }))
+    });
+    assert!(h.state().last.is_some_and(|s| s.faults != 0));
+    h.get_by_label("Reset").click();
+    step_until(&mut h, "the reset", |b| {
+        b.last.is_some_and(|s| s.tel.phase == Phase::Idle && s.faults == 0)
+    });
+    h.get_by_label("Start").click();
+    step_until(&mut h, "a clean move to the start", |b| {
+        b.last
+            .is_some_and(|s| s.tel.phase == Phase::MoveToStart && s.tel.time_s > 1.0)
+    });
+    assert_eq!(h.state().last.and_then(|s| s.tel.stop), None);
+}

@@ -177,9 +177,20 @@ pub struct Job {
     pub seed: u64,
 }
 
+/// Seeds that cannot be read: not a range `A-B` with `A <= B` and at most 1000 seeds, nor a
+/// list of at most 1000 numbers. The message names what was given and the accepted forms.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{text:?}: seeds are a range like 1-4 or a list like 1,3,5")]
+pub struct SeedsError {
+    /// What was given.
+    pub text: String,
+}
+
 /// Seeds from the user: a range `1-4` or a list `1,3,5` (at most 1000).
-pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
-    let bad = || format!("{s:?}: seeds are a range like 1-4 or a list like 1,3,5");
+pub fn parse_seeds(s: &str) -> Result<Vec<u64>, SeedsError> {
+    let bad = || SeedsError {
+        text: s.to_string(),
+    };
     let seeds: Vec<u64> = if let Some((a, b)) = s.split_once('-') {
         let (a, b): (u64, u64) = (
             a.trim().parse().map_err(|_| bad())?,
@@ -590,6 +601,21 @@ mod tests {
         assert!(e.contains("velocity.k_v = -5: must be in"), "{e}");
         let e = Axis::parse("velocity.k_v=5:20:0").unwrap_err().to_string();
         assert!(e.contains("COUNT = 0"), "{e}");
+    }
+
+    #[test]
+    fn seeds_parse_and_refuse_naming_the_text() {
+        assert_eq!(parse_seeds("1-4").unwrap(), [1, 2, 3, 4]);
+        assert_eq!(parse_seeds("5, 3,9").unwrap(), [5, 3, 9]);
+        assert_eq!(parse_seeds("0-999").unwrap().len(), 1000);
+        for bad in ["", "4-1", "1-1001", "a", "1,,2", "1-x", "-3"] {
+            let e = parse_seeds(bad).unwrap_err();
+            assert_eq!(e.text, bad);
+            assert_eq!(
+                e.to_string(),
+                format!("{bad:?}: seeds are a range like 1-4 or a list like 1,3,5")
+            );
+        }
     }
 
     #[test]

@@ -46,8 +46,9 @@ pub(crate) struct CalibrateArgs {
 #[derive(Clone, Debug)]
 pub(crate) struct SeedList(pub(crate) Vec<u64>);
 
-/// `1-4` or `1,3,5`.
-pub(crate) fn parse_seeds(s: &str) -> Result<SeedList, String> {
+/// `1-4` or `1,3,5`; clap shows a refusal as `invalid value ... for '--seeds <SEEDS>'`
+/// followed by the error's message.
+pub(crate) fn parse_seeds(s: &str) -> Result<SeedList, sim::sweep::SeedsError> {
     sim::sweep::parse_seeds(s).map(SeedList)
 }
 

@@ -6,6 +6,7 @@ mod checks;
 mod experiment;
 mod params;
 mod run;
+mod soak;
 mod sweep;
 mod web;
 
@@ -86,6 +87,11 @@ enum Command {
     /// Runs loop and telemetry without a window, streaming and/or recording, and reports the
     /// telemetry thread's cost and the process's memory.
     StreamCheck(checks::StreamCheckArgs),
+    /// The live loop, telemetry and recording for minutes under random parameter edits,
+    /// injected faults, Resets and a viewer that comes and goes, checking the invariants
+    /// (every tick recorded, no tick allocation, finite commands, bounded memory); prints a
+    /// JSON summary and fails if one broke.
+    Soak(soak::SoakArgs),
     /// The 1 kHz loop without a window, streaming live to the Rerun web viewer that
     /// contourlab hosts: prints `web viewer: URL`, serves until Ctrl+C.
     Serve(web::ServeArgs),
@@ -130,9 +136,21 @@ pub(crate) struct SetupArgs {
     /// name (`contourlab workpieces`; default: the thesis piece).
     #[arg(long)]
     workpiece: Option<PathBuf>,
+    /// Inject a fault: KIND[:JOINT]@SECS[+DURATION], seconds after the run's start; repeat
+    /// for more. Kinds: force-dropout, force-spike, force-saturation, force-nan,
+    /// encoder-jump, encoder-freeze, drive-loss (JOINT 1 or 2, default 1), workpiece-gone,
+    /// loop-stall. Without a duration: one reading (force-spike), 50 ms (loop-stall), the
+    /// rest of the run (the others). See the README's fault table.
+    #[arg(long = "fault", value_name = "KIND@SECS[+DURATION]")]
+    faults: Vec<sim::Fault>,
 }
 
 impl SetupArgs {
+    /// The injected faults as a plan (at most 16).
+    pub(crate) fn fault_plan(&self) -> Result<sim::FaultPlan> {
+        Ok(sim::FaultPlan::of(&self.faults)?)
+    }
+
     /// The parameter set ([`load_config`]).
     pub(crate) fn config(&self) -> Result<sim::RunConfig> {
         load_config(self.preset.as_deref(), self.params.as_deref())
@@ -242,6 +260,7 @@ pub(crate) fn main() -> Result<()> {
             loaded: None,
             workpiece: None,
             start: false,
+            faults: sim::FaultPlan::default(),
         }),
         Some(Command::Gui {
             report,
@@ -269,12 +288,14 @@ pub(crate) fn main() -> Result<()> {
                 window_s,
                 time_scale,
                 viewer,
+                faults: setup.fault_plan()?,
                 loaded: Some(loaded),
                 workpiece: Some(workpiece),
                 start,
             })
         }
         Some(Command::StreamCheck(a)) => checks::stream_check_cmd(a),
+        Some(Command::Soak(a)) => soak::soak_cmd(a),
         Some(Command::Serve(a)) => web::serve_cmd(a),
         Some(Command::View(a)) => web::view_cmd(a),
         Some(Command::RtCheck {

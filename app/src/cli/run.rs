@@ -31,7 +31,8 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
     let cfg = a.setup.config()?;
     let plant = a.sim.plant()?;
     let wp = a.setup.workpiece(&plant)?;
-    let setup = RunSetup::new(cfg.params, plant, wp.clone(), a.sim.seed);
+    let setup =
+        RunSetup::new(cfg.params, plant, wp.clone(), a.sim.seed).with_faults(a.setup.fault_plan()?);
     // Both files are created (and checked) before anything runs.
     let csv = a.csv.as_deref().map(CsvSink::create).transpose()?;
     let rrd = match &a.save {
@@ -69,6 +70,12 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
             serde_json::to_string_pretty(&json!({
                 "label": cfg.meta.label, "workpiece": wp.name, "seed": a.sim.seed,
                 "ticks": out.ticks, "params": setup.params, "metrics": out.metrics,
+                "faults": setup.faults.iter().map(|f| f.to_string()).collect::<Vec<_>>(),
+                "monitor": {
+                    "spikes_rejected": out.monitor.spikes_rejected,
+                    "missed_ticks": out.monitor.missed_ticks,
+                    "stale_force_ticks": out.monitor.stale_force_ticks,
+                },
             }))?
         )?;
         return Ok(());
@@ -81,6 +88,18 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
         out.ticks as f64 * 1e-3
     )?;
     print_metrics(&out.metrics)?;
+    if !setup.faults.is_empty() {
+        let faults: Vec<String> = setup.faults.iter().map(|f| f.to_string()).collect();
+        let m = out.monitor;
+        out!(
+            "faults injected: {}; the monitor rejected {} force readings, counted {} missed \
+             ticks and {} ticks on a held force reading",
+            faults.join(", "),
+            m.spikes_rejected,
+            m.missed_ticks,
+            m.stale_force_ticks
+        )?;
+    }
     if let Some(p) = &a.csv {
         out!("wrote {} samples to {}", out.ticks, p.display())?;
     }

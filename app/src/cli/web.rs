@@ -59,7 +59,9 @@ pub(crate) fn serve_cmd(a: ServeArgs) -> Result<()> {
     let cfg = RtConfig {
         time_scale: a.time_scale,
         autostart: a.start,
-        ..RtConfig::new(RunSetup::new(loaded.params, plant, workpiece, 1))
+        ..RtConfig::new(
+            RunSetup::new(loaded.params, plant, workpiece, 1).with_faults(a.setup.fault_plan()?),
+        )
     };
     out!("web viewer: {}", viewer.url())?;
     out!(
@@ -111,7 +113,7 @@ pub(crate) fn view_cmd(a: ViewArgs) -> Result<()> {
             a.web_port
         );
     }
-    let served = web::serve_recording(&a.file, a.grpc_port).map_err(|e| anyhow!(e))?;
+    let served = web::serve_recording(&a.file, a.grpc_port)?;
     let viewer =
         WebViewer::host(a.web_port, a.grpc_port, false).map_err(|e| anyhow!("--web-port: {e}"))?;
     out!("web viewer: {}", viewer.url())?;

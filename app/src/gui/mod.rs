@@ -2,22 +2,32 @@
 //!
 //! [`Workbench`] holds everything the window shows and does; it never waits on the loop: it
 //! drains the loop's rings each frame and sends commands and whole parameter sets through the
-//! command ring. [`WorkbenchApp`] wraps it for eframe. The drawing is split by area:
-//! [`panel`] (instrument panel and parameter sets, generated from `control::PARAMS`),
-//! `plots`, `workspace`, `top_bar`, `rerun_box` and `displays`.
+//! command ring. [`WorkbenchApp`] wraps it for eframe (`window`, with the `--report` lines
+//! of `report`). What it does besides the loop is split by concern: `files` (presets and
+//! parameter files), `streams` (recording, the live viewer, "Open in browser"), [`sweep`]
+//! and the workpiece loading in `workspace`. The drawing is split by area: [`panel`]
+//! (instrument panel and parameter sets, generated from `control::PARAMS`), `plots`,
+//! `workspace`, `top_bar`, `rerun_box` and `displays`.
 
 mod displays;
+mod faults;
+mod files;
 mod history;
 mod metrics;
 pub mod panel;
 mod plots;
+mod report;
 pub mod rerun_box;
+mod streams;
 pub mod sweep;
 mod top_bar;
+mod window;
 mod workspace;
 
 pub use history::History;
 pub use metrics::{LiveMetrics, PreviousRun, WindowMetrics};
+pub use streams::{BROWSER_GRPC_PORT, BROWSER_WEB_PORT};
+pub use window::{WindowOptions, WorkbenchApp, run_window};
 
 use crate::rt::{self, Command, LoopStats, RtConfig, RtHandle};
 use crate::telemetry::{
@@ -27,7 +37,6 @@ use control::{ControllerParams, PARAMS, ParamError, Phase};
 use panel::FieldState;
 use sim::signals::PlotGroup;
 use sim::{ConfigError, PRESETS, PathTrace, PlantParams, RunConfig, RunSetup, Sample, Workpiece};
-use std::path::PathBuf;
 use std::sync::Arc;
 
 /// One line of the event log.
@@ -110,16 +119,11 @@ pub enum ActionError {
     },
 }
 
-/// Port of the web viewer that "Open in browser" hosts (HTTP, 127.0.0.1).
-pub const BROWSER_WEB_PORT: u16 = crate::web::DEFAULT_WEB_PORT;
-
-/// Port of the stream "Open in browser" serves (gRPC, 127.0.0.1): one above the native
-/// viewer's 9876, so that a spawned `rerun` and the browser can watch side by side.
-pub const BROWSER_GRPC_PORT: u16 = crate::web::DEFAULT_GRPC_PORT + 1;
-
 /// The workbench's state: the loop's handle, the parameter sets, the recorded history.
 pub struct Workbench {
     rt: RtHandle,
+    /// Faults planned from the command line (`gui --fault`), kept for a restarted loop.
+    fault_plan: sim::FaultPlan,
     telemetry: TelemetryHandle,
     /// Streaming and recording status, refreshed every frame.
     pub streaming: TelemetryStatus,
@@ -245,6 +249,7 @@ impl Workbench {
         let outline_mm = sim::scene::outline_mm(&workpiece.contour);
         Ok(Self {
             rt,
+            fault_plan: sim::FaultPlan::default(),
             telemetry,
             streaming: TelemetryStatus::default(),
             viewer_url,
@@ -385,6 +390,15 @@ impl Workbench {
         self.last.map_or(0.0, |s| s.tel.time_s)
     }
 
+    /// Plans faults for the run (`gui --fault`): sent to the loop now, and given again to a
+    /// loop restarted on another workpiece.
+    pub fn set_fault_plan(&mut self, plan: sim::FaultPlan) {
+        self.fault_plan = plan;
+        for f in plan.iter() {
+            self.command(Command::AddFault(*f));
+        }
+    }
+
     /// Sends a command to the loop; logs if the ring is full.
     pub fn command(&mut self, c: Command) {
         if !self.rt.send(c) {
@@ -472,71 +486,6 @@ impl Workbench {
         self.sent_version != self.applied_version
     }
 
-    /// Loads a shipped preset and sends it.
-    pub fn load_preset(&mut self, name: &str) -> Result<(), ActionError> {
-        let cfg = RunConfig::preset(name)?;
-        self.load(cfg, format!("preset {name}"))
-    }
-
-    /// Loads a parameter file and sends it; a bad file changes nothing and says why.
-    pub fn load_file(&mut self, path: &str) -> Result<(), ActionError> {
-        let cfg = RunConfig::load(&PathBuf::from(path))?;
-        self.load(cfg, format!("file {path}"))
-    }
-
-    fn load(&mut self, cfg: RunConfig, what: String) -> Result<(), ActionError> {
-        self.apply(cfg.params)?;
-        self.loaded = cfg;
-        self.log(self.now_s(), format!("loaded {what}"));
-        Ok(())
-    }
-
-    /// Saves the panel's set as a parameter file (refuses to overwrite unless `overwrite`).
-    pub fn save_file(&mut self, path: &str, overwrite: bool) -> Result<(), ActionError> {
-        let p = PathBuf::from(path);
-        if p.exists() && !overwrite {
-            return Err(ActionError::Exists { path: path.into() });
-        }
-        let text = sim::to_toml(&self.loaded.meta.label, &self.edited).map_err(|source| {
-            ActionError::Serialise {
-                path: path.into(),
-                source,
-            }
-        })?;
-        std::fs::write(&p, text).map_err(|source| ActionError::Write {
-            path: path.into(),
-            source,
-        })?;
-        self.log(self.now_s(), format!("saved {path}"));
-        Ok(())
-    }
-
-    /// Values on the panel that differ from the loaded set: (symbol, loaded, panel, unit), and
-    /// the tangent law if it differs.
-    pub fn differences(&self) -> Vec<(String, String, String)> {
-        let base = self.loaded.params;
-        let mut d: Vec<_> = PARAMS
-            .iter()
-            .filter(|f| (f.get)(&base) != (f.get)(&self.edited))
-            .map(|f| {
-                (
-                    f.symbol.to_string(),
-                    format!("{}", (f.get)(&base)),
-                    format!("{} {}", (f.get)(&self.edited), f.unit),
-                )
-            })
-            .collect();
-        let (a, b) = (base.velocity.controller, self.edited.velocity.controller);
-        if a != b {
-            d.push((
-                "tangent controller".into(),
-                a.label().into(),
-                b.label().into(),
-            ));
-        }
-        d
-    }
-
     /// Notes one frame's time for the frame-rate display.
     pub fn frame(&mut self, time_s: f64) {
         self.frame_times.push_back(time_s);
@@ -551,67 +500,6 @@ impl Workbench {
     pub fn shutdown(&mut self) {
         self.rt.shutdown();
         self.telemetry.shutdown();
-    }
-
-    /// Starts recording into the folder field's folder.
-    pub fn start_recording(&mut self) {
-        let dir = PathBuf::from(self.record_dir.trim());
-        self.telemetry.send(TelemetryCommand::StartRecording(dir));
-    }
-
-    /// Stops the recording (files complete on the telemetry thread's next pass).
-    pub fn stop_recording(&mut self) {
-        self.telemetry.send(TelemetryCommand::StopRecording);
-    }
-
-    /// "Open in browser": hosts the web viewer (once) on [`BROWSER_WEB_PORT`], streams to it
-    /// over gRPC on [`BROWSER_GRPC_PORT`] (the stream from the start of the current run up to
-    /// the server's memory bound), and opens the system's browser on it where there is one.
-    /// Returns the URL; an error (a port in use) is kept in `web_viewer_error` too.
-    pub fn open_in_browser(&mut self) -> Result<String, String> {
-        if let Some(w) = &self.web_viewer {
-            let url = w.url().to_string();
-            self.set_viewer(ViewerTarget::Serve {
-                grpc_port: BROWSER_GRPC_PORT,
-            });
-            return Ok(url);
-        }
-        let hosted = crate::web::check_port("gRPC", BROWSER_GRPC_PORT).and_then(|()| {
-            crate::web::WebViewer::host(BROWSER_WEB_PORT, BROWSER_GRPC_PORT, self.browser_opens)
-        });
-        match hosted {
-            Ok(w) => {
-                let url = w.url().to_string();
-                self.web_viewer = Some(w);
-                self.web_viewer_error = None;
-                self.set_viewer(ViewerTarget::Serve {
-                    grpc_port: BROWSER_GRPC_PORT,
-                });
-                self.log(self.now_s(), format!("web viewer: {url}"));
-                Ok(url)
-            }
-            Err(e) => {
-                self.web_viewer_error = Some(e.clone());
-                Err(e)
-            }
-        }
-    }
-
-    /// The URL of the hosted web viewer, once "Open in browser" was pressed.
-    pub fn web_viewer_url(&self) -> Option<&str> {
-        self.web_viewer.as_ref().map(crate::web::WebViewer::url)
-    }
-
-    /// Changes the live viewer target.
-    pub fn set_viewer(&mut self, target: ViewerTarget) {
-        self.viewer = target.clone();
-        self.telemetry.send(TelemetryCommand::SetViewer(target));
-    }
-
-    /// Changes the geometry rate of the Rerun streams (running ones too).
-    pub fn set_geometry_hz(&mut self, hz: f64) {
-        self.geometry_hz = hz;
-        self.telemetry.send(TelemetryCommand::SetGeometryHz(hz));
     }
 
     /// Names of the shipped presets.
@@ -658,124 +546,4 @@ fn shipped_name(workpiece: &Workpiece) -> String {
                 .is_some_and(|w| w == *workpiece)
         })
         .map_or_else(|| workpiece.name.clone(), |(name, _)| (*name).to_string())
-}
-
-/// eframe wrapper.
-pub struct WorkbenchApp {
-    /// The workbench.
-    pub bench: Workbench,
-    /// Print frame rate and loop health to stdout every this many seconds (`gui --report`).
-    pub report_every_s: Option<f64>,
-    last_report_s: f64,
-}
-
-impl eframe::App for WorkbenchApp {
-    fn logic(&mut self, ctx: &egui::Context, _frame: &mut eframe::Frame) {
-        if crate::interrupted() {
-            // Ctrl+C in the terminal: close the window like the close button would.
-            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-        }
-        self.bench.poll();
-        let t = ctx.input(|i| i.time);
-        self.bench.frame(t);
-        if let Some(every) = self.report_every_s
-            && t - self.last_report_s >= every
-        {
-            self.last_report_s = t;
-            let st = &self.bench.stats;
-            println!(
-                "t={t:.0}s fps={:.0} history={} window={:.0}s ticks={} tick_compute_p99_us={:.0} tick_compute_max_us={:.0} wake_lateness_p99_us={:.0} missed_ticks={} telemetry_drops={} tick_allocations={}",
-                self.bench.fps,
-                self.bench.history.len(),
-                self.bench.window_s,
-                st.ticks,
-                st.tick_compute_p99_us,
-                st.tick_compute_max_us,
-                st.wake_lateness_p99_us,
-                st.missed_ticks,
-                st.telemetry_drops,
-                st.tick_allocations
-                    .map_or_else(|| "not counted".to_string(), |n| n.to_string())
-            );
-            // What the run is doing, for scripts: phase="tracking" end_reached=false stop=none.
-            let tel = self.bench.last.as_ref().map(|s| &s.tel);
-            let stop = tel.and_then(|t| t.stop);
-            println!(
-                "t={t:.0}s phase={:?} end_reached={} stop={}",
-                tel.map_or("idle", |t| t.phase.label()),
-                stop == Some(control::StopReason::EndOfContour),
-                stop.map_or_else(|| "none".to_string(), |s| format!("{:?}", s.to_string()))
-            );
-        }
-        // The loop runs on; redraw continuously so the plots move.
-        ctx.request_repaint();
-    }
-
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
-        self.bench.ui(ui);
-    }
-
-    fn on_exit(&mut self, _gl: Option<&eframe::glow::Context>) {
-        self.bench.shutdown();
-    }
-}
-
-/// How the window opens.
-pub struct WindowOptions {
-    /// Print the frame rate and the loop's health to stdout this often, s.
-    pub report_every_s: Option<f64>,
-    /// Plot window at start, s.
-    pub window_s: f64,
-    /// Pacing at start.
-    pub time_scale: f64,
-    /// The live Rerun target.
-    pub viewer: ViewerTarget,
-    /// The parameter set loaded at start (default: the default preset).
-    pub loaded: Option<RunConfig>,
-    /// The workpiece (default: the thesis piece).
-    pub workpiece: Option<Arc<Workpiece>>,
-    /// Press Start at launch.
-    pub start: bool,
-}
-
-/// Opens the window on the given (default: the default preset's) parameters, the shipped rig
-/// and the given (default: the thesis) workpiece; blocks until it is closed (the loop ends
-/// with it).
-pub fn run_window(opts: WindowOptions) -> anyhow::Result<()> {
-    let loaded = match opts.loaded {
-        Some(c) => c,
-        None => RunConfig::preset(sim::DEFAULT_PRESET)?,
-    };
-    let plant = PlantParams::shipped()?;
-    let workpiece = match opts.workpiece {
-        Some(w) => w,
-        None => Arc::new(Workpiece::thesis()?.clone()),
-    };
-    let mut bench = Workbench::with_viewer(loaded, plant, workpiece, true, opts.viewer)?;
-    bench.window_s = opts.window_s.clamp(1.0, HISTORY_SECS);
-    if opts.time_scale != 1.0 {
-        bench.command(Command::SetTimeScale(opts.time_scale));
-    }
-    if opts.start {
-        bench.command(Command::Start);
-    }
-    let options = eframe::NativeOptions {
-        viewport: egui::ViewportBuilder::default()
-            .with_inner_size([1280.0, 800.0])
-            .with_title("contourlab"),
-        ..Default::default()
-    };
-    let report_every_s = opts.report_every_s;
-    eframe::run_native(
-        "contourlab",
-        options,
-        Box::new(move |_cc| {
-            Ok(Box::new(WorkbenchApp {
-                bench,
-                report_every_s,
-                last_report_s: 0.0,
-            }))
-        }),
-    )
-    .map_err(|e| anyhow::anyhow!("cannot open the window: {e}"))
 }

@@ -54,6 +54,9 @@ impl Workbench {
                     egui::CollapsingHeader::new("Sweep")
                         .default_open(true)
                         .show(ui, |ui| self.sweep_ui(ui));
+                    egui::CollapsingHeader::new("Faults")
+                        .default_open(false)
+                        .show(ui, |ui| self.faults_ui(ui));
                 });
             });
         egui::CentralPanel::default().show(ui, |ui| self.plots_ui(ui));

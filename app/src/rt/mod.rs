@@ -48,6 +48,12 @@ pub enum Command {
     },
     /// Wall-clock pacing: simulated seconds per real second (0.1 to 20).
     SetTimeScale(f64),
+    /// Inject a fault now, into this run only (its `at_s` is replaced by the run's time at the
+    /// next tick; before the start, at the start; a Reset drops it). A loop stall stalls this
+    /// thread for real.
+    InjectFault(sim::Fault),
+    /// Add a fault to the run's plan at its own time (`gui --fault`).
+    AddFault(sim::Fault),
 }
 
 /// The loop's measurements of itself. JSON keys are `contourlab rt-check --json`'s.
@@ -73,6 +79,12 @@ pub struct LoopStats {
     pub overruns: u64,
     /// Deadlines skipped because the loop fell behind.
     pub missed_ticks: u64,
+    /// Faults injected through [`Command::InjectFault`] that the run's plan had no room for.
+    pub faults_refused: u64,
+    /// Injected loop stalls the thread went through (each a real stall of this thread).
+    pub stalls: u64,
+    /// Simulated ticks the plant ran on under held commands through those stalls.
+    pub held_ticks: u64,
     /// Samples dropped because the telemetry ring was full.
     pub telemetry_drops: u64,
     /// Ticks per wall second over the last report interval.
@@ -270,6 +282,7 @@ struct LoopState {
     seed: u64,
     paused: bool,
     time_scale: f64,
+    faults_refused: u64,
 }
 
 impl LoopState {
@@ -291,6 +304,17 @@ impl LoopState {
             Command::SetTimeScale(s) => {
                 if s.is_finite() {
                     self.time_scale = s.clamp(0.1, 20.0);
+                }
+            }
+            Command::InjectFault(mut f) => {
+                f.at_s = self.rig.fault_time_s().unwrap_or(0.0);
+                if self.rig.inject(f).is_err() {
+                    self.faults_refused += 1;
+                }
+            }
+            Command::AddFault(f) => {
+                if self.rig.plan_fault(f).is_err() {
+                    self.faults_refused += 1;
                 }
             }
         }
@@ -329,6 +353,8 @@ fn run_loop(
     // Held until the loop ends (dropping the file releases the request).
     let dma_latency = cfg.realtime.then(hold_cpu_dma_latency).flatten();
     let mut rig = Rig::new(&cfg.setup);
+    // An injected loop stall stalls this thread for real (see the tick loop).
+    rig.set_live_stalls(true);
     if cfg.autostart {
         rig.start();
     }
@@ -338,6 +364,7 @@ fn run_loop(
         seed: cfg.setup.seed,
         paused: false,
         time_scale: cfg.time_scale.clamp(0.1, 20.0),
+        faults_refused: 0,
     };
     let mut lateness = Histogram::new();
     let mut compute = Histogram::new();
@@ -370,6 +397,25 @@ fn run_loop(
         }
         if !st.paused {
             for _ in 0..per_wake {
+                let stall = st.rig.take_stall();
+                if stall > 0 {
+                    // The injected fault: this thread really stops (the pacer counts the
+                    // deadlines it misses), and the plant runs on under the last command for
+                    // the simulated ticks the controller missed.
+                    std::thread::sleep(Duration::from_secs_f64(
+                        f64::from(stall) * CONTROL_DT_SECS / st.time_scale,
+                    ));
+                    alloc_count::set_in_tick(true);
+                    for _ in 0..stall {
+                        if samples.push(st.rig.step_held()).is_err() {
+                            stats.telemetry_drops += 1;
+                        }
+                    }
+                    alloc_count::set_in_tick(false);
+                    stats.stalls += 1;
+                    stats.held_ticks += u64::from(stall);
+                    stats.ticks += u64::from(stall);
+                }
                 let t0 = Instant::now();
                 alloc_count::set_in_tick(true);
                 let sample = st.rig.step();
@@ -381,6 +427,7 @@ fn run_loop(
                 stats.ticks += 1;
             }
         }
+        stats.faults_refused = st.faults_refused;
         let end = pacer.end_wake(clock.now_ns());
         if end.overrun {
             stats.overruns += 1;

@@ -86,7 +86,17 @@ impl LiveSender {
                 rerun::RecordingStreamBuilder::new(APP_ID).connect_grpc_opts(url.clone())
             }
             ViewerTarget::Serve { grpc_port } => {
-                crate::web::check_port("gRPC", *grpc_port)?;
+                // The server of a stream this process just closed (the window changing
+                // workpiece) lets go of the port a moment later: wait up to 3 s for it.
+                let mut free = crate::web::check_port("gRPC", *grpc_port);
+                for _ in 0..30 {
+                    if free.is_ok() {
+                        break;
+                    }
+                    std::thread::sleep(Duration::from_millis(100));
+                    free = crate::web::check_port("gRPC", *grpc_port);
+                }
+                free.map_err(|e| e.to_string())?;
                 rerun::RecordingStreamBuilder::new(APP_ID).serve_grpc_opts(
                     crate::web::BIND_IP,
                     *grpc_port,

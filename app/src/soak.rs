@@ -1,0 +1,308 @@
+//! `contourlab soak`: the live loop with its telemetry and recording paths running for minutes,
+//! under random parameter edits, random injected faults, Resets and a viewer that comes and
+//! goes, with the app's invariants checked all along.
+//!
+//! Invariants, each counted as a violation when broken:
+//! - every tick the loop ran reached the telemetry thread (no ring drop) and the recording
+//!   (recorded = run, no gap), and the window ring saw consecutive tick numbers;
+//! - no allocation inside a tick (the counting allocator of `main.rs`);
+//! - a finite drive command within ±0.85 and finite torques at every tick;
+//! - resident memory under the set bound.
+
+use crate::rt::{Command, LoopStats, RtConfig};
+use crate::telemetry::resident_bytes;
+use crate::telemetry::{RecordingState, TelemetryCommand, ViewerTarget};
+use control::{PARAMS, Panel};
+use rand_core::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::Serialize;
+use sim::{Fault, FaultKind, RunSetup};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// How to soak.
+#[derive(Clone, Debug)]
+pub struct SoakOptions {
+    /// The run the loop starts with.
+    pub setup: RunSetup,
+    /// Wall-clock length, s.
+    pub seconds: f64,
+    /// Seed of the random actions (the run's noise seed is the setup's).
+    pub seed: u64,
+    /// Simulated seconds per real second.
+    pub time_scale: f64,
+    /// Folder for the recording (created files are `contourlab-<n>.rrd` and `.csv`).
+    pub record_dir: PathBuf,
+    /// Mean wall time between random actions, s.
+    pub action_every_s: f64,
+    /// Resident memory above which the soak counts a violation, MiB.
+    pub max_rss_mib: f64,
+    /// The gRPC port the viewer connects to while it is on.
+    pub grpc_port: u16,
+}
+
+/// What a soak did and found. JSON keys are `contourlab soak`'s summary.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct SoakSummary {
+    /// Wall seconds run.
+    pub wall_s: f64,
+    /// The actions' seed.
+    pub seed: u64,
+    /// Ticks the loop ran.
+    pub ticks_run: u64,
+    /// Ticks the recording holds.
+    pub ticks_recorded: u64,
+    /// Gaps in the recording.
+    pub recording_gaps: u64,
+    /// Ticks the window ring saw.
+    pub ticks_seen: u64,
+    /// Samples dropped on the loop's telemetry ring.
+    pub telemetry_drops: u64,
+    /// Samples dropped on the window ring.
+    pub window_drops: u64,
+    /// Allocations inside ticks (`None`: the counting allocator is not installed).
+    pub tick_allocations: Option<u64>,
+    /// Ticks with a non-finite or out-of-range command or torque.
+    pub bad_commands: u64,
+    /// Breaks in the tick numbers the window ring saw (beyond its counted drops).
+    pub tick_breaks: u64,
+    /// Parameter sets applied.
+    pub param_edits: u64,
+    /// Faults injected, by kind.
+    pub faults: BTreeMap<&'static str, u64>,
+    /// Resets (each followed by Start).
+    pub resets: u64,
+    /// Times the viewer connected and disconnected.
+    pub viewer_toggles: u64,
+    /// Stops seen, by reason.
+    pub stops: BTreeMap<String, u64>,
+    /// Loop stalls the thread went through.
+    pub loop_stalls: u64,
+    /// Resident memory after the first second, at most, and at the end, MiB.
+    pub rss_mib_start: f64,
+    /// Largest resident memory seen, MiB.
+    pub rss_mib_max: f64,
+    /// Resident memory at the end (before the recording is closed), MiB.
+    pub rss_mib_end: f64,
+    /// The recording's files.
+    pub recording: Vec<String>,
+    /// Every broken invariant, in words.
+    pub violations: Vec<String>,
+    /// Whether no invariant was broken.
+    pub ok: bool,
+}
+
+/// Why a soak could not run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SoakError {
+    /// The recording folder is missing or not a folder.
+    #[error(transparent)]
+    Record(#[from] sim::RecordError),
+    /// A thread could not be started.
+    #[error("cannot start a thread")]
+    Thread(#[from] std::io::Error),
+}
+
+/// Runs the soak; `progress` gets the summary so far about every ten seconds.
+pub fn soak(
+    opts: SoakOptions,
+    mut progress: impl FnMut(&SoakSummary),
+) -> Result<SoakSummary, SoakError> {
+    sim::sink::check_folder(&opts.record_dir)?;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(opts.seed);
+    let base = opts.setup.params;
+    let cfg = RtConfig {
+        autostart: true,
+        time_scale: opts.time_scale,
+        ..RtConfig::new(opts.setup.clone())
+    };
+    let (wp, plant) = ((*opts.setup.workpiece).clone(), opts.setup.rig);
+    let mut rt = crate::rt::spawn(cfg)?;
+    let samples = rt.take_samples();
+    let mut tel = crate::telemetry::spawn(samples, wp, plant, base, ViewerTarget::None, 50.0)?;
+    tel.send(TelemetryCommand::StartRecording(opts.record_dir.clone()));
+    let mut sum = SoakSummary {
+        seed: opts.seed,
+        ..SoakSummary::default()
+    };
+    let start = Instant::now();
+    let mut next_action = opts.action_every_s;
+    let mut next_report = 10.0;
+    let mut next_tick: Option<u64> = None;
+    let mut window_drops_seen = 0u64;
+    let mut last_stop: Option<String> = None;
+    let mut loop_stats = LoopStats::default();
+    let mut version = 0u64;
+    let mut viewer_on = false;
+    let main_params: Vec<_> = PARAMS.iter().filter(|p| p.panel == Panel::Main).collect();
+    while start.elapsed().as_secs_f64() < opts.seconds && !crate::interrupted() {
+        while let Ok(s) = tel.window.pop() {
+            let t = &s.tel;
+            let ok = t.command.u.iter().all(|u| u.is_finite() && u.abs() <= 0.85)
+                && t.tau1_nm.is_finite()
+                && t.tau2_nm.is_finite();
+            sum.bad_commands += u64::from(!ok);
+            sum.ticks_seen += 1;
+            next_tick = Some(s.tick + 1);
+            let stop = t.stop.map(|r| r.to_string());
+            if stop.is_some() && stop != last_stop {
+                *sum.stops
+                    .entry(stop.clone().unwrap_or_default())
+                    .or_default() += 1;
+            }
+            last_stop = stop;
+        }
+        // Tick continuity, allowing for the window ring's counted drops.
+        let st = tel.status();
+        if let Some(n) = next_tick {
+            let dropped = st.window_drops - window_drops_seen;
+            let expected = sum.ticks_seen + st.window_drops;
+            if n != expected && dropped == 0 {
+                sum.tick_breaks += 1;
+                sum.ticks_seen = n.saturating_sub(st.window_drops);
+            }
+            window_drops_seen = st.window_drops;
+        }
+        while let Ok(s) = rt.stats.pop() {
+            loop_stats = s;
+        }
+        let rss = resident_bytes() as f64 / (1024.0 * 1024.0);
+        sum.rss_mib_max = sum.rss_mib_max.max(rss);
+        let elapsed = start.elapsed().as_secs_f64();
+        if sum.rss_mib_start == 0.0 && elapsed >= 1.0 {
+            sum.rss_mib_start = rss;
+        }
+        if elapsed >= next_action {
+            next_action += opts.action_every_s * (0.5 + unit(&mut rng));
+            match rng.next_u32() % 8 {
+                // Parameter edits are the commonest action, as at a real bench.
+                0..=2 => {
+                    let mut p = base;
+                    let spec = main_params[rng.next_u32() as usize % main_params.len()];
+                    let (lo, hi) = spec.slider;
+                    (spec.set)(&mut p, lo + (hi - lo) * unit(&mut rng));
+                    if p.validate().is_ok() {
+                        version += 1;
+                        rt.send(Command::Apply { version, params: p });
+                        sum.param_edits += 1;
+                    }
+                }
+                3..=4 => {
+                    let kind = FaultKind::ALL[rng.next_u32() as usize % FaultKind::ALL.len()];
+                    let mut f = Fault::new(kind, 0.0);
+                    f.joint = 1 + (rng.next_u32() % 2) as u8;
+                    if rng.next_u32() % 2 == 0 {
+                        f.duration_s = 0.001 + 0.05 * unit(&mut rng);
+                    }
+                    rt.send(Command::InjectFault(f));
+                    *sum.faults.entry(kind.name()).or_default() += 1;
+                }
+                5..=6 => {
+                    rt.send(Command::Reset);
+                    rt.send(Command::Start);
+                    sum.resets += 1;
+                }
+                _ => {
+                    viewer_on = !viewer_on;
+                    let target = if viewer_on {
+                        ViewerTarget::Serve {
+                            grpc_port: opts.grpc_port,
+                        }
+                    } else {
+                        ViewerTarget::None
+                    };
+                    tel.send(TelemetryCommand::SetViewer(target));
+                    sum.viewer_toggles += 1;
+                }
+            }
+        }
+        if elapsed >= next_report {
+            next_report += 10.0;
+            fill(&mut sum, &loop_stats, &st, elapsed);
+            progress(&sum);
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    sum.rss_mib_end = resident_bytes() as f64 / (1024.0 * 1024.0);
+    rt.shutdown();
+    while let Ok(s) = rt.stats.pop() {
+        loop_stats = s;
+    }
+    tel.shutdown();
+    while tel.window.pop().is_ok() {
+        sum.ticks_seen += 1;
+    }
+    let st = tel.status();
+    fill(&mut sum, &loop_stats, &st, start.elapsed().as_secs_f64());
+    let paths = match &st.recording {
+        RecordingState::Recording { paths, .. } | RecordingState::Done { paths, .. } => Some(paths),
+        RecordingState::Failed { paths, .. } => paths.as_ref(),
+        RecordingState::Off => None,
+    };
+    if let Some(paths) = paths {
+        sum.recording = vec![
+            paths.rrd.display().to_string(),
+            paths.csv.display().to_string(),
+        ];
+    }
+    let mut v = Vec::new();
+    if sum.telemetry_drops > 0 {
+        v.push(format!(
+            "{} samples dropped on the telemetry ring",
+            sum.telemetry_drops
+        ));
+    }
+    if sum.ticks_recorded != sum.ticks_run {
+        v.push(format!(
+            "{} ticks recorded of {} run",
+            sum.ticks_recorded, sum.ticks_run
+        ));
+    }
+    if sum.recording_gaps > 0 {
+        v.push(format!("{} gaps in the recording", sum.recording_gaps));
+    }
+    if let RecordingState::Failed { error, .. } = &st.recording {
+        v.push(format!("recording failed: {}", sim::report(error.as_ref())));
+    }
+    if sum.tick_allocations != Some(0) {
+        v.push(format!("tick allocations: {:?}", sum.tick_allocations));
+    }
+    if sum.bad_commands > 0 {
+        v.push(format!("{} ticks with a bad command", sum.bad_commands));
+    }
+    if sum.tick_breaks > 0 {
+        v.push(format!("{} breaks in the tick numbers", sum.tick_breaks));
+    }
+    if sum.rss_mib_max > opts.max_rss_mib {
+        v.push(format!(
+            "resident memory {:.0} MiB over the {:.0} MiB bound",
+            sum.rss_mib_max, opts.max_rss_mib
+        ));
+    }
+    sum.ok = v.is_empty();
+    sum.violations = v;
+    Ok(sum)
+}
+
+fn fill(
+    sum: &mut SoakSummary,
+    ls: &LoopStats,
+    st: &crate::telemetry::TelemetryStatus,
+    wall_s: f64,
+) {
+    sum.wall_s = wall_s;
+    sum.ticks_run = ls.ticks;
+    sum.telemetry_drops = ls.telemetry_drops;
+    sum.tick_allocations = ls.tick_allocations;
+    sum.loop_stalls = ls.stalls;
+    sum.ticks_recorded = st.recording.ticks();
+    sum.recording_gaps = st.recording.gaps();
+    sum.window_drops = st.window_drops;
+}
+
+/// A uniform number in [0, 1).
+fn unit(rng: &mut Xoshiro256PlusPlus) -> f64 {
+    (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+}
