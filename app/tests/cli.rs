@@ -495,7 +495,10 @@ fn run_injects_faults_and_names_the_reaction() {
     ]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).expect("JSON");
-    assert_eq!(v["metrics"]["stop"], "drive 2 not ready: no torque", "{out}");
+    assert_eq!(
+        v["metrics"]["stop"], "drive 2 not ready: no torque",
+        "{out}"
+    );
     assert_eq!(v["monitor"]["spikes_rejected"], 1, "{out}");
     assert_eq!(v["faults"][1], "drive-loss:2@15", "{out}");
     let (code, _, err) = contourlab(&["run", "--fault", "force-spiky@1"]);

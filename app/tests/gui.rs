@@ -570,7 +570,8 @@ fn the_faults_panel_injects_into_the_live_run() {
     assert!(h.state().last.is_some_and(|s| s.faults != 0));
     h.get_by_label("Reset").click();
     step_until(&mut h, "the reset", |b| {
-        b.last.is_some_and(|s| s.tel.phase == Phase::Idle && s.faults == 0)
+        b.last
+            .is_some_and(|s| s.tel.phase == Phase::Idle && s.faults == 0)
     });
     h.get_by_label("Start").click();
     step_until(&mut h, "a clean move to the start", |b| {

@@ -118,8 +118,8 @@ pub(crate) fn sweep_cmd(a: SweepArgs) -> Result<()> {
         seeds: a.seeds.0,
         duration_s: a.duration,
     };
-    let sweep = Sweep::new(spec, RunSetup::new(cfg.params, plant, wp, 1))
-        .map_err(|e| anyhow::anyhow!(sim::report(&e)))?;
+    let base = RunSetup::new(cfg.params, plant, wp, 1).with_faults(a.setup.fault_plan()?);
+    let sweep = Sweep::new(spec, base).map_err(|e| anyhow::anyhow!(sim::report(&e)))?;
     if let Some(p) = &a.output.csv {
         sim::sink::check_new_file(p)?;
     }
