@@ -38,8 +38,8 @@ pub struct SoakOptions {
     pub action_every_s: f64,
     /// Resident memory above which the soak counts a violation, MiB.
     pub max_rss_mib: f64,
-    /// The gRPC port the viewer connects to while it is on.
-    pub grpc_port: u16,
+    /// The gRPC port the viewer connects to while it is on (`None`: no viewer toggles).
+    pub grpc_port: Option<u16>,
 }
 
 /// What a soak did and found. JSON keys are `contourlab soak`'s summary.
@@ -205,16 +205,16 @@ pub fn soak(
                     sum.resets += 1;
                 }
                 _ => {
-                    viewer_on = !viewer_on;
-                    let target = if viewer_on {
-                        ViewerTarget::Serve {
-                            grpc_port: opts.grpc_port,
-                        }
-                    } else {
-                        ViewerTarget::None
-                    };
-                    tel.send(TelemetryCommand::SetViewer(target));
-                    sum.viewer_toggles += 1;
+                    if let Some(grpc_port) = opts.grpc_port {
+                        viewer_on = !viewer_on;
+                        let target = if viewer_on {
+                            ViewerTarget::Serve { grpc_port }
+                        } else {
+                            ViewerTarget::None
+                        };
+                        tel.send(TelemetryCommand::SetViewer(target));
+                        sum.viewer_toggles += 1;
+                    }
                 }
             }
         }

@@ -32,6 +32,9 @@ pub(crate) struct SoakArgs {
     /// The gRPC port the viewer connects to while it is on.
     #[arg(long, default_value_t = 9878)]
     grpc_port: u16,
+    /// No viewer connections (the other actions only).
+    #[arg(long)]
+    no_viewer: bool,
     #[command(flatten)]
     setup: SetupArgs,
 }
@@ -67,7 +70,7 @@ pub(crate) fn soak_cmd(a: SoakArgs) -> Result<()> {
             record_dir: dir.clone(),
             action_every_s: a.every,
             max_rss_mib: a.max_rss_mib,
-            grpc_port: a.grpc_port,
+            grpc_port: (!a.no_viewer).then_some(a.grpc_port),
         },
         |s| {
             eprintln!(

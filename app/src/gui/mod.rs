@@ -417,8 +417,17 @@ impl Workbench {
             Command::SetTimeScale(s) => self.time_scale = s,
             _ => {}
         }
-        if !matches!(c, Command::Apply { .. }) {
-            self.log(self.now_s(), format!("operator: {c:?}"));
+        match c {
+            Command::Apply { .. } => {}
+            Command::InjectFault(f) => {
+                let text = match f.duration_s.is_finite() {
+                    true => format!("operator: inject {} for {} s", f.kind.name(), f.duration_s),
+                    false => format!("operator: inject {}", f.kind.name()),
+                };
+                self.log(self.now_s(), text);
+            }
+            Command::AddFault(f) => self.log(self.now_s(), format!("fault planned: {f}")),
+            _ => self.log(self.now_s(), format!("operator: {c:?}")),
         }
     }
 
