@@ -22,6 +22,8 @@ use crate::task::TaskSpaceController;
 use crate::telemetry::Telemetry;
 use crate::types::{DriveCommand, DriveLimits, SensorReadings, Vec2};
 
+mod recovery;
+
 /// What one tick measured, computed once at its start.
 #[derive(Clone, Copy, Debug)]
 struct Measurement {
@@ -409,106 +411,6 @@ impl Supervisor {
         self.enter(Phase::Tracking);
     }
 
-    /// Hybrid velocity/force control along the contour, (2.35)-(2.46), with the contact-loss
-    /// reaction of `[recovery]` when it is enabled.
-    ///
-    /// The reaction starts when the force has been below the contact-lost level for the set
-    /// delay *and* the tool has moved the set depth along the estimated normal past where it
-    /// last touched: the surface is not where it was. A bounce off the surface (after first
-    /// contact, on a bump) moves the tool away from it and never starts it, so the thesis's
-    /// runs are unchanged with it on.
-    fn track(&mut self, m: &Measurement, tel: &mut Telemetry) -> Vec2 {
-        let rc = self.si.recovery;
-        if !rc.enabled {
-            self.recovery = RecoveryState::default();
-            return self.hybrid_track(m, tel);
-        }
-        let force = m.force.norm();
-        let tip = m.terms.tip;
-        let r = &mut self.recovery;
-        if r.searching {
-            if force > self.si.contact_threshold_n {
-                // Contact again: θ_n from (2.47), integrals and observer restarted, and v_c
-                // ramps back from the search's tangent speed.
-                *r = RecoveryState {
-                    last_contact_tip: tip,
-                    ..RecoveryState::default()
-                };
-                self.normal.initialise(&m.force);
-                let lambda = ArmModel::task_inertia_from(&m.terms)
-                    .unwrap_or_else(nalgebra::Matrix2::identity);
-                self.hybrid.reset(&lambda, &m.xd);
-                self.v_c_now =
-                    sgn(self.si.v_c_m_s) * rc.tangent_speed_m_s.min(self.si.v_c_m_s.abs());
-                return self.hybrid_track(m, tel);
-            }
-            r.search_s += self.dt_secs;
-            let searched_m = (tip - r.search_start_tip).norm();
-            // Give up at the set distance, or when the search has taken three times as long
-            // as that distance needs at the search's normal speed.
-            let timeout_s = 3.0 * rc.give_up_m / rc.normal_speed_m_s.max(1e-4);
-            if searched_m >= rc.give_up_m || r.search_s >= timeout_s {
-                self.fail(StopReason::ContactLost {
-                    searched_mm: searched_m * 1e3,
-                });
-                return self.brake(m);
-            }
-            return self.search(m, tel);
-        }
-        if force > self.si.contact_lost_n {
-            r.lost_s = 0.0;
-            r.last_contact_tip = tip;
-        } else {
-            r.lost_s += self.dt_secs;
-            let (s, c) = libm::sincos(self.normal.theta_n_rad());
-            let depth_m = (tip - r.last_contact_tip).dot(&Vec2::new(c, s));
-            if r.lost_s >= rc.delay_s && depth_m >= rc.depth_m {
-                r.searching = true;
-                r.search_start_tip = tip;
-                return self.search(m, tel);
-            }
-        }
-        self.hybrid_track(m, tel)
-    }
-
-    /// The contact-loss search: the tool slows to the search's tangent speed and moves along
-    /// the estimated normal toward the workpiece, while θ_n turns toward the direction of
-    /// travel, the way the surface turns at an outside corner; velocity control with the
-    /// observer, force bounded.
-    fn search(&mut self, m: &Measurement, tel: &mut Telemetry) -> Vec2 {
-        let rc = self.si.recovery;
-        let dir = sgn(self.si.v_c_m_s);
-        self.normal.turn(-dir * rc.turn_rate_rad_s * self.dt_secs);
-        let theta = self.normal.theta_n_rad();
-        let (s, c) = libm::sincos(theta);
-        let (n, t) = (Vec2::new(c, s), Vec2::new(-s, c));
-        let v_t = dir * rc.tangent_speed_m_s.min(self.si.v_c_m_s.abs());
-        let v_ref = t * v_t + n * rc.normal_speed_m_s;
-        let Some(lambda) = ArmModel::task_inertia_from(&m.terms) else {
-            self.fail(StopReason::Singular);
-            return self.brake(m);
-        };
-        let f = self
-            .hybrid
-            .search_step(&lambda, &m.xd, &v_ref, rc.force_limit_n);
-        self.v_c_now = v_t;
-        tel.theta_n_rad = theta;
-        tel.estimator_updating = false;
-        tel.in_contact = false;
-        tel.recovering = true;
-        tel.v_c_m_s = v_t;
-        tel.force_normal_n = n.dot(&m.force);
-        tel.force_tangent_n = t.dot(&m.force);
-        tel.f_n_n = n.dot(&f);
-        tel.f_t_n = t.dot(&f);
-        tel.v_ref_x_m_s = v_ref.x;
-        tel.v_ref_y_m_s = v_ref.y;
-        tel.tangent_velocity_m_s = t.dot(&m.xd);
-        let e = v_ref - m.xd;
-        tel.velocity_error_m_s = sqrt(e.x * e.x + e.y * e.y);
-        m.terms.jacobian.transpose() * f
-    }
-
     /// The thesis's hybrid velocity/force control along the contour, (2.35)-(2.46).
     fn hybrid_track(&mut self, m: &Measurement, tel: &mut Telemetry) -> Vec2 {
         // Velocity-command ramp (footnote 1).
@@ -621,88 +523,4 @@ fn fill_hybrid(tel: &mut Telemetry, out: &HybridOutput) {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn fixture() -> Fixture {
-        Fixture {
-            start_tip_m: Vec2::new(0.0, 0.45),
-            approach_target_m: Vec2::new(0.0, 0.52),
-            elbow_sign: 1.0,
-        }
-    }
-
-    fn supervisor(params: &ControllerParams) -> Supervisor {
-        Supervisor::new(
-            params,
-            &fixture(),
-            ArmModel::default(),
-            DriveLimits::default(),
-            1e-3,
-        )
-    }
-
-    /// Whatever the readings (NaN, infinities, huge or tiny values), a step returns finite drive
-    /// commands within the drives' range, and a non-finite reading stops the run with a reason.
-    #[test]
-    fn no_panic_and_finite_commands_on_any_input() {
-        let mut params = ControllerParams::default();
-        params.sequence.bias_secs = 0.002;
-        let specials = [
-            f64::NAN,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            1e300,
-            -1e300,
-            0.0,
-            1e-300,
-            3.0,
-        ];
-        let mut k = 0usize;
-        for start in 0..4 {
-            let mut sup = supervisor(&params);
-            sup.start();
-            for i in 0..400u32 {
-                k = k
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                let pick = |j: usize| specials[(k >> (8 * j)) % specials.len()];
-                let r = if i < 100 * start {
-                    SensorReadings::new([0.5, 2.0], [0.1, 0.2], i)
-                } else {
-                    SensorReadings::new([pick(1), pick(2)], [pick(3), pick(4)], i)
-                };
-                let t = sup.step(&r);
-                assert!(t.command.u.iter().all(|u| u.is_finite() && u.abs() <= 0.85));
-            }
-            assert_eq!(sup.phase(), Phase::Stopped);
-            assert!(sup.stop_reason().is_some_and(|s| s.is_fault()));
-        }
-    }
-
-    #[test]
-    fn idle_supervisor_sends_nothing() {
-        let mut sup = supervisor(&ControllerParams::default());
-        let t = sup.step(&SensorReadings::new([0.5, 2.0], [1.0, 1.0], 1));
-        assert_eq!(t.command, DriveCommand::default());
-        assert_eq!(t.phase, Phase::Idle);
-    }
-
-    /// The end of the contour and the operator end a run without a fault, and the first reason
-    /// stays: a later stop does not overwrite it.
-    #[test]
-    fn the_first_stop_reason_is_kept() {
-        let mut sup = supervisor(&ControllerParams::default());
-        sup.start();
-        sup.finish();
-        sup.stop();
-        assert_eq!(sup.stop_reason(), Some(StopReason::EndOfContour));
-        assert!(!StopReason::EndOfContour.is_fault() && !StopReason::Operator.is_fault());
-        let still = SensorReadings::new([0.5, 2.0], [0.0, 0.0], 1);
-        let t = sup.step(&still);
-        assert_eq!(
-            (t.phase, t.stop),
-            (Phase::Stopped, Some(StopReason::EndOfContour))
-        );
-    }
-}
+mod tests;
