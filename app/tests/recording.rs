@@ -399,3 +399,45 @@ fn parameter_edits_are_recorded_at_the_tick_they_take_effect() {
         "{events:?}"
     );
 }
+
+/// The CSV's disk fills mid-run: the run goes on to its end, the error names the CSV, the CSV
+/// keeps whole rows (as many as the recording reports), and the `.rrd` beside it is complete
+/// up to the failure: rerun's decoder reads every tick the recording took.
+#[test]
+fn a_full_disk_under_the_csv_leaves_both_files_readable() {
+    let dir = temp_dir("full-disk");
+    let rrd = dir.join("run.rrd");
+    let setup = setup(2);
+    let disk = sim::sink::SmallDisk::new(500_000);
+    let sink = Tee(
+        RrdSink::create(&rrd, "test", &setup.workpiece, &setup.rig, 50.0).expect("rrd"),
+        CsvSink::new(disk, Path::new("/small/run.csv")).expect("csv"),
+    );
+    let mut recording = Recording::new(sink);
+    let mut took = 0u64;
+    let res = setup.run(10.0, || false, |s| took += u64::from(recording.push(s)));
+    assert_eq!(res.ticks, 10_000, "the run stopped with the disk");
+    assert!(took < res.ticks, "the disk never filled");
+    let (result, sink) = recording.finish_into_sink();
+    let (e, kept) = result.expect_err("a full disk");
+    let text = sim::report(&e);
+    assert!(
+        text.starts_with("/small/run.csv: write failed: No space left"),
+        "{text}"
+    );
+    let csv = String::from_utf8(sink.1.into_inner().data().to_vec()).expect("utf-8");
+    assert!(csv.ends_with('\n'));
+    assert_eq!(
+        csv.lines().count() as u64 - 1,
+        kept.ticks,
+        "rows in the CSV"
+    );
+    assert!(
+        kept.ticks <= took && kept.ticks > 1000,
+        "{kept:?} of {took}"
+    );
+    let rows = rrd_series(&rrd, "plots/force/normal");
+    // The .rrd takes each tick before the CSV does: it also holds the tick whose CSV write
+    // failed.
+    assert_eq!(rows.len() as u64, took + 1, "ticks in the .rrd");
+}

@@ -49,7 +49,7 @@ pub use rig::{CONTROL_DT_SECS, END_MARGIN_M, REST_SPEED_M_S, Rig, Sample};
 pub use rig_params::{ContactParams, FrictionParams, PlantParams, RIG_TOML, SensorParams};
 pub use scene::{PathTrace, Scene};
 pub use setup::{REST_TIMEOUT_SECS, RunOutcome, RunSetup};
-pub use sink::{CsvSink, Recording, RecordingSummary, Tee, TickSink};
+pub use sink::{CsvOut, CsvSink, Recording, RecordingSummary, Tee, TickSink};
 pub use workpiece::{
     Contact, Contour, Fixture, LIBRARY as WORKPIECES, ROUGHNESS_TABLE_STEP_M, Roughness,
     SVG_TOLERANCE_MM, Segment, THESIS_WORKPIECE_TOML, Workpiece,

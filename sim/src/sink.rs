@@ -14,6 +14,11 @@ pub trait TickSink {
     fn push(&mut self, sample: &Sample) -> Result<(), RecordError>;
     /// Writes out what is buffered; the sink is complete afterwards.
     fn finish(&mut self) -> Result<(), RecordError>;
+    /// After a failed write: how many ticks the sink's file holds whole, where it knows (a
+    /// buffered sink loses what it had not written out).
+    fn kept(&self) -> Option<u64> {
+        None
+    }
 }
 
 impl<S: TickSink + ?Sized> TickSink for Box<S> {
@@ -22,6 +27,9 @@ impl<S: TickSink + ?Sized> TickSink for Box<S> {
     }
     fn finish(&mut self) -> Result<(), RecordError> {
         (**self).finish()
+    }
+    fn kept(&self) -> Option<u64> {
+        (**self).kept()
     }
 }
 
@@ -38,6 +46,12 @@ impl<A: TickSink, B: TickSink> TickSink for Tee<A, B> {
         let b = self.1.finish();
         a.and(b)
     }
+    fn kept(&self) -> Option<u64> {
+        match (self.0.kept(), self.1.kept()) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
 }
 
 /// An optional sink: `None` takes everything and writes nothing.
@@ -47,6 +61,9 @@ impl<S: TickSink> TickSink for Option<S> {
     }
     fn finish(&mut self) -> Result<(), RecordError> {
         self.as_mut().map_or(Ok(()), TickSink::finish)
+    }
+    fn kept(&self) -> Option<u64> {
+        self.as_ref().and_then(TickSink::kept)
     }
 }
 
@@ -70,51 +87,174 @@ pub fn write_csv_row(out: &mut impl Write, s: &Sample) -> std::io::Result<()> {
     out.write_all(b"\n")
 }
 
-/// Every tick as a CSV row under a `name [unit]` header; opens in pandas or MATLAB as it is.
-pub struct CsvSink<W: Write> {
-    out: W,
-    path: PathBuf,
+/// Where a CSV sink writes: a writer that can cut itself back to a length, so that a failed
+/// write (a full disk) leaves whole rows only.
+pub trait CsvOut: Write {
+    /// Cuts what was written back to its first `len` bytes; later writes go on from there.
+    fn truncate_to(&mut self, len: u64) -> std::io::Result<()>;
 }
 
-impl CsvSink<std::io::BufWriter<std::fs::File>> {
+impl CsvOut for std::fs::File {
+    fn truncate_to(&mut self, len: u64) -> std::io::Result<()> {
+        use std::io::Seek;
+        self.set_len(len)?;
+        self.seek(std::io::SeekFrom::Start(len)).map(|_| ())
+    }
+}
+
+impl CsvOut for Vec<u8> {
+    fn truncate_to(&mut self, len: u64) -> std::io::Result<()> {
+        self.truncate(usize::try_from(len).unwrap_or(usize::MAX));
+        Ok(())
+    }
+}
+
+/// A disk in memory that takes `room` bytes and then fails with "No space left on device",
+/// having written as much of the last write as fitted (as a full disk does): for testing what
+/// a full disk does to a recording.
+#[derive(Clone, Debug, Default)]
+pub struct SmallDisk {
+    data: Vec<u8>,
+    room: usize,
+}
+
+impl SmallDisk {
+    /// An empty disk of `room` bytes.
+    pub fn new(room: usize) -> Self {
+        Self {
+            data: Vec::new(),
+            room,
+        }
+    }
+
+    /// What is on it.
+    pub fn data(&self) -> &[u8] {
+        &self.data
+    }
+}
+
+impl Write for SmallDisk {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = buf.len().min(self.room - self.data.len());
+        if n == 0 && !buf.is_empty() {
+            return Err(std::io::Error::from_raw_os_error(28));
+        }
+        self.data.extend_from_slice(&buf[..n]);
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+impl CsvOut for SmallDisk {
+    fn truncate_to(&mut self, len: u64) -> std::io::Result<()> {
+        self.data
+            .truncate(usize::try_from(len).unwrap_or(usize::MAX));
+        Ok(())
+    }
+}
+
+/// Bytes of whole rows a CSV sink collects before it writes them out.
+const CSV_BUFFER_BYTES: usize = 64 * 1024;
+
+/// Every tick as a CSV row under a `name [unit]` header; opens in pandas or MATLAB as it is.
+///
+/// Rows are written out in blocks of whole rows; when a write fails (a full disk), the file is
+/// cut back to the last whole block, so that it ends with a whole row, and
+/// [`TickSink::kept`] says how many ticks it holds.
+pub struct CsvSink<W: CsvOut> {
+    out: W,
+    path: PathBuf,
+    buf: Vec<u8>,
+    rows_in_buf: u64,
+    written_bytes: u64,
+    written_rows: u64,
+    failed: bool,
+}
+
+impl CsvSink<std::fs::File> {
     /// Creates `path` (never overwriting a file) and writes the header.
     pub fn create(path: &Path) -> Result<Self, RecordError> {
         let file = create_new(path)?;
-        Self::new(std::io::BufWriter::new(file), path)
+        Self::new(file, path)
     }
 }
 
-impl<W: Write> CsvSink<W> {
-    /// A CSV sink on any writer (`path` names it in errors); writes the header.
+impl<W: CsvOut> CsvSink<W> {
+    /// A CSV sink on any such writer (`path` names it in errors); writes the header.
     pub fn new(mut out: W, path: &Path) -> Result<Self, RecordError> {
-        writeln!(out, "{}", csv_header()).map_err(|source| RecordError::Write {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let header = format!("{}\n", csv_header());
+        out.write_all(header.as_bytes())
+            .map_err(|source| RecordError::Write {
+                path: path.to_path_buf(),
+                source,
+            })?;
         Ok(Self {
             out,
             path: path.to_path_buf(),
+            buf: Vec::with_capacity(CSV_BUFFER_BYTES + 4096),
+            rows_in_buf: 0,
+            written_bytes: header.len() as u64,
+            written_rows: 0,
+            failed: false,
         })
     }
 
-    /// The writer (for sinks in memory).
-    pub fn into_inner(self) -> W {
+    /// The writer (for sinks in memory), after what is buffered was written to it.
+    pub fn into_inner(mut self) -> W {
+        let _ = self.write_out();
         self.out
+    }
+
+    /// Writes the buffered rows; on failure cuts the file back to its last whole row.
+    fn write_out(&mut self) -> Result<(), RecordError> {
+        if self.failed {
+            return Ok(());
+        }
+        let result = self
+            .out
+            .write_all(&self.buf)
+            .and_then(|()| self.out.flush());
+        match result {
+            Ok(()) => {
+                self.written_bytes += self.buf.len() as u64;
+                self.written_rows += self.rows_in_buf;
+                self.buf.clear();
+                self.rows_in_buf = 0;
+                Ok(())
+            }
+            Err(source) => {
+                self.failed = true;
+                // What the failed write left is a partial block: the file ends with the last
+                // whole one (best effort; the write error is the one reported).
+                let _ = self.out.truncate_to(self.written_bytes);
+                Err(RecordError::Write {
+                    path: self.path.clone(),
+                    source,
+                })
+            }
+        }
     }
 }
 
-impl<W: Write> TickSink for CsvSink<W> {
+impl<W: CsvOut> TickSink for CsvSink<W> {
     fn push(&mut self, s: &Sample) -> Result<(), RecordError> {
-        write_csv_row(&mut self.out, s).map_err(|source| RecordError::Write {
+        write_csv_row(&mut self.buf, s).map_err(|source| RecordError::Write {
             path: self.path.clone(),
             source,
-        })
+        })?;
+        self.rows_in_buf += 1;
+        if self.buf.len() >= CSV_BUFFER_BYTES {
+            self.write_out()?;
+        }
+        Ok(())
     }
     fn finish(&mut self) -> Result<(), RecordError> {
-        self.out.flush().map_err(|source| RecordError::Write {
-            path: self.path.clone(),
-            source,
-        })
+        self.write_out()
+    }
+    fn kept(&self) -> Option<u64> {
+        self.failed.then_some(self.written_rows)
     }
 }
 
@@ -233,7 +373,14 @@ impl<S: TickSink> Recording<S> {
     ) -> (Result<RecordingSummary, (RecordError, RecordingSummary)>, S) {
         let done = self.sink.finish();
         let result = match (self.error.take(), done) {
-            (Some(e), _) | (None, Err(e)) => Err((e, self.summary)),
+            (Some(e), _) | (None, Err(e)) => {
+                // A buffered sink's file holds fewer ticks than it took.
+                let mut kept = self.summary;
+                if let Some(k) = self.sink.kept() {
+                    kept.ticks = kept.ticks.min(k);
+                }
+                Err((e, kept))
+            }
             (None, Ok(())) => Ok(self.summary),
         };
         (result, self.sink)
@@ -243,6 +390,33 @@ impl<S: TickSink> Recording<S> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A full disk: the first error names the file, the run's later ticks are not written, and
+    /// the file ends with a whole row: as many as the recording says it kept.
+    #[test]
+    fn a_full_disk_leaves_whole_rows_and_says_how_many() {
+        let disk = SmallDisk::new(300_000);
+        let mut r = Recording::new(CsvSink::new(disk, Path::new("/small/run.csv")).unwrap());
+        let mut refused = 0;
+        for t in 0..5_000 {
+            refused += u64::from(!r.push(&sample(t)));
+        }
+        assert!(refused > 0, "the disk never filled");
+        let (result, sink) = r.finish_into_sink();
+        let (e, kept) = result.unwrap_err();
+        let text = crate::error::report(&e);
+        assert!(
+            text.starts_with("/small/run.csv: write failed: No space left on device"),
+            "{text}"
+        );
+        let written = String::from_utf8(sink.out.data().to_vec()).unwrap();
+        assert!(written.ends_with('\n'), "a partial row at the end");
+        let rows = written.lines().skip(1).collect::<Vec<_>>();
+        assert_eq!(rows.len() as u64, kept.ticks);
+        assert!(kept.ticks > 100 && kept.ticks < 5_000 - refused + 1);
+        let columns = SIGNALS.len();
+        assert!(rows.iter().all(|r| r.split(',').count() == columns));
+    }
 
     /// A sink that fails after `ok` ticks.
     struct Failing {

@@ -3,7 +3,6 @@
 use crate::rerun_log::RrdSink;
 use sim::{CsvSink, PlantParams, RecordError, Recording, RecordingSummary, Sample, Tee, Workpiece};
 use std::fs::File;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 /// The two files of one recording.
@@ -17,7 +16,7 @@ pub struct RecordingPaths {
 
 /// An open recording: `.rrd` and CSV side by side.
 pub(super) struct Recorder {
-    recording: Recording<Tee<RrdSink, CsvSink<BufWriter<File>>>>,
+    recording: Recording<Tee<RrdSink, CsvSink<File>>>,
     pub(super) paths: RecordingPaths,
 }
 
