@@ -216,6 +216,11 @@ pub fn send_blueprint(rec: &RecordingStream, frame: &Frame) -> Result<(), RerunE
     )?;
     bp.flush_blocking()?;
     let msgs = storage.take();
+    // The memory sink holds its own stream (rerun 0.36): without swapping it out, the stream
+    // and its two threads outlive this function, one per logger (each live viewer connection
+    // leaked ~1 MiB and two threads, seen in `contourlab soak`).
+    bp.disconnect();
+    drop(storage);
     let blueprint_id = msgs
         .iter()
         .find_map(|m| match m {
