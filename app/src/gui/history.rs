@@ -14,6 +14,10 @@ pub struct Row {
     pub values: [f32; PLOTTED_LEN],
     /// Whether the tick was in the tracking phase.
     pub tracking: bool,
+    /// Norm of the velocity error e_v (2.37), m/s (not plotted; for the window's RMS e_v).
+    pub velocity_error_m_s: f32,
+    /// Whether the measured force said contact (not plotted; for the window's contact loss).
+    pub in_contact: bool,
 }
 
 /// A bounded history of [`Row`]s.
@@ -44,6 +48,8 @@ impl History {
             t: s.tel.time_s,
             values,
             tracking: s.tel.phase == control::Phase::Tracking,
+            velocity_error_m_s: s.tel.velocity_error_m_s as f32,
+            in_contact: s.tel.in_contact,
         });
     }
 

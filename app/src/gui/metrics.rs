@@ -90,6 +90,10 @@ pub struct WindowMetrics {
     pub mean_abs_tangent_force_n: f64,
     /// Largest `|t·F̂_dis|`, N.
     pub max_abs_tangent_disturbance_n: f64,
+    /// RMS of the velocity error norm `|e_v|` (2.37), mm/s.
+    pub rms_velocity_error_mm_s: f64,
+    /// Time the measured force said no contact, s.
+    pub contact_loss_s: f64,
 }
 
 /// Index of a plotted signal by name.
@@ -110,7 +114,7 @@ impl History {
             idx("tangent_disturbance_n")?,
         );
         let mut w = WindowMetrics::default();
-        let (mut sum_ev2, mut sum_fe2) = (0.0, 0.0);
+        let (mut sum_ev2, mut sum_fe2, mut sum_e2) = (0.0, 0.0, 0.0);
         for r in self.rows_in(t0, t1).filter(|r| r.tracking) {
             let v = |i: usize| f64::from(r.values[i]);
             w.ticks += 1;
@@ -120,6 +124,10 @@ impl History {
             sum_fe2 += (v(fref) - v(fnm)).powi(2);
             w.mean_abs_tangent_force_n += v(ft).abs();
             w.max_abs_tangent_disturbance_n = w.max_abs_tangent_disturbance_n.max(v(dis).abs());
+            sum_e2 += (f64::from(r.velocity_error_m_s) * 1e3).powi(2);
+            if !r.in_contact {
+                w.contact_loss_s += sim::CONTROL_DT_SECS;
+            }
         }
         if w.ticks == 0 {
             return None;
@@ -130,6 +138,7 @@ impl History {
         w.mean_normal_force_n /= n;
         w.rms_force_error_n = (sum_fe2 / n).sqrt();
         w.mean_abs_tangent_force_n /= n;
+        w.rms_velocity_error_mm_s = (sum_e2 / n).sqrt();
         Some(w)
     }
 }
@@ -186,7 +195,11 @@ impl Workbench {
                 |m| Some(m.mean_tangent_velocity_mm_s),
                 Some(|w| w.mean_tangent_velocity_mm_s),
             ),
-            ("RMS e_v [mm/s]", |m| Some(m.rms_velocity_error_mm_s), None),
+            (
+                "RMS e_v [mm/s]",
+                |m| Some(m.rms_velocity_error_mm_s),
+                Some(|w| w.rms_velocity_error_mm_s),
+            ),
             (
                 "RMS t·v - v_c [mm/s]",
                 |m| Some(m.rms_tangent_velocity_error_mm_s),
@@ -219,7 +232,11 @@ impl Workbench {
             ),
             ("torque chatter [N m]", |m| Some(m.torque_chatter_nm), None),
             ("jam [s]", |m| Some(m.jam_time_s), None),
-            ("contact loss [s]", |m| Some(m.contact_loss_time_s), None),
+            (
+                "contact loss [s]",
+                |m| Some(m.contact_loss_time_s),
+                Some(|w| w.contact_loss_s),
+            ),
             ("distance [mm]", |m| Some(m.distance_mm), None),
         ];
         egui::Grid::new("metrics")
@@ -248,5 +265,38 @@ impl Workbench {
                 ui.monospace(yes(&prev));
                 ui.end_row();
             });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sim::{PlantParams, RunConfig, RunSetup, Workpiece};
+    use std::sync::Arc;
+
+    /// Over a window that holds the whole run, the window's metrics are the run's (to the f32
+    /// precision the history keeps).
+    #[test]
+    fn a_window_over_the_whole_run_gives_the_run_metrics() {
+        let params = RunConfig::preset(sim::DEFAULT_PRESET).unwrap().params;
+        let wp = Arc::new(Workpiece::thesis().unwrap().clone());
+        let setup = RunSetup::new(params, PlantParams::shipped().unwrap(), wp, 1);
+        let mut history = History::new(30_000);
+        let run = setup.run(25.0, || false, |s| history.push(s)).metrics;
+        let w = history.window_metrics(0.0, 25.0).expect("tracking ticks");
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-4 * b.abs().max(1.0);
+        assert!(close(
+            w.mean_tangent_velocity_mm_s,
+            run.mean_tangent_velocity_mm_s
+        ));
+        assert!(close(w.mean_normal_force_n, run.mean_normal_force_n));
+        assert!(
+            close(w.rms_velocity_error_mm_s, run.rms_velocity_error_mm_s),
+            "{} vs {}",
+            w.rms_velocity_error_mm_s,
+            run.rms_velocity_error_mm_s
+        );
+        assert!(run.contact_loss_time_s > 0.0);
+        assert!(close(w.contact_loss_s, run.contact_loss_time_s));
     }
 }
