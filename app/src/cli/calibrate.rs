@@ -5,11 +5,10 @@ use super::out;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
-use sim::calibrate::{Evaluation, Problem, Progress, Space, Targets, calibrate};
-use sim::{PlantParams, RIG_TOML, Workpiece};
+use sim::calibrate::{Evaluation, Problem, Progress, Space, TargetWorkpieces, Targets, calibrate};
+use sim::{PlantParams, RIG_TOML};
 use std::io::Write;
 use std::path::PathBuf;
-use std::sync::Arc;
 
 #[derive(clap::Args)]
 pub(crate) struct CalibrateArgs {
@@ -23,6 +22,10 @@ pub(crate) struct CalibrateArgs {
     /// The rig the search starts from (default: the shipped assets/rig.toml).
     #[arg(long)]
     rig: Option<PathBuf>,
+    /// Workpiece (file or shipped name) for the targets that name none, neither themselves
+    /// nor by the targets file's top-level `workpiece` (default: the thesis piece).
+    #[arg(long)]
+    workpiece: Option<PathBuf>,
     /// Seeds every preset runs on: a range `1-4` or a list `1,3,5` (default: the targets
     /// file's, else 1-4).
     #[arg(long, value_parser = parse_seeds)]
@@ -102,12 +105,13 @@ pub(crate) fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
     if let Some(p) = &a.out {
         sim::sink::check_new_file(p)?;
     }
-    let workpiece = Arc::new(Workpiece::thesis()?.clone());
+    let default_piece = super::load_workpiece(a.workpiece.as_deref(), &base)?;
+    let workpieces = TargetWorkpieces::load(&targets, default_piece, &base)?;
     let problem = Problem {
         base,
         space: &space,
         targets: &targets,
-        workpiece,
+        workpieces,
         seeds: &seeds,
         budget: a.budget as usize,
     };
@@ -225,9 +229,13 @@ pub(crate) fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
 fn print_table(e: &Evaluation) -> Result<()> {
     for t in &e.targets {
         let mark = if t.held { "held  " } else { "MISSED" };
+        let name = match &t.workpiece {
+            Some(w) => format!("{} (on {w})", t.name),
+            None => t.name.clone(),
+        };
         out!(
             "{mark} {:34} {:38} {}",
-            t.name,
+            name,
             format!("{} {}", t.metric, t.target),
             t.values.join("  ")
         )?;

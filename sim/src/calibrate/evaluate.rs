@@ -1,23 +1,24 @@
 //! Scoring a rig against targets: every preset a target names runs on every seed, in parallel;
 //! each target is checked per seed, and the score adds up the weighted shortfalls.
 
-use super::targets::{Condition, MetricValue, Target, Targets, metric};
+use super::targets::{Condition, MetricValue, Target, TargetWorkpieces, Targets, metric};
 use crate::metrics::Metrics;
 use crate::presets::RunConfig;
 use crate::rig_params::PlantParams;
 use crate::setup::RunSetup;
-use crate::workpiece::Workpiece;
 use rayon::prelude::*;
 use serde::Serialize;
-use std::sync::Arc;
 
 /// How one target fared.
 #[derive(Clone, Debug, Serialize)]
 pub struct TargetResult {
     /// The target's name.
     pub name: String,
-    /// Its preset and metric.
+    /// Its preset.
     pub preset: String,
+    /// The workpiece it names (`None`: the default one).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub workpiece: Option<String>,
     /// The metric.
     pub metric: String,
     /// The condition, as text.
@@ -47,47 +48,56 @@ pub struct Evaluation {
     pub runs: usize,
 }
 
-/// The runs a target set needs: (preset, duration) pairs in first-use order.
-fn run_keys(targets: &Targets) -> Vec<(String, f64)> {
-    let mut keys: Vec<(String, f64)> = Vec::new();
+/// One run: preset, duration, workpiece (index into the [`TargetWorkpieces`]).
+type RunKey = (String, f64, usize);
+
+/// The run of a target.
+fn run_key(t: &Target, pieces: &TargetWorkpieces) -> RunKey {
+    (
+        t.preset.clone(),
+        t.duration_s,
+        pieces.index(t.workpiece.as_deref()),
+    )
+}
+
+/// The runs a target set needs, in first-use order.
+fn run_keys(targets: &Targets, pieces: &TargetWorkpieces) -> Vec<RunKey> {
+    let mut keys: Vec<RunKey> = Vec::new();
     for t in &targets.targets {
-        if !keys
-            .iter()
-            .any(|(p, d)| *p == t.preset && *d == t.duration_s)
-        {
-            keys.push((t.preset.clone(), t.duration_s));
+        let key = run_key(t, pieces);
+        if !keys.contains(&key) {
+            keys.push(key);
         }
     }
     keys
 }
 
-/// Runs every preset the targets name on every seed with `rig` (in parallel on rayon's pool)
-/// and scores the targets. `cancelled` ends the runs early (the evaluation is then partial).
+/// Runs every preset the targets name on every seed with `rig`, each on its target's
+/// workpiece (in parallel on rayon's pool), and scores the targets. `cancelled` ends the runs
+/// early (the evaluation is then partial).
 pub fn evaluate(
     targets: &Targets,
     rig: &PlantParams,
-    workpiece: &Arc<Workpiece>,
+    pieces: &TargetWorkpieces,
     seeds: &[u64],
     cancelled: &(dyn Fn() -> bool + Sync),
 ) -> Evaluation {
-    let keys = run_keys(targets);
+    let keys = run_keys(targets, pieces);
     let jobs: Vec<(usize, u64)> = (0..keys.len())
         .flat_map(|k| seeds.iter().map(move |&s| (k, s)))
         .collect();
     let metrics: Vec<Option<Metrics>> = jobs
         .par_iter()
         .map(|&(k, seed)| {
-            let (preset, duration) = &keys[k];
+            let (preset, duration, piece) = &keys[k];
             let cfg = RunConfig::preset(preset).ok()?;
-            let setup = RunSetup::new(cfg.params, *rig, workpiece.clone(), seed);
+            let setup = RunSetup::new(cfg.params, *rig, pieces.get(*piece).clone(), seed);
             Some(setup.run(*duration, cancelled, |_| {}).metrics)
         })
         .collect();
     let lookup = |t: &Target, seed_index: usize| -> MetricValue {
-        let k = keys
-            .iter()
-            .position(|(p, d)| *p == t.preset && *d == t.duration_s)
-            .unwrap_or(0);
+        let key = run_key(t, pieces);
+        let k = keys.iter().position(|x| *x == key).unwrap_or(0);
         metrics[k * seeds.len() + seed_index]
             .as_ref()
             .and_then(|m| metric(m, &t.metric))
@@ -108,6 +118,7 @@ pub fn evaluate(
         results.push(TargetResult {
             name: t.name.clone(),
             preset: t.preset.clone(),
+            workpiece: t.workpiece.clone(),
             metric: t.metric.clone(),
             target: describe(t, targets),
             values,

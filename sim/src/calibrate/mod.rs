@@ -14,15 +14,14 @@ mod targets;
 pub use evaluate::{Evaluation, TargetResult, evaluate};
 pub use space::{Dimension, SPACE_TOML, Space};
 pub use targets::{
-    Condition, MetricValue, SECTION_3_3_TOML, Target, Targets, metric, metric_names,
-    numeric_metric_names,
+    Condition, MetricValue, SECTION_3_3_TOML, Target, TargetWorkpieces, Targets,
+    is_shipped_workpiece, metric, metric_names, numeric_metric_names,
 };
 
 use crate::rig_params::PlantParams;
-use crate::workpiece::Workpiece;
 use argmin::core::{CostFunction, Executor};
 use argmin::solver::neldermead::NelderMead;
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 
 /// Where a calibration is.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,8 +57,8 @@ pub struct Problem<'a> {
     pub space: &'a Space,
     /// What the runs must show.
     pub targets: &'a Targets,
-    /// The workpiece the presets run on.
-    pub workpiece: Arc<Workpiece>,
+    /// The workpieces the presets run on ([`TargetWorkpieces::load`]).
+    pub workpieces: TargetWorkpieces,
     /// The seeds every preset runs on.
     pub seeds: &'a [u64],
     /// Candidates to score at most (the base rig is the first).
@@ -105,7 +104,7 @@ impl Search<'_, '_> {
             // A candidate the rig file refuses (e.g. Coulomb above static): worst score.
             return NOT_SCORED;
         };
-        let eval = evaluate(p.targets, &rig, &p.workpiece, p.seeds, self.cancelled);
+        let eval = evaluate(p.targets, &rig, &p.workpieces, p.seeds, self.cancelled);
         if (self.cancelled)() {
             // Cut short: its score means nothing.
             return NOT_SCORED;
@@ -199,6 +198,8 @@ pub fn calibrate(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::workpiece::Workpiece;
+    use std::sync::Arc;
 
     /// One short target: the P+DOB run's mean force over 20 s.
     const SMALL: &str = r#"
@@ -312,7 +313,7 @@ none = true
     #[test]
     fn the_score_is_the_weighted_shortfall() {
         let t = Targets::from_toml("t.toml", SMALL).unwrap();
-        let wp = Arc::new(Workpiece::thesis().unwrap().clone());
+        let wp = TargetWorkpieces::single(Arc::new(Workpiece::thesis().unwrap().clone()));
         let rig = PlantParams::shipped().unwrap();
         let e = evaluate(&t, &rig, &wp, &[1], &|| false);
         assert_eq!(e.runs, 1, "both targets share one run");
@@ -323,17 +324,80 @@ none = true
         assert!(e.targets[1].held && e.targets[1].shortfall == 0.0);
     }
 
+    /// A target that names a workpiece runs on it (a shipped name, or a file next to the
+    /// targets file); the others on the default; a name that is neither is refused, naming the
+    /// target's field.
+    #[test]
+    fn targets_run_on_the_workpiece_they_name() {
+        let text = SMALL.replacen(
+            "preset = \"table-3.2-p-dob\"",
+            "preset = \"table-3.2-p-dob\"\nworkpiece = \"wedge-30\"",
+            1,
+        );
+        let t = Targets::from_toml("t.toml", &text).unwrap();
+        assert_eq!(t.targets[0].workpiece.as_deref(), Some("wedge-30"));
+        assert_eq!(t.targets[1].workpiece, None);
+        let rig = PlantParams::shipped().unwrap();
+        let thesis = Arc::new(Workpiece::thesis().unwrap().clone());
+        let pieces = TargetWorkpieces::load(&t, thesis, &rig).unwrap();
+        let e = evaluate(&t, &rig, &pieces, &[1], &|| false);
+        assert_eq!(e.runs, 2, "one run per workpiece");
+        assert_eq!(e.targets[0].workpiece.as_deref(), Some("wedge-30"));
+        // The wedge target's value is the wedge run's, not the thesis run's.
+        let (max, min) = rig.workpiece_reach_m();
+        let wedge = Arc::new(Workpiece::shipped("wedge-30", max, min).unwrap().unwrap());
+        let cfg = crate::presets::RunConfig::preset("table-3.2-p-dob").unwrap();
+        let direct = crate::RunSetup::new(cfg.params, rig, wedge, 1).run(20.0, || false, |_| {});
+        let want = format!("{:.3}", direct.metrics.mean_normal_force_n);
+        assert_eq!(e.targets[0].values[0], want);
+
+        // A file beside the targets file, named relative to it.
+        let dir = std::env::temp_dir().join(format!("contourlab-targets-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let straight = crate::workpiece::LIBRARY
+            .iter()
+            .find(|(n, _)| *n == "straight")
+            .unwrap()
+            .1;
+        std::fs::write(dir.join("piece.toml"), straight).unwrap();
+        let file_text = format!("workpiece = \"piece.toml\"\n{SMALL}");
+        std::fs::write(dir.join("targets.toml"), &file_text).unwrap();
+        let t = Targets::load(&dir.join("targets.toml")).unwrap();
+        let named = dir.join("piece.toml").display().to_string();
+        assert_eq!(t.targets[1].workpiece.as_deref(), Some(named.as_str()));
+        let thesis = Arc::new(Workpiece::thesis().unwrap().clone());
+        let pieces = TargetWorkpieces::load(&t, thesis, &rig).unwrap();
+        let idx = pieces.index(Some(named.as_str()));
+        assert_eq!(idx, 1);
+        assert_eq!(
+            pieces.get(idx).name,
+            Workpiece::from_toml("s", straight, max, min).unwrap().name
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+
+        // Neither a shipped name nor a file.
+        let bad = Targets::from_toml("t.toml", &text.replace("wedge-30", "wedge-31")).unwrap();
+        let thesis = Arc::new(Workpiece::thesis().unwrap().clone());
+        let e = crate::report(&TargetWorkpieces::load(&bad, thesis, &rig).unwrap_err());
+        assert!(
+            e.contains("t.toml")
+                && e.contains("target 1 (force).workpiece")
+                && e.contains("wedge-31"),
+            "{e}"
+        );
+    }
+
     /// Same problem, same best rig and score, bit for bit; the budget bounds the candidates.
     #[test]
     fn calibration_is_deterministic_and_keeps_to_its_budget() {
         let t = Targets::from_toml("t.toml", SMALL).unwrap();
         let s = Space::shipped().unwrap();
-        let wp = Arc::new(Workpiece::thesis().unwrap().clone());
+        let wp = TargetWorkpieces::single(Arc::new(Workpiece::thesis().unwrap().clone()));
         let problem = Problem {
             base: PlantParams::shipped().unwrap(),
             space: &s,
             targets: &t,
-            workpiece: wp,
+            workpieces: wp,
             seeds: &[1],
             budget: 3,
         };

@@ -3,8 +3,11 @@
 
 use crate::error::{FileError, invalid, parse, read};
 use crate::metrics::Metrics;
+use crate::rig_params::PlantParams;
+use crate::workpiece::Workpiece;
 use serde::Deserialize;
 use std::path::Path;
+use std::sync::Arc;
 
 /// The shipped targets: the claims of Section 3.3.
 pub const SECTION_3_3_TOML: &str = include_str!("../../../assets/calibration/section-3.3.toml");
@@ -15,6 +18,7 @@ pub const SECTION_3_3_TOML: &str = include_str!("../../../assets/calibration/sec
 struct TargetFile {
     name: String,
     preset: String,
+    workpiece: Option<String>,
     metric: String,
     #[serde(default = "default_duration")]
     duration_s: f64,
@@ -48,6 +52,7 @@ fn default_weight() -> f64 {
 struct TargetsFile {
     #[serde(default)]
     seeds: Vec<u64>,
+    workpiece: Option<String>,
     target: Vec<TargetFile>,
 }
 
@@ -95,6 +100,10 @@ pub struct Target {
     pub name: String,
     /// The shipped preset that runs.
     pub preset: String,
+    /// The workpiece it runs on: a shipped workpiece's name (`wedge-30`) or a file (relative
+    /// to the targets file once [`Targets::load`] resolved it); `None`: the calibration's
+    /// default workpiece (the thesis piece, or `calibrate --workpiece`).
+    pub workpiece: Option<String>,
     /// The metric (a key of `run --json`'s metrics).
     pub metric: String,
     /// Simulated duration of the run, s.
@@ -112,6 +121,8 @@ pub struct Target {
 /// A targets file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Targets {
+    /// The file, as errors name it.
+    pub file: String,
     /// Seeds the file asks for (the command line may override).
     pub seeds: Vec<u64>,
     /// The targets, in file order.
@@ -206,10 +217,21 @@ impl Targets {
         Self::from_toml("assets/calibration/section-3.3.toml", SECTION_3_3_TOML)
     }
 
-    /// Reads a targets file.
+    /// Reads a targets file; a `workpiece` that is a relative file name is taken relative to
+    /// the targets file's folder.
     pub fn load(path: &Path) -> Result<Self, FileError> {
         let (file, text) = read(path)?;
-        Self::from_toml(&file, &text)
+        let mut t = Self::from_toml(&file, &text)?;
+        let dir = path.parent().unwrap_or(Path::new(""));
+        for target in &mut t.targets {
+            if let Some(w) = &mut target.workpiece
+                && !is_shipped_workpiece(w)
+                && Path::new(w.as_str()).is_relative()
+            {
+                *w = dir.join(w.as_str()).display().to_string();
+            }
+        }
+        Ok(t)
     }
 
     /// Parses and checks a targets file's text; `file` names it in errors.
@@ -321,9 +343,19 @@ impl Targets {
                     ));
                 }
             };
+            let workpiece = t.workpiece.clone().or_else(|| f.workpiece.clone());
+            if workpiece.as_deref() == Some("") {
+                return Err(invalid(
+                    file,
+                    at("workpiece"),
+                    "\"\"",
+                    "name a shipped workpiece (`contourlab workpieces`) or a workpiece file",
+                ));
+            }
             targets.push(Target {
                 name: t.name.clone(),
                 preset: t.preset.clone(),
+                workpiece,
                 metric: t.metric.clone(),
                 duration_s: t.duration_s,
                 weight: t.weight,
@@ -341,8 +373,93 @@ impl Targets {
             ));
         }
         Ok(Self {
+            file: file.to_string(),
             seeds: f.seeds,
             targets,
         })
+    }
+}
+
+/// Whether a target's `workpiece` names a shipped workpiece (a name of
+/// [`crate::workpiece::LIBRARY`], no extension) rather than a file.
+pub fn is_shipped_workpiece(spec: &str) -> bool {
+    Path::new(spec).extension().is_none()
+        && crate::workpiece::LIBRARY
+            .iter()
+            .any(|(stem, _)| *stem == spec)
+}
+
+/// The workpieces a set of targets runs on, loaded once: the default (for targets that name
+/// none) and each one a target names, in first-use order.
+#[derive(Clone, Debug)]
+pub struct TargetWorkpieces {
+    entries: Vec<(Option<String>, Arc<Workpiece>)>,
+}
+
+impl TargetWorkpieces {
+    /// Only the default: every target runs on `default` (for targets that name no workpiece).
+    pub fn single(default: Arc<Workpiece>) -> Self {
+        Self {
+            entries: vec![(None, default)],
+        }
+    }
+
+    /// Loads every workpiece `targets` name, checked against `plant`'s reach and start move
+    /// like `run --workpiece`; errors name the targets file and the target's `workpiece` field,
+    /// or the workpiece file and its field.
+    pub fn load(
+        targets: &Targets,
+        default: Arc<Workpiece>,
+        plant: &PlantParams,
+    ) -> Result<Self, FileError> {
+        let (max, min) = plant.workpiece_reach_m();
+        let mut out = Self::single(default);
+        for (i, t) in targets.targets.iter().enumerate() {
+            let Some(spec) = &t.workpiece else { continue };
+            if out.entries.iter().any(|(s, _)| s.as_ref() == Some(spec)) {
+                continue;
+            }
+            let field = format!("target {} ({}).workpiece", i + 1, t.name);
+            let shipped = is_shipped_workpiece(spec)
+                .then(|| Workpiece::shipped(spec, max, min))
+                .flatten();
+            let (wp, file) = match shipped {
+                Some(w) => (w?, format!("assets/workpieces/{spec}.toml")),
+                None if Path::new(spec).exists() => {
+                    (Workpiece::load(Path::new(spec), max, min)?, spec.clone())
+                }
+                None => {
+                    return Err(invalid(
+                        &targets.file,
+                        field,
+                        spec,
+                        "no such file, and no shipped workpiece of that name (`contourlab \
+                         workpieces` lists them); a file name is relative to the targets file",
+                    ));
+                }
+            };
+            wp.check_start_move(&file, plant)?;
+            out.entries.push((Some(spec.clone()), Arc::new(wp)));
+        }
+        Ok(out)
+    }
+
+    /// Index of the workpiece for a target's `workpiece` (0: the default; a spec that was not
+    /// loaded also reads as the default).
+    pub fn index(&self, spec: Option<&str>) -> usize {
+        self.entries
+            .iter()
+            .position(|(s, _)| s.as_deref() == spec)
+            .unwrap_or(0)
+    }
+
+    /// The workpiece at `index` ([`TargetWorkpieces::index`]).
+    pub fn get(&self, index: usize) -> &Arc<Workpiece> {
+        &self.entries[index.min(self.entries.len() - 1)].1
+    }
+
+    /// The default workpiece.
+    pub fn default_workpiece(&self) -> &Arc<Workpiece> {
+        &self.entries[0].1
     }
 }
