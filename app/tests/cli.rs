@@ -299,6 +299,56 @@ fn calibrate_writes_the_best_rig_and_its_score() {
     );
 }
 
+/// A target names the workpiece its preset runs on: the JSON says which, and the run is on it
+/// (the wedge's contour is shorter than the thesis piece's, so the distances differ); a name
+/// that is neither shipped nor a file is refused before any run, naming the target's field.
+#[test]
+fn calibrate_targets_name_their_workpiece() {
+    let target = |name: &str, wp: &str| {
+        format!(
+            "[[target]]\nname = \"{name}\"\npreset = \"table-3.2-p-dob\"\n{wp}metric = \"distance_mm\"\nduration_s = 12.0\nat_least = 0.0\n"
+        )
+    };
+    let targets = temp(
+        "wp-targets.toml",
+        &(target("thesis", "") + &target("wedge", "workpiece = \"wedge-30\"\n")),
+    );
+    let (code, stdout, err) = contourlab(&[
+        "calibrate",
+        "--targets",
+        targets.to_str().unwrap(),
+        "--seeds",
+        "1",
+        "--budget",
+        "1",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let t = v["targets"].as_array().unwrap();
+    assert!(t[0].get("workpiece").is_none(), "{}", t[0]);
+    assert_eq!(t[1]["workpiece"], "wedge-30");
+    assert_ne!(t[0]["values"], t[1]["values"], "both ran on the same piece");
+    let bad = temp(
+        "wp-bad-targets.toml",
+        &target("wedge", "workpiece = \"no-such-piece\"\n"),
+    );
+    let (code, _, err) = contourlab(&[
+        "calibrate",
+        "--targets",
+        bad.to_str().unwrap(),
+        "--budget",
+        "1",
+    ]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("wp-bad-targets.toml")
+            && err.contains("target 1 (wedge).workpiece")
+            && err.contains("no-such-piece"),
+        "{err}"
+    );
+}
+
 /// `experiment ID --plot DIR` writes the figures as PNG and SVG.
 #[test]
 fn experiment_plot_writes_png_and_svg() {
