@@ -483,7 +483,8 @@ fn shipped_workpieces_are_listed_and_taken_by_name() {
             "inside-corner-60",
             "outside-rounded-90",
             "step-90",
-            "wedge-30"
+            "wedge-30",
+            "thesis-convex-corners"
         ]
     );
     let (code, out, err) = contourlab(&["run", "--workpiece", "wavy", "--duration", "2", "--json"]);

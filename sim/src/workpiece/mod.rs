@@ -117,6 +117,10 @@ pub const LIBRARY: &[(&str, &str)] = &[
         "wedge-30",
         include_str!("../../../assets/workpieces/wedge-30.toml"),
     ),
+    (
+        "thesis-convex-corners",
+        include_str!("../../../assets/workpieces/thesis-convex-corners.toml"),
+    ),
 ];
 
 /// The thesis workpiece, parsed once.
