@@ -325,6 +325,13 @@ fn calibrate_targets_name_their_workpiece() {
     ]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert!(
+        v["workpiece"]
+            .as_str()
+            .is_some_and(|n| n.contains("thesis")),
+        "{}",
+        v["workpiece"]
+    );
     let t = v["targets"].as_array().unwrap();
     assert!(t[0].get("workpiece").is_none(), "{}", t[0]);
     assert_eq!(t[1]["workpiece"], "wedge-30");

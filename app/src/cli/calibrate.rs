@@ -106,6 +106,7 @@ pub(crate) fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
         sim::sink::check_new_file(p)?;
     }
     let default_piece = super::load_workpiece(a.workpiece.as_deref(), &base)?;
+    let default_name = default_piece.name.clone();
     let workpieces = TargetWorkpieces::load(&targets, default_piece, &base)?;
     let problem = Problem {
         base,
@@ -192,6 +193,7 @@ pub(crate) fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
                 "evaluations": best.evaluations,
                 "cancelled": best.cancelled,
                 "seeds": seeds,
+                "workpiece": default_name,
                 "wall_s": started.elapsed().as_secs_f64(),
                 "targets": best.evaluation.targets,
                 "values": space.dims.iter().zip(&best.values)
@@ -202,6 +204,7 @@ pub(crate) fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
         return Ok(());
     }
     print_table(&best.evaluation)?;
+    out!("targets without a workpiece of their own ran on: {default_name}")?;
     out!(
         "score {:.4}: {} of {} targets hold on seeds {:?}; {} candidates in {:.1} s{}",
         best.evaluation.score,
