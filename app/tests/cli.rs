@@ -143,6 +143,7 @@ fn short_run_writes_csv_with_header_and_every_tick() {
         "max_abs_tangent_disturbance_n",
         "velocity_overshoot_mm_s",
         "torque_chatter_nm",
+        "velocity_chatter_mm_s",
         "jam_time_s",
         "contact_loss_time_s",
         "distance_mm",

@@ -5,11 +5,11 @@
 
 use crate::rig::{CONTROL_DT_SECS, Sample};
 use crate::workpiece::Contour;
-use control::{ControllerParams, LowPass2, Phase, StopReason, Vec2};
+use control::{ControllerParams, LowPass, LowPass2, Phase, StopReason, Vec2};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
-/// Cut-off of the low-pass whose residual counts as torque chatter, Hz.
+/// Cut-off of the low-pass whose residual counts as chatter (torque and velocity), Hz.
 pub const CHATTER_CUTOFF_HZ: f64 = 50.0;
 
 /// Metrics of one run. Key names are the command line's JSON keys.
@@ -38,6 +38,12 @@ pub struct Metrics {
     /// RMS of the joint torques' residual above a 50 Hz first-order low-pass
     /// ([`CHATTER_CUTOFF_HZ`]), norm over both joints, N m.
     pub torque_chatter_nm: f64,
+    /// RMS of the measured tangent velocity's residual above the same 50 Hz first-order
+    /// low-pass, mm/s: the "higher frequency oscillations of the tooltip velocity" of Section
+    /// 3.3.1, what a wider velocity-estimate filter lets through. (Absent from reports written
+    /// before it existed: reads as 0.)
+    #[serde(default)]
+    pub velocity_chatter_mm_s: f64,
     /// Longest stretch with tangent velocity below 10% of v_c after the tool first reached half
     /// of v_c, s.
     pub jam_time_s: f64,
@@ -104,6 +110,8 @@ pub struct MetricsAccumulator {
     excess: Vec<f64>,
     chatter_lpf: Option<LowPass2>,
     sum_chatter2: f64,
+    velocity_chatter_lpf: Option<LowPass>,
+    sum_velocity_chatter2: f64,
     moving: bool,
     jam_run: f64,
     jam_max: f64,
@@ -219,6 +227,8 @@ impl MetricsAccumulator {
             excess: Vec::new(),
             chatter_lpf: None,
             sum_chatter2: 0.0,
+            velocity_chatter_lpf: None,
+            sum_velocity_chatter2: 0.0,
             moving: false,
             jam_run: 0.0,
             jam_max: 0.0,
@@ -265,6 +275,16 @@ impl MetricsAccumulator {
         });
         let residual = tau - lpf.step(tau);
         self.sum_chatter2 += residual.norm_squared();
+        let v = t.tangent_velocity_m_s;
+        let vlpf = self.velocity_chatter_lpf.get_or_insert_with(|| {
+            LowPass::new(
+                2.0 * core::f64::consts::PI * CHATTER_CUTOFF_HZ,
+                CONTROL_DT_SECS,
+                v,
+            )
+        });
+        let v_residual = v - vlpf.step(v);
+        self.sum_velocity_chatter2 += v_residual * v_residual;
         let vt = t.tangent_velocity_m_s * self.v_c.signum();
         if vt > 0.5 * self.v_c.abs() && !self.moving {
             self.moving = true;
@@ -320,6 +340,7 @@ impl MetricsAccumulator {
             max_abs_tangent_disturbance_n: self.max_dis,
             velocity_overshoot_mm_s: percentile(&self.excess, OVERSHOOT_PERCENTILE) * 1e3,
             torque_chatter_nm: (self.sum_chatter2 / n).sqrt(),
+            velocity_chatter_mm_s: (self.sum_velocity_chatter2 / n).sqrt() * 1e3,
             jam_time_s: self.jam_max,
             contact_loss_time_s: self.loss,
             separation_time_s: self.separation,

@@ -189,7 +189,7 @@ impl Workbench {
         }
         type Get = fn(&Metrics) -> Option<f64>;
         type WinGet = fn(&WindowMetrics) -> f64;
-        let rows: [(&str, Get, Option<WinGet>); 12] = [
+        let rows: [(&str, Get, Option<WinGet>); 13] = [
             (
                 "mean t·v [mm/s]",
                 |m| Some(m.mean_tangent_velocity_mm_s),
@@ -231,6 +231,11 @@ impl Workbench {
                 None,
             ),
             ("torque chatter [N m]", |m| Some(m.torque_chatter_nm), None),
+            (
+                "velocity chatter [mm/s]",
+                |m| Some(m.velocity_chatter_mm_s),
+                None,
+            ),
             ("jam [s]", |m| Some(m.jam_time_s), None),
             (
                 "contact loss [s]",
