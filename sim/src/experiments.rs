@@ -32,7 +32,7 @@ pub const EXPERIMENTS: &[Experiment] = &[
         id: "cutoff",
         section: "3.3.1",
         title: "joint-angle filter cut-off g_q 3 Hz vs 6 Hz (g_DOB 150, v_c 5 mm/s)",
-        reported: "6 Hz: more chattering of the control torques, larger velocity oscillation",
+        reported: "6 Hz: more chattering of the control torques, higher-frequency oscillation of the tooltip velocity",
         presets: &["3.3.1-cutoff-3hz", "3.3.1-cutoff-6hz"],
     },
     Experiment {
