@@ -160,7 +160,7 @@ fn short_run_writes_csv_with_header_and_every_tick() {
     ] {
         assert!(v["metrics"].get(key).is_some(), "metric {key} missing");
     }
-    assert_eq!(v["metrics"].as_object().unwrap().len(), 21);
+    assert_eq!(v["metrics"].as_object().unwrap().len(), 22);
     // A second run never overwrites the first one's file.
     let (code, out, err) = contourlab(&["run", "--duration", "1", "--csv", csv.to_str().unwrap()]);
     assert_ne!(code, 0);
