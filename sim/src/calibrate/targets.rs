@@ -224,9 +224,10 @@ impl Targets {
         let mut t = Self::from_toml(&file, &text)?;
         let dir = path.parent().unwrap_or(Path::new(""));
         for target in &mut t.targets {
+            // A file beside the targets file wins over a shipped name, as `--workpiece` does.
             if let Some(w) = &mut target.workpiece
-                && !is_shipped_workpiece(w)
                 && Path::new(w.as_str()).is_relative()
+                && (!is_shipped_workpiece(w) || dir.join(w.as_str()).exists())
             {
                 *w = dir.join(w.as_str()).display().to_string();
             }
@@ -420,7 +421,7 @@ impl TargetWorkpieces {
                 continue;
             }
             let field = format!("target {} ({}).workpiece", i + 1, t.name);
-            let shipped = is_shipped_workpiece(spec)
+            let shipped = (is_shipped_workpiece(spec) && !Path::new(spec).exists())
                 .then(|| Workpiece::shipped(spec, max, min))
                 .flatten();
             let (wp, file) = match shipped {
