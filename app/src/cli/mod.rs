@@ -210,30 +210,19 @@ pub(crate) fn load_config(preset: Option<&str>, params: Option<&Path>) -> Result
 /// with the tool), or the thesis's; refused if the move to its start pose would drive the tool
 /// through it ([`Workpiece::check_start_move`]).
 pub(crate) fn load_workpiece(path: Option<&Path>, plant: &PlantParams) -> Result<Arc<Workpiece>> {
-    let (max, min) = plant.workpiece_reach_m();
-    let (wp, file) = match path {
-        None => (
-            Workpiece::thesis()?.clone(),
-            "assets/workpieces/thesis.toml".to_string(),
-        ),
-        Some(p) => {
-            let shipped = p
-                .to_str()
-                .filter(|_| !p.exists())
-                .and_then(|name| Workpiece::shipped(name, max, min).map(|w| (w, name)));
-            match shipped {
-                Some((w, name)) => (w?, format!("assets/workpieces/{name}.toml")),
-                None if !p.exists() && p.extension().is_none() => bail!(
-                    "--workpiece {}: no such file, and no shipped workpiece of that name \
-                     (contourlab workpieces lists them)",
-                    p.display()
-                ),
-                None => (Workpiece::load(p, max, min)?, p.display().to_string()),
-            }
-        }
+    let Some(p) = path else {
+        let wp = Workpiece::thesis()?.clone();
+        wp.check_start_move("assets/workpieces/thesis.toml", plant)?;
+        return Ok(Arc::new(wp));
     };
-    wp.check_start_move(&file, plant)?;
-    Ok(Arc::new(wp))
+    match Workpiece::by_name_or_file(p, plant) {
+        Some(loaded) => Ok(Arc::new(loaded?.0)),
+        None => bail!(
+            "--workpiece {}: no such file, and no shipped workpiece of that name \
+             (contourlab workpieces lists them)",
+            p.display()
+        ),
+    }
 }
 
 /// Spawn a viewer when `rerun` is on PATH, else stream nowhere.

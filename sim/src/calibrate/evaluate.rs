@@ -48,28 +48,27 @@ pub struct Evaluation {
     pub runs: usize,
 }
 
-/// One run: preset, duration, workpiece (index into the [`TargetWorkpieces`]).
-type RunKey = (String, f64, usize);
+/// One run: preset, duration, workpiece (index into the [`TargetWorkpieces`]; `None`: a
+/// workpiece that was not loaded, so the run cannot be made and its targets read "none").
+type RunKey = (String, f64, Option<usize>);
 
-/// The run of a target.
-fn run_key(t: &Target, pieces: &TargetWorkpieces) -> RunKey {
-    (
-        t.preset.clone(),
-        t.duration_s,
-        pieces.index(t.workpiece.as_deref()),
-    )
-}
-
-/// The runs a target set needs, in first-use order.
-fn run_keys(targets: &Targets, pieces: &TargetWorkpieces) -> Vec<RunKey> {
+/// The runs a target set needs, in first-use order, and which of them each target reads.
+fn run_keys(targets: &Targets, pieces: &TargetWorkpieces) -> (Vec<RunKey>, Vec<usize>) {
     let mut keys: Vec<RunKey> = Vec::new();
+    let mut run_of = Vec::with_capacity(targets.targets.len());
     for t in &targets.targets {
-        let key = run_key(t, pieces);
-        if !keys.contains(&key) {
+        let key = (
+            t.preset.clone(),
+            t.duration_s,
+            pieces.index(t.workpiece.as_deref()),
+        );
+        let k = keys.iter().position(|x| *x == key).unwrap_or_else(|| {
             keys.push(key);
-        }
+            keys.len() - 1
+        });
+        run_of.push(k);
     }
-    keys
+    (keys, run_of)
 }
 
 /// Runs every preset the targets name on every seed with `rig`, each on its target's
@@ -82,7 +81,7 @@ pub fn evaluate(
     seeds: &[u64],
     cancelled: &(dyn Fn() -> bool + Sync),
 ) -> Evaluation {
-    let keys = run_keys(targets, pieces);
+    let (keys, run_of) = run_keys(targets, pieces);
     let jobs: Vec<(usize, u64)> = (0..keys.len())
         .flat_map(|k| seeds.iter().map(move |&s| (k, s)))
         .collect();
@@ -91,26 +90,25 @@ pub fn evaluate(
         .map(|&(k, seed)| {
             let (preset, duration, piece) = &keys[k];
             let cfg = RunConfig::preset(preset).ok()?;
-            let setup = RunSetup::new(cfg.params, *rig, pieces.get(*piece).clone(), seed);
+            let workpiece = pieces.get((*piece)?)?.clone();
+            let setup = RunSetup::new(cfg.params, *rig, workpiece, seed);
             Some(setup.run(*duration, cancelled, |_| {}).metrics)
         })
         .collect();
-    let lookup = |t: &Target, seed_index: usize| -> MetricValue {
-        let key = run_key(t, pieces);
-        let k = keys.iter().position(|x| *x == key).unwrap_or(0);
-        metrics[k * seeds.len() + seed_index]
+    let lookup = |j: usize, seed_index: usize| -> MetricValue {
+        metrics[run_of[j] * seeds.len() + seed_index]
             .as_ref()
-            .and_then(|m| metric(m, &t.metric))
+            .and_then(|m| metric(m, &targets.targets[j].metric))
             .unwrap_or(MetricValue::Absent)
     };
     let mut results = Vec::with_capacity(targets.targets.len());
-    for t in &targets.targets {
+    for (ti, t) in targets.targets.iter().enumerate() {
         let mut values = Vec::with_capacity(seeds.len());
         let mut held_per_seed = Vec::with_capacity(seeds.len());
         let mut shortfall = 0.0;
         for i in 0..seeds.len() {
-            let x = lookup(t, i);
-            let (held, short) = check(t, &x, |j| lookup(&targets.targets[j], i));
+            let x = lookup(ti, i);
+            let (held, short) = check(t, &x, |j| lookup(j, i));
             values.push(x.to_string());
             held_per_seed.push(held);
             shortfall += t.weight * short;

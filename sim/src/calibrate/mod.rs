@@ -350,6 +350,11 @@ none = true
         let direct = crate::RunSetup::new(cfg.params, rig, wedge, 1).run(20.0, || false, |_| {});
         let want = format!("{:.3}", direct.metrics.mean_normal_force_n);
         assert_eq!(e.targets[0].values[0], want);
+        // Handed only the default, a target on another piece is not silently run on it.
+        let only_default = TargetWorkpieces::single(pieces.default_workpiece().clone());
+        let e = evaluate(&t, &rig, &only_default, &[1], &|| false);
+        assert_eq!(e.targets[0].values[0], "none");
+        assert!(!e.targets[0].held && e.targets[1].held);
 
         // A file beside the targets file, named relative to it.
         let dir = std::env::temp_dir().join(format!("contourlab-targets-{}", std::process::id()));
@@ -368,9 +373,9 @@ none = true
         let thesis = Arc::new(Workpiece::thesis().unwrap().clone());
         let pieces = TargetWorkpieces::load(&t, thesis, &rig).unwrap();
         let idx = pieces.index(Some(named.as_str()));
-        assert_eq!(idx, 1);
+        assert_eq!(idx, Some(1));
         assert_eq!(
-            pieces.get(idx).name,
+            pieces.get(1).unwrap().name,
             Workpiece::from_toml("s", straight, max, min).unwrap().name
         );
         let _ = std::fs::remove_dir_all(&dir);

@@ -413,50 +413,41 @@ impl TargetWorkpieces {
         default: Arc<Workpiece>,
         plant: &PlantParams,
     ) -> Result<Self, FileError> {
-        let (max, min) = plant.workpiece_reach_m();
         let mut out = Self::single(default);
         for (i, t) in targets.targets.iter().enumerate() {
             let Some(spec) = &t.workpiece else { continue };
             if out.entries.iter().any(|(s, _)| s.as_ref() == Some(spec)) {
                 continue;
             }
-            let field = format!("target {} ({}).workpiece", i + 1, t.name);
-            let shipped = (is_shipped_workpiece(spec) && !Path::new(spec).exists())
-                .then(|| Workpiece::shipped(spec, max, min))
-                .flatten();
-            let (wp, file) = match shipped {
-                Some(w) => (w?, format!("assets/workpieces/{spec}.toml")),
-                None if Path::new(spec).exists() => {
-                    (Workpiece::load(Path::new(spec), max, min)?, spec.clone())
-                }
-                None => {
-                    return Err(invalid(
-                        &targets.file,
-                        field,
-                        spec,
-                        "no such file, and no shipped workpiece of that name (`contourlab \
-                         workpieces` lists them); a file name is relative to the targets file",
-                    ));
-                }
+            let path = Path::new(spec.as_str());
+            let known = path.exists() || is_shipped_workpiece(spec);
+            let Some(loaded) = known
+                .then(|| Workpiece::by_name_or_file(path, plant))
+                .flatten()
+            else {
+                return Err(invalid(
+                    &targets.file,
+                    format!("target {} ({}).workpiece", i + 1, t.name),
+                    spec,
+                    "no such file, and no shipped workpiece of that name (`contourlab \
+                     workpieces` lists them); a file name is relative to the targets file",
+                ));
             };
-            wp.check_start_move(&file, plant)?;
+            let (wp, _) = loaded?;
             out.entries.push((Some(spec.clone()), Arc::new(wp)));
         }
         Ok(out)
     }
 
-    /// Index of the workpiece for a target's `workpiece` (0: the default; a spec that was not
-    /// loaded also reads as the default).
-    pub fn index(&self, spec: Option<&str>) -> usize {
-        self.entries
-            .iter()
-            .position(|(s, _)| s.as_deref() == spec)
-            .unwrap_or(0)
+    /// Index of the workpiece for a target's `workpiece` (0: the default); `None` for one
+    /// that was not loaded.
+    pub fn index(&self, spec: Option<&str>) -> Option<usize> {
+        self.entries.iter().position(|(s, _)| s.as_deref() == spec)
     }
 
     /// The workpiece at `index` ([`TargetWorkpieces::index`]).
-    pub fn get(&self, index: usize) -> &Arc<Workpiece> {
-        &self.entries[index.min(self.entries.len() - 1)].1
+    pub fn get(&self, index: usize) -> Option<&Arc<Workpiece>> {
+        self.entries.get(index).map(|(_, w)| w)
     }
 
     /// The default workpiece.

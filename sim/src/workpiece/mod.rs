@@ -156,6 +156,34 @@ impl Workpiece {
         ))
     }
 
+    /// A workpiece by what a user names on a command line or in a targets file: the file
+    /// `spec` if it exists (TOML or SVG), else the shipped workpiece of that name (`wavy`), else
+    /// the file again if `spec` has an extension (so that the error is the file's); checked
+    /// against `plant`'s reach and start move ([`Workpiece::check_start_move`]). Returns the
+    /// workpiece and the file it stands for, or `None` when `spec` is neither a file nor a
+    /// shipped name (the caller says where the name came from).
+    pub fn by_name_or_file(
+        spec: &std::path::Path,
+        plant: &PlantParams,
+    ) -> Option<Result<(Self, String), FileError>> {
+        let (max, min) = plant.workpiece_reach_m();
+        let shipped = spec
+            .to_str()
+            .filter(|name| !spec.exists() && spec.extension().is_none() && !name.is_empty())
+            .and_then(|name| Some((Self::shipped(name, max, min)?, name)));
+        let loaded = match shipped {
+            Some((w, name)) => w.map(|w| (w, format!("assets/workpieces/{name}.toml"))),
+            None if spec.exists() || spec.extension().is_some() => {
+                Self::load(spec, max, min).map(|w| (w, spec.display().to_string()))
+            }
+            None => return None,
+        };
+        Some(loaded.and_then(|(w, file)| {
+            w.check_start_move(&file, plant)?;
+            Ok((w, file))
+        }))
+    }
+
     /// Checks the setup before anything moves: the tool at the rig's home pose, along the
     /// joint move to this workpiece's start pose (a straight line in joint space, as the
     /// supervisor's sequencer plans it) and at the start pose keeps [`START_MOVE_CLEARANCE_M`]
