@@ -65,6 +65,7 @@ pub struct ArmTerms {
 
 impl ArmModel {
     /// D, C, J, J̇ and the tip at `(q, q̇)` in one go (one `sincos` per joint).
+    #[inline]
     pub fn terms(&self, q: &[f64; 2], qd: &[f64; 2]) -> ArmTerms {
         let (s1, c1) = libm::sincos(q[0]);
         let (s2, c2) = libm::sincos(q[1]);

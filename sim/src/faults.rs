@@ -368,6 +368,11 @@ impl FaultInjector {
     /// the workpiece taken away or put back, drives lost or back. Returns whether the loop
     /// stalls at this tick.
     pub fn world(&mut self, k: Option<u64>, plant: &mut Plant) -> bool {
+        if self.plan.is_empty() {
+            // Nothing planned: nothing acts, nothing ever acted (`was_active` all false).
+            self.active = 0;
+            return false;
+        }
         let mut active = 0u16;
         let mut stalled = false;
         for i in 0..MAX_FAULTS {
@@ -427,7 +432,7 @@ impl FaultInjector {
         for j in 0..2 {
             r.q_rad[j] += self.jump_rad[j];
         }
-        if let Some(k) = k {
+        if let Some(k) = k.filter(|_| !self.plan.is_empty()) {
             let held = self.held.unwrap_or(*r);
             let sign = if self.tick.is_multiple_of(2) {
                 1.0

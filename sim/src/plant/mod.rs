@@ -4,7 +4,7 @@
 mod friction;
 
 use crate::rig_params::PlantParams;
-use crate::workpiece::{Contact, Contour};
+use crate::workpiece::{Contact, Contour, NearSegments};
 use control::math::{sgn, sqrt};
 use control::{ArmModel, ArmTerms, DriveCommand, DriveLimits, SensorReadings, Vec2};
 use rand_core::SeedableRng;
@@ -56,6 +56,8 @@ pub struct Plant {
     dt_secs: f64,
     truth: PlantTruth,
     contacts: [Contact; MAX_CONTACTS],
+    /// The segments near the tool: the contact query's broad phase.
+    near: NearSegments,
     last: SubstepResult,
     /// D, C, J, J̇ and the tip at the current (q, q̇): computed once at the end of each
     /// substep and used by the tick's truth and by the next substep (one `terms` per substep).
@@ -93,6 +95,7 @@ impl Plant {
             },
             params,
             model,
+            near: NearSegments::for_contour(&contour),
             contour,
             rng: Xoshiro256PlusPlus::seed_from_u64(seed),
             q,
@@ -220,8 +223,9 @@ impl Plant {
             }
         }
         let tau = Vec2::new(tau_a[0], tau_a[1]);
-        for _ in 0..self.params.substeps_per_tick {
-            self.substep(&tau);
+        let n = self.params.substeps_per_tick;
+        for k in 1..=n {
+            self.substep(&tau, k == n);
         }
         self.update_truth(tau_a);
     }
@@ -232,16 +236,22 @@ impl Plant {
             .terms(&[self.q.x, self.q.y], &[self.qd.x, self.qd.y]);
     }
 
-    fn substep(&mut self, tau: &Vec2) {
-        let terms = self.terms;
-        let (d, c, j, tip) = (terms.inertia, terms.coriolis, terms.jacobian, terms.tip);
+    /// One substep of semi-implicit Euler; `last`: the tick's last, whose tip acceleration the
+    /// truth and the force sensor's inertial term read.
+    fn substep(&mut self, tau: &Vec2, last: bool) {
+        let terms = &self.terms;
+        let (d, c, j) = (&terms.inertia, &terms.coriolis, &terms.jacobian);
         let v = j * self.qd;
 
         // Contact: penalty normal force with damping, regularised Coulomb friction along it.
         let cp = &self.params.contact;
         let n_contacts = if self.workpiece_present {
-            self.contour
-                .contacts(&tip, cp.tool_radius_m, &mut self.contacts)
+            self.contour.contacts_near(
+                &mut self.near,
+                &terms.tip,
+                cp.tool_radius_m,
+                &mut self.contacts,
+            )
         } else {
             0
         };
@@ -261,7 +271,7 @@ impl Plant {
 
         // Everything but friction: τ - C q̇ - Jᵀ F_ext.
         let tau_net = tau - c * self.qd - j.transpose() * f_c;
-        let (qdd, tau_f, stuck) = friction::karnopp(&self.params.friction, &d, &tau_net, &self.qd);
+        let (qdd, tau_f, stuck) = friction::karnopp(&self.params.friction, d, &tau_net, &self.qd);
         let mut qd_new = self.qd + qdd * self.dt_secs;
         for i in 0..2 {
             if stuck[i] {
@@ -271,12 +281,16 @@ impl Plant {
                 qd_new[i] = 0.0;
             }
         }
+        let tip_acc = if last {
+            j * qdd + terms.jacobian_dot * qd_new
+        } else {
+            self.last.tip_acc
+        };
         self.qd = qd_new;
         self.q += self.qd * self.dt_secs;
-        let acc = j * qdd + terms.jacobian_dot * self.qd;
         self.last = SubstepResult {
             contact_force: f_c,
-            tip_acc: acc,
+            tip_acc,
             friction: tau_f,
             contacts: n_contacts,
         };

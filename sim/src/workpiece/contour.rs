@@ -66,6 +66,55 @@ impl SegCache {
     }
 }
 
+/// The segments within reach of a tool anywhere within [`NEAR_MARGIN_M`] of where they were
+/// last gathered: the broad phase of the plant's contact query, gathered again only when the
+/// tool has moved further (a contour of hundreds of segments then costs the plant a few of
+/// them per substep). Holds room for every segment, so gathering never allocates.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct NearSegments {
+    /// Tool centre at the last gathering, m; `None`: never gathered.
+    center: Option<Vec2>,
+    /// Segments whose bounding circle is within reach of a tool up to the margin away from
+    /// `center`, in increasing order.
+    indices: Vec<u32>,
+}
+
+/// How far the tool may move from where the near segments were gathered before they are
+/// gathered again, m: 2 mm, over three ticks at the free-motion velocity limit (600 mm/s).
+pub(crate) const NEAR_MARGIN_M: f64 = 2e-3;
+
+impl NearSegments {
+    /// Room for every segment of `contour`.
+    pub(crate) fn for_contour(contour: &Contour) -> Self {
+        Self {
+            center: None,
+            indices: Vec::with_capacity(contour.segments.len()),
+        }
+    }
+
+    /// Gathers again if the tool centre `c` (tool radius `r`) is further than the margin from
+    /// the last gathering. Any segment a tool within the margin can touch passes the exact
+    /// query's bounding-circle test, and so is gathered here: the triangle inequality.
+    fn refresh(&mut self, contour: &Contour, c: &Vec2, r: f64) {
+        if self
+            .center
+            .is_some_and(|c0| (c - c0).norm_squared() <= NEAR_MARGIN_M * NEAR_MARGIN_M)
+        {
+            return;
+        }
+        // A nanometre more, so that rounding cannot drop a segment on the very edge.
+        let reach = contour.reach_m(r) + NEAR_MARGIN_M + 1e-9;
+        self.indices.clear();
+        for (i, k) in contour.cache.iter().enumerate() {
+            let rb = k.bound_radius + reach;
+            if (c - k.bound_center).norm_squared() <= rb * rb {
+                self.indices.push(i as u32);
+            }
+        }
+        self.center = Some(*c);
+    }
+}
+
 /// The contour of a workpiece, ready for contact queries.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Contour {
@@ -167,16 +216,48 @@ impl Contour {
     /// `out`; returns how many (at most `out.len()`). No allocation, and no trigonometry for
     /// segments out of reach of the tool.
     pub fn contacts(&self, c: &Vec2, r: f64, out: &mut [Contact]) -> usize {
+        self.contacts_among(0..self.segments.len(), c, r, out)
+    }
+
+    /// [`Contour::contacts`] over the segments `near` holds for a tool near `c`: the same
+    /// contacts, bit for bit, at the cost of the few segments near the tool rather than all of
+    /// them. Refreshes `near` first when the tool has left its margin.
+    pub(crate) fn contacts_near(
+        &self,
+        near: &mut NearSegments,
+        c: &Vec2,
+        r: f64,
+        out: &mut [Contact],
+    ) -> usize {
+        near.refresh(self, c, r);
+        self.contacts_among(near.indices.iter().map(|&i| i as usize), c, r, out)
+    }
+
+    /// How far a segment's bounding circle may be from a tool centre and still be touched,
+    /// for a tool of radius `r`, m.
+    fn reach_m(&self, r: f64) -> f64 {
+        r + self.roughness_max_m + 1e-4
+    }
+
+    /// The contacts with segments `indices` (increasing), as [`Contour::contacts`].
+    fn contacts_among(
+        &self,
+        indices: impl Iterator<Item = usize>,
+        c: &Vec2,
+        r: f64,
+        out: &mut [Contact],
+    ) -> usize {
         let last = self.segments.len() - 1;
-        let reach = r + self.roughness_max_m + 1e-4;
+        let reach = self.reach_m(r);
         let mut n = 0;
         // The joint (index of the later segment) last reported, so that a joint reached from
         // both of its faces counts once.
         let mut reported_joint = None;
-        for (i, (seg, k)) in self.segments.iter().zip(&self.cache).enumerate() {
+        for i in indices {
             if n == out.len() {
                 break;
             }
+            let (seg, k) = (&self.segments[i], &self.cache[i]);
             let rb = k.bound_radius + reach;
             if (c - k.bound_center).norm_squared() > rb * rb {
                 continue;
@@ -322,6 +403,56 @@ mod tests {
         assert!((out[0].normal_out - d).norm() < 1e-9);
         // Far below the corner, out of reach of both faces: nothing.
         assert_eq!(c.contacts(&Vec2::new(0.05, 0.40), r, &mut out), 0);
+    }
+
+    /// The broad phase changes nothing: along walks past every shipped piece (wavy: 60 mm arcs;
+    /// the wedge: a 150° turn), each step a fraction of the margin and every 50th a jump of
+    /// several margins, the near segments hold every segment the full query looks at closely
+    /// and give its contacts bit for bit, and the walks do touch the surface.
+    #[test]
+    fn near_segments_give_the_contacts_of_the_full_query() {
+        use crate::rig_params::PlantParams;
+        let plant = PlantParams::shipped().unwrap();
+        let (max, min) = plant.workpiece_reach_m();
+        let r = plant.contact.tool_radius_m;
+        for (name, _) in crate::workpiece::LIBRARY {
+            let w = crate::Workpiece::shipped(name, max, min).unwrap().unwrap();
+            let c = &w.contour;
+            let mut near = NearSegments::for_contour(c);
+            let (mut touched, mut gathered) = (0, 0);
+            let steps = 4000;
+            for k in 0..steps {
+                // Along the contour, swinging in and out across the surface by ±1.5 mm.
+                let s = c.length_m() * f64::from(k) / f64::from(steps);
+                let n = c.normal_angle_at(s);
+                let across = 1.5e-3 * libm::sin(f64::from(k) * 0.05);
+                let off = if k % 50 == 49 { 7e-3 } else { 0.0 };
+                let p = c.point_at(s) - Vec2::new(libm::cos(n), libm::sin(n)) * (r - across + off);
+                let before = near.center;
+                let (mut a, mut b) = ([Contact::default(); 4], [Contact::default(); 4]);
+                let na = c.contacts(&p, r, &mut a);
+                let nb = c.contacts_near(&mut near, &p, r, &mut b);
+                assert_eq!((na, &a[..na]), (nb, &b[..nb]), "{name}, step {k}");
+                // And every segment the full query would look at closely is among them.
+                for (i, seg) in c.cache.iter().enumerate() {
+                    let rb = seg.bound_radius + c.reach_m(r);
+                    if (p - seg.bound_center).norm_squared() <= rb * rb {
+                        assert!(near.indices.contains(&(i as u32)), "{name}, step {k}: {i}");
+                    }
+                }
+                touched += usize::from(na > 0);
+                gathered += usize::from(near.center != before);
+            }
+            assert!(
+                touched > steps as usize / 4,
+                "{name}: touched {touched} times"
+            );
+            // Gathered again at the jumps, not at every step.
+            assert!(
+                gathered < steps as usize / 4,
+                "{name}: gathered {gathered} times"
+            );
+        }
     }
 
     /// A 30° wedge (the contour turns right by 150°): under the first face the second face's

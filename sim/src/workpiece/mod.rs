@@ -7,6 +7,7 @@ mod roughness;
 mod segment;
 mod svg;
 
+pub(crate) use contour::NearSegments;
 pub use contour::{Contact, Contour};
 pub use roughness::{ROUGHNESS_TABLE_STEP_M, Roughness};
 pub use segment::Segment;
