@@ -28,6 +28,24 @@ pub enum Segment {
     },
 }
 
+/// `floor(rel / 2π)`, bit for bit, without the division and the call where the answer is
+/// plain: within a milliradian of a whole turn, or beyond two turns, it is computed; else it is
+/// −1, 0 or 1 (an arc's angle from its start, [`Segment::closest`], is always within two turns).
+#[inline]
+fn whole_turns(rel: f64) -> f64 {
+    const NEAR_TURN_RAD: f64 = 1e-3;
+    let turn = 2.0 * PI;
+    if rel > NEAR_TURN_RAD && rel < turn - NEAR_TURN_RAD {
+        0.0
+    } else if rel > turn + NEAR_TURN_RAD && rel < 2.0 * turn - NEAR_TURN_RAD {
+        1.0
+    } else if rel < -NEAR_TURN_RAD && rel > -turn + NEAR_TURN_RAD {
+        -1.0
+    } else {
+        libm::floor(rel / turn)
+    }
+}
+
 impl Segment {
     /// Length, m.
     pub fn length(&self) -> f64 {
@@ -93,7 +111,7 @@ impl Segment {
                 let ang = atan2(d.y, d.x);
                 // Angle from the start in the sweep's sense, in [0, 2π).
                 let mut rel = (ang - start_rad) * sweep_rad.signum();
-                rel -= 2.0 * PI * libm::floor(rel / (2.0 * PI));
+                rel -= 2.0 * PI * whole_turns(rel);
                 let sweep = sweep_rad.abs();
                 if rel <= sweep {
                     rel / sweep
@@ -103,6 +121,33 @@ impl Segment {
                     0.0
                 }
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shortcut gives `floor(rel / 2π)` bit for bit: on a fine grid over three turns either
+    /// way, and right at the edges of its ranges.
+    #[test]
+    fn whole_turns_is_floor_of_turns() {
+        let turn = 2.0 * PI;
+        let mut values: Vec<f64> = (-300_000..=300_000).map(|k| f64::from(k) * 6e-5).collect();
+        for k in -3..=3 {
+            for e in [0.0, 1e-3, 1e-9, 1e-15, 1e-300] {
+                let at = f64::from(k) * turn;
+                values.extend([at - e, at + e, -(at - e), -(at + e)]);
+                values.extend([libm::nextafter(at, f64::INFINITY), libm::nextafter(at, 0.0)]);
+            }
+        }
+        for rel in values {
+            assert_eq!(
+                whole_turns(rel).to_bits(),
+                libm::floor(rel / turn).to_bits(),
+                "rel {rel:e}"
+            );
         }
     }
 }
