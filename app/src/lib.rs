@@ -20,6 +20,32 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
+/// glibc malloc arenas the process may use ([`bound_malloc_arenas`]).
+pub const MALLOC_ARENAS: i32 = 2;
+
+/// Bounds glibc's malloc to [`MALLOC_ARENAS`] arenas; call first thing in `main`, before any
+/// thread starts. glibc gives a new thread a new arena while others are in use (up to eight per
+/// core), and memory freed in one arena is not reused by threads of another: each part of a
+/// long recording is written by a new file-writer thread, and without the bound every few parts
+/// left the process a few MiB larger (at 20× over 96 simulated minutes, 179 → 189 MiB in steps;
+/// with it, flat at 176.4 MiB; README, "Streaming and recording cost"). The 1 kHz thread does not
+/// allocate, so it never waits on an arena. Returns whether the bound was set (elsewhere than
+/// on glibc there is nothing to bound).
+pub fn bound_malloc_arenas() -> bool {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        // SAFETY: mallopt only sets a tunable of the allocator; M_ARENA_MAX takes any positive
+        // count.
+        #[allow(unsafe_code)]
+        let set = unsafe { libc::mallopt(libc::M_ARENA_MAX, MALLOC_ARENAS) };
+        set == 1
+    }
+    #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+    {
+        false
+    }
+}
+
 /// Installs a Ctrl+C handler that sets [`interrupted`] (runs and the window then end cleanly,
 /// completing their files). Safe to call more than once.
 pub fn install_interrupt_handler() {

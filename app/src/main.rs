@@ -9,6 +9,7 @@ use contourlab::alloc_count::CountingAlloc;
 static GLOBAL: CountingAlloc = CountingAlloc;
 
 fn main() {
+    contourlab::bound_malloc_arenas();
     contourlab::install_interrupt_handler();
     if let Err(e) = cli::main() {
         // `contourlab ... | head`: the reader went away; that is not an error of ours.
