@@ -174,34 +174,26 @@ impl WebViewer {
 /// it for every viewer that connects. Serves until dropped.
 pub struct ServedRecording {
     _sink: rerun::grpc_server::GrpcServerSink,
-    /// Messages read from the file.
+    /// Messages read from the files.
     pub messages: u64,
+    /// Files read: the recording's parts (1 for a recording in one file).
+    pub parts: u32,
 }
 
-/// Reads `path` (an `.rrd`) and serves it on `grpc_port`. Errors name the file and say why;
-/// nothing is served from a file that does not decode to the end.
+/// Reads `path` (an `.rrd`) and the later parts of its recording beside it (`run.2.rrd`,
+/// `run.3.rrd`, ... as long as they exist, [`crate::rerun_log::part_path`]) and serves them on
+/// `grpc_port` as one recording. Errors name the file and say why; nothing is served from a
+/// file that does not decode to the end.
 pub fn serve_recording(path: &Path, grpc_port: u16) -> Result<ServedRecording, WebError> {
-    let file = std::fs::File::open(path).map_err(|cause| WebError::Open {
-        path: path.to_path_buf(),
-        cause,
-    })?;
-    let decoder = DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|cause| {
-        WebError::NotARecording {
-            path: path.to_path_buf(),
-            cause,
-        }
-    })?;
     let mut msgs = Vec::new();
-    for msg in decoder {
-        msgs.push(msg.map_err(|cause| WebError::Truncated {
-            path: path.to_path_buf(),
-            cause,
-        })?);
-    }
-    if msgs.is_empty() {
-        return Err(WebError::Empty {
-            path: path.to_path_buf(),
-        });
+    let mut parts = 0;
+    for n in 1.. {
+        let part = crate::rerun_log::part_path(path, n);
+        if n > 1 && !part.exists() {
+            break;
+        }
+        read_messages(&part, &mut msgs)?;
+        parts = n;
     }
     check_port("gRPC", grpc_port)?;
     let sink = rerun::grpc_server::GrpcServerSink::new(BIND_IP, grpc_port, server_options())
@@ -216,7 +208,36 @@ pub fn serve_recording(path: &Path, grpc_port: u16) -> Result<ServedRecording, W
     Ok(ServedRecording {
         _sink: sink,
         messages,
+        parts,
     })
+}
+
+/// Appends the messages of the `.rrd` at `path` to `msgs`: all of them, or an error naming
+/// the file (missing, not a recording, cut short, or empty).
+fn read_messages(path: &Path, msgs: &mut Vec<rerun::log::LogMsg>) -> Result<(), WebError> {
+    let file = std::fs::File::open(path).map_err(|cause| WebError::Open {
+        path: path.to_path_buf(),
+        cause,
+    })?;
+    let decoder = DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|cause| {
+        WebError::NotARecording {
+            path: path.to_path_buf(),
+            cause,
+        }
+    })?;
+    let before = msgs.len();
+    for msg in decoder {
+        msgs.push(msg.map_err(|cause| WebError::Truncated {
+            path: path.to_path_buf(),
+            cause,
+        })?);
+    }
+    if msgs.len() == before {
+        return Err(WebError::Empty {
+            path: path.to_path_buf(),
+        });
+    }
+    Ok(())
 }
 
 #[cfg(test)]

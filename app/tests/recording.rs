@@ -166,6 +166,79 @@ fn a_headless_recording_reads_back_with_every_tick_and_value() {
     );
 }
 
+/// A long recording is written in parts: each a complete file (it passes rerun's decoder
+/// and carries the workpiece and the recording id), together every tick exactly once.
+#[test]
+fn a_long_recording_rolls_into_parts_that_hold_every_tick_once() {
+    use contourlab::rerun_log::part_path;
+    let dir = temp_dir("parts");
+    let rrd = dir.join("long.rrd");
+    let setup = setup(2);
+    let sink = RrdSink::create(&rrd, "parts-test", &setup.workpiece, &setup.rig, 50.0)
+        .expect("rrd")
+        .with_roll_every_ticks(10_000);
+    let mut recording = Recording::new(sink);
+    let mut normal = Vec::new();
+    let res = setup.run(
+        25.0,
+        || false,
+        |s| {
+            assert!(recording.push(s));
+            normal.push(s.tel.force_normal_n);
+        },
+    );
+    let parts = recording.sink().parts();
+    assert_eq!(
+        parts,
+        [rrd.clone(), dir.join("long.2.rrd"), dir.join("long.3.rrd")]
+    );
+    assert_eq!(part_path(&rrd, 3), dir.join("long.3.rrd"));
+    recording.finish().expect("finish");
+    let mut rows = Vec::new();
+    for (k, part) in parts.iter().enumerate() {
+        let here = rrd_series(part, "plots/force/normal");
+        let expected = if k < 2 { 10_000 } else { 5_000 };
+        assert_eq!(here.len(), expected, "rows in {}", part.display());
+        assert_eq!(
+            rrd_entities(part, "workspace/workpiece"),
+            ["workspace/workpiece"],
+            "{} has no workpiece",
+            part.display()
+        );
+        rows.extend(here);
+    }
+    assert_eq!(rows.len() as u64, res.ticks);
+    for (k, (ns, v)) in rows.iter().enumerate() {
+        assert!(
+            (*ns - k as i64 * 1_000_000).abs() <= 1,
+            "tick {k} at {ns} ns"
+        );
+        assert_eq!(*v, normal[k], "value at tick {k}");
+    }
+    // `contourlab view long.rrd` serves the three parts as one recording; a part cut short
+    // (a full disk) is served with what it holds, as a single file is; a part that is no
+    // recording is refused, named.
+    let served = contourlab::web::serve_recording(&rrd, 0).expect("served");
+    assert_eq!(served.parts, 3);
+    let whole = served.messages;
+    drop(served);
+    let second = dir.join("long.2.rrd");
+    let bytes = std::fs::read(&second).expect("part 2");
+    std::fs::write(&second, &bytes[..bytes.len() / 2]).expect("cut part 2");
+    let served = contourlab::web::serve_recording(&rrd, 0).expect("a cut part is served");
+    assert_eq!(served.parts, 3);
+    assert!(served.messages < whole, "{} of {whole}", served.messages);
+    drop(served);
+    std::fs::write(&second, b"not a recording").expect("spoil part 2");
+    let e = contourlab::web::serve_recording(&rrd, 0)
+        .err()
+        .expect("a part that is no recording is refused");
+    assert!(
+        e.to_string().starts_with(&second.display().to_string()),
+        "{e}"
+    );
+}
+
 /// Runs the loop and the telemetry thread with a live target, records for about `secs` of
 /// wall time at 10x, stops, and returns the files.
 fn record_live(

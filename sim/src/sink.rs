@@ -356,6 +356,11 @@ impl<S: TickSink> Recording<S> {
     }
 
     /// The sink.
+    pub fn sink(&self) -> &S {
+        &self.sink
+    }
+
+    /// The sink, mutably.
     pub fn sink_mut(&mut self) -> &mut S {
         &mut self.sink
     }

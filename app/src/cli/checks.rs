@@ -88,7 +88,7 @@ pub(crate) fn report_recording(state: RecordingState) -> Result<()> {
         RecordingState::Done { paths, summary } => out!(
             "recorded {} ticks to {} and {}",
             summary.ticks,
-            paths.rrd.display(),
+            paths.rrd_label(),
             paths.csv.display()
         )?,
         RecordingState::Failed { error, summary, .. } => bail!(

@@ -55,6 +55,10 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
             r.push(s);
         }
     });
+    let rrd_parts = recording
+        .as_ref()
+        .and_then(|r| r.sink().1.as_ref())
+        .map_or(1, RrdSink::part_count);
     if let Some(r) = recording
         && let Err((e, kept)) = r.finish()
     {
@@ -104,10 +108,15 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
         out!("wrote {} samples to {}", out.ticks, p.display())?;
     }
     if let Some(p) = &a.save {
+        let files = contourlab::telemetry::RecordingPaths {
+            rrd: p.clone(),
+            csv: PathBuf::new(),
+            rrd_parts,
+        };
         out!(
             "wrote a Rerun recording of {} ticks to {}",
             out.ticks,
-            p.display()
+            files.rrd_label()
         )?;
     }
     if contourlab::interrupted() {

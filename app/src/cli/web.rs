@@ -93,7 +93,8 @@ pub(crate) fn serve_cmd(a: ServeArgs) -> Result<()> {
 
 #[derive(clap::Args)]
 pub(crate) struct ViewArgs {
-    /// The recording (`.rrd`, as `run --save` or the window's Record write it).
+    /// The recording (`.rrd`, as `run --save` or the window's Record write it); a recording
+    /// written in parts is named by its first (`run.rrd` serves `run.2.rrd`, ... too).
     file: PathBuf,
     /// Port of the web viewer (HTTP, on 127.0.0.1).
     #[arg(long, default_value_t = DEFAULT_WEB_PORT)]
@@ -117,8 +118,12 @@ pub(crate) fn view_cmd(a: ViewArgs) -> Result<()> {
     let viewer =
         WebViewer::host(a.web_port, a.grpc_port, false).map_err(|e| anyhow!("--web-port: {e}"))?;
     out!("web viewer: {}", viewer.url())?;
+    let parts = match served.parts {
+        1 => String::new(),
+        n => format!(" and its {} later parts", n - 1),
+    };
     out!(
-        "serving {} ({} messages) on {}; Ctrl+C stops",
+        "serving {}{parts} ({} messages) on {}; Ctrl+C stops",
         a.file.display(),
         served.messages,
         web::proxy_url(a.grpc_port)

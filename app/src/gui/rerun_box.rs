@@ -125,7 +125,7 @@ fn recording_ui(ui: &mut egui::Ui, state: &RecordingState) {
                 RichText::new(format!(
                     "recorded {} ticks to {} and {}",
                     summary.ticks,
-                    paths.rrd.display(),
+                    paths.rrd_label(),
                     paths.csv.display()
                 ))
                 .color(GREEN),

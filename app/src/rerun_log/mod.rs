@@ -46,6 +46,10 @@ pub type RerunError = Box<dyn std::error::Error + Send + Sync>;
 /// Feeds one Rerun stream.
 pub struct RerunLogger {
     rec: RecordingStream,
+    /// The workpiece outline, mm (logged static on every stream the logger writes).
+    outline: Vec<[f32; 2]>,
+    /// What the blueprint frames (sent again on every stream the logger writes).
+    frame: Frame,
     arm: control::ArmModel,
     tool_radius_m: f64,
     geometry_every_ticks: u64,
@@ -94,21 +98,11 @@ impl RerunLogger {
         let outline_mm = scene::outline_mm(&workpiece.contour);
         let frame = Frame::around(&outline_mm, plant.arm.l1 * 1e3);
         let outline: Vec<[f32; 2]> = outline_mm.into_iter().map(f32s).collect();
-        rec.log_static(
-            "workspace/workpiece",
-            &rerun::LineStrips2D::new([outline]).with_colors([colour([170, 170, 170])]),
-        )?;
-        for (_, p) in signals::plotted() {
-            rec.log_static(
-                series_path(p),
-                &rerun::SeriesLines::new()
-                    .with_names([p.label])
-                    .with_colors([colour(p.colour)]),
-            )?;
-        }
-        send_blueprint(&rec, &frame)?;
+        log_statics(&rec, &outline, &frame)?;
         Ok(Self {
             rec,
+            outline,
+            frame,
             arm: plant.arm,
             tool_radius_m: plant.contact.tool_radius_m,
             geometry_every_ticks: geometry_every_ticks(geometry_hz),
@@ -144,6 +138,16 @@ impl RerunLogger {
     /// The underlying stream.
     pub fn stream(&self) -> &RecordingStream {
         &self.rec
+    }
+
+    /// Sends what is buffered, then continues the same stream in the new file `path` (the old
+    /// file is finished: its footer written, rerun's index of its chunks freed) and logs the
+    /// static workpiece, series styles and blueprint there.
+    pub fn continue_in_file(&mut self, path: &Path) -> Result<(), RerunError> {
+        self.flush()?;
+        self.rec.save(path)?;
+        log_statics(&self.rec, &self.outline, &self.frame)?;
+        Ok(())
     }
 
     /// Ticks pushed so far.
@@ -349,6 +353,28 @@ pub fn metrics_markdown(m: &sim::Metrics) -> String {
     doc
 }
 
+/// What every stream starts with: the workpiece, the series' names and colours, the blueprint.
+fn log_statics(
+    rec: &RecordingStream,
+    outline: &[[f32; 2]],
+    frame: &Frame,
+) -> Result<(), RerunError> {
+    rec.log_static(
+        "workspace/workpiece",
+        &rerun::LineStrips2D::new([outline.to_vec()]).with_colors([colour([170, 170, 170])]),
+    )?;
+    for (_, p) in signals::plotted() {
+        rec.log_static(
+            series_path(p),
+            &rerun::SeriesLines::new()
+                .with_names([p.label])
+                .with_colors([colour(p.colour)]),
+        )?;
+    }
+    send_blueprint(rec, frame)?;
+    Ok(())
+}
+
 fn arrow(a: &Arrow, rgb: [u8; 3]) -> rerun::Arrows2D {
     rerun::Arrows2D::from_vectors([f32s(a.vector)])
         .with_origins([f32s(a.origin)])
@@ -392,10 +418,36 @@ pub fn file_stream(path: &Path, recording_id: &str) -> Result<RecordingStream, R
         })
 }
 
+/// Ticks per part of a `.rrd` recording (10 minutes at 1 kHz); see [`RrdSink`].
+pub const ROLL_EVERY_TICKS: u64 = 600_000;
+
+/// The file of part `n` (1-based) of a recording whose first part is `first`:
+/// `run.rrd`, `run.2.rrd`, `run.3.rrd`, ...
+pub fn part_path(first: &Path, n: u32) -> PathBuf {
+    if n <= 1 {
+        return first.to_path_buf();
+    }
+    let stem = first
+        .file_stem()
+        .map_or_else(|| "recording".into(), |s| s.to_string_lossy().into_owned());
+    first.with_file_name(format!("{stem}.{n}.rrd"))
+}
+
 /// A `.rrd` recording of every tick: a [`RerunLogger`] on a file stream.
+///
+/// A long recording is written in parts of [`ROLL_EVERY_TICKS`] ticks, `run.rrd`, `run.2.rrd`,
+/// ... ([`part_path`]), each a complete file with its own footer and the static workpiece,
+/// all with the same recording id, so that `rerun run.rrd run.*.rrd` (or `contourlab view
+/// run.rrd`) opens them as one recording. Rerun's file sink keeps an index entry per chunk in
+/// memory until its file closes (upstream issue #12623); a roll swaps the stream's sink for the
+/// next file ([`RerunLogger::continue_in_file`]), which closes the part and frees its index, so
+/// memory stays flat however long the recording (with [`crate::bound_malloc_arenas`]).
 pub struct RrdSink {
     logger: RerunLogger,
     path: PathBuf,
+    roll_every_ticks: u64,
+    ticks_in_part: u64,
+    parts: u32,
 }
 
 impl RrdSink {
@@ -417,6 +469,9 @@ impl RrdSink {
         Ok(Self {
             logger,
             path: path.to_path_buf(),
+            roll_every_ticks: ROLL_EVERY_TICKS,
+            ticks_in_part: 0,
+            parts: 1,
         })
     }
 
@@ -427,9 +482,26 @@ impl RrdSink {
         self
     }
 
-    /// The file.
+    /// Starts a new part every `ticks` ticks instead of every [`ROLL_EVERY_TICKS`] (at least
+    /// one batch of series, [`FILE_BATCH_TICKS`]).
+    pub fn with_roll_every_ticks(mut self, ticks: u64) -> Self {
+        self.roll_every_ticks = ticks.max(FILE_BATCH_TICKS as u64);
+        self
+    }
+
+    /// The first part's file.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// How many parts were started so far.
+    pub fn part_count(&self) -> u32 {
+        self.parts
+    }
+
+    /// The files written so far, first part first.
+    pub fn parts(&self) -> Vec<PathBuf> {
+        (1..=self.parts).map(|n| part_path(&self.path, n)).collect()
     }
 
     /// The logger (for events and the geometry rate).
@@ -439,15 +511,35 @@ impl RrdSink {
 
     fn error(&self, source: RerunError) -> RecordError {
         RecordError::Rerun {
-            path: self.path.clone(),
+            path: part_path(&self.path, self.parts),
             source,
         }
+    }
+
+    /// Closes the current part (its footer written, its index freed) and continues in the
+    /// next file.
+    fn roll(&mut self) -> Result<(), RecordError> {
+        let next = part_path(&self.path, self.parts + 1);
+        sim::sink::check_new_file(&next)?;
+        self.logger
+            .continue_in_file(&next)
+            .map_err(|e| self.error(e))?;
+        self.parts += 1;
+        self.ticks_in_part = 0;
+        Ok(())
     }
 }
 
 impl TickSink for RrdSink {
     fn push(&mut self, s: &Sample) -> Result<(), RecordError> {
-        self.logger.push(s).map_err(|e| self.error(e))
+        // A full part rolls when the next tick comes, so that a recording never ends on an
+        // empty part and a tick that could not be written is not counted.
+        if self.ticks_in_part >= self.roll_every_ticks {
+            self.roll()?;
+        }
+        self.logger.push(s).map_err(|e| self.error(e))?;
+        self.ticks_in_part += 1;
+        Ok(())
     }
     fn finish(&mut self) -> Result<(), RecordError> {
         self.logger.finish().map_err(|e| self.error(e))

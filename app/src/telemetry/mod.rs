@@ -354,7 +354,7 @@ impl Worker {
         }
         if let Some(r) = &self.recorder {
             self.local.recording = RecordingState::Recording {
-                paths: r.paths.clone(),
+                paths: r.paths(),
                 summary: r.summary(),
             };
         }
@@ -437,13 +437,13 @@ impl Worker {
         let Some(r) = self.recorder.take() else {
             return;
         };
-        let paths = r.paths.clone();
+        let paths = r.paths();
         match r.finish() {
             Ok(summary) => {
                 let text = format!(
                     "recorded {} ticks to {} and {}",
                     summary.ticks,
-                    paths.rrd.display(),
+                    paths.rrd_label(),
                     paths.csv.display()
                 );
                 self.local.recording = RecordingState::Done { paths, summary };

@@ -5,13 +5,35 @@ use sim::{CsvSink, PlantParams, RecordError, Recording, RecordingSummary, Sample
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
-/// The two files of one recording.
+/// The files of one recording.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct RecordingPaths {
-    /// The Rerun recording.
+    /// The Rerun recording (its first part).
     pub rrd: PathBuf,
     /// Every signal at 1 kHz as CSV.
     pub csv: PathBuf,
+    /// Parts of the Rerun recording so far: `rrd`, then `STEM.2.rrd`, ... (a new part every
+    /// 10 minutes of ticks; see [`RrdSink`]).
+    pub rrd_parts: u32,
+}
+
+impl RecordingPaths {
+    /// The `.rrd` file, or its parts: `a.rrd` / `a.rrd (+ a.2.rrd .. a.3.rrd)`.
+    pub fn rrd_label(&self) -> String {
+        let first = self.rrd.display();
+        match self.rrd_parts {
+            0 | 1 => first.to_string(),
+            2 => format!(
+                "{first} (+ {})",
+                crate::rerun_log::part_path(&self.rrd, 2).display()
+            ),
+            n => format!(
+                "{first} (+ {} .. {})",
+                crate::rerun_log::part_path(&self.rrd, 2).display(),
+                crate::rerun_log::part_path(&self.rrd, n).display()
+            ),
+        }
+    }
 }
 
 /// An open recording: `.rrd` and CSV side by side.
@@ -36,6 +58,7 @@ impl Recorder {
             let p = RecordingPaths {
                 rrd: dir.join(format!("{stem}.rrd")),
                 csv: dir.join(format!("{stem}.csv")),
+                rrd_parts: 1,
             };
             if !p.rrd.exists() && !p.csv.exists() {
                 break p;
@@ -81,6 +104,14 @@ impl Recorder {
     /// The `.rrd` logger, for events and the geometry rate.
     pub(super) fn rrd(&mut self) -> &mut RrdSink {
         &mut self.recording.sink_mut().0
+    }
+
+    /// The files so far (with the number of `.rrd` parts written).
+    pub(super) fn paths(&self) -> RecordingPaths {
+        RecordingPaths {
+            rrd_parts: self.recording.sink().0.part_count(),
+            ..self.paths.clone()
+        }
     }
 
     /// Completes both files.
