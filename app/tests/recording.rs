@@ -193,6 +193,19 @@ fn a_long_recording_rolls_into_parts_that_hold_every_tick_once() {
         [rrd.clone(), dir.join("long.2.rrd"), dir.join("long.3.rrd")]
     );
     assert_eq!(part_path(&rrd, 3), dir.join("long.3.rrd"));
+    assert_eq!(
+        contourlab::rerun_log::parts_label(&rrd, 3),
+        format!(
+            "{} (+ {} .. {})",
+            rrd.display(),
+            dir.join("long.2.rrd").display(),
+            dir.join("long.3.rrd").display()
+        )
+    );
+    assert_eq!(
+        contourlab::rerun_log::parts_label(&rrd, 1),
+        rrd.display().to_string()
+    );
     recording.finish().expect("finish");
     let mut rows = Vec::new();
     for (k, part) in parts.iter().enumerate() {

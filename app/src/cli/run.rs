@@ -108,15 +108,10 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
         out!("wrote {} samples to {}", out.ticks, p.display())?;
     }
     if let Some(p) = &a.save {
-        let files = contourlab::telemetry::RecordingPaths {
-            rrd: p.clone(),
-            csv: PathBuf::new(),
-            rrd_parts,
-        };
         out!(
             "wrote a Rerun recording of {} ticks to {}",
             out.ticks,
-            files.rrd_label()
+            contourlab::rerun_log::parts_label(p, rrd_parts)
         )?;
     }
     if contourlab::interrupted() {

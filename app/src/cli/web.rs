@@ -120,6 +120,7 @@ pub(crate) fn view_cmd(a: ViewArgs) -> Result<()> {
     out!("web viewer: {}", viewer.url())?;
     let parts = match served.parts {
         1 => String::new(),
+        2 => " and its later part".to_string(),
         n => format!(" and its {} later parts", n - 1),
     };
     out!(

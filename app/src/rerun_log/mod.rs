@@ -433,6 +433,21 @@ pub fn part_path(first: &Path, n: u32) -> PathBuf {
     first.with_file_name(format!("{stem}.{n}.rrd"))
 }
 
+/// A recording of `parts` parts whose first is `first`, as messages name it: `a.rrd`,
+/// `a.rrd (+ a.2.rrd)`, `a.rrd (+ a.2.rrd .. a.3.rrd)`.
+pub fn parts_label(first: &Path, parts: u32) -> String {
+    let label = first.display();
+    match parts {
+        0 | 1 => label.to_string(),
+        2 => format!("{label} (+ {})", part_path(first, 2).display()),
+        n => format!(
+            "{label} (+ {} .. {})",
+            part_path(first, 2).display(),
+            part_path(first, n).display()
+        ),
+    }
+}
+
 /// A `.rrd` recording of every tick: a [`RerunLogger`] on a file stream.
 ///
 /// A long recording is written in parts of [`ROLL_EVERY_TICKS`] ticks, `run.rrd`, `run.2.rrd`,

@@ -18,21 +18,9 @@ pub struct RecordingPaths {
 }
 
 impl RecordingPaths {
-    /// The `.rrd` file, or its parts: `a.rrd` / `a.rrd (+ a.2.rrd .. a.3.rrd)`.
+    /// The `.rrd` file, or its parts ([`crate::rerun_log::parts_label`]).
     pub fn rrd_label(&self) -> String {
-        let first = self.rrd.display();
-        match self.rrd_parts {
-            0 | 1 => first.to_string(),
-            2 => format!(
-                "{first} (+ {})",
-                crate::rerun_log::part_path(&self.rrd, 2).display()
-            ),
-            n => format!(
-                "{first} (+ {} .. {})",
-                crate::rerun_log::part_path(&self.rrd, 2).display(),
-                crate::rerun_log::part_path(&self.rrd, n).display()
-            ),
-        }
+        crate::rerun_log::parts_label(&self.rrd, self.rrd_parts)
     }
 }
 
