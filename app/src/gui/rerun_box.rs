@@ -114,7 +114,7 @@ fn recording_ui(ui: &mut egui::Ui, state: &RecordingState) {
             ui.label(
                 RichText::new(format!(
                     "REC {} ({} ticks)",
-                    paths.rrd.display(),
+                    paths.rrd_label(),
                     summary.ticks
                 ))
                 .color(RED),
