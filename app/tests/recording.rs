@@ -22,6 +22,25 @@ fn setup(seed: u64) -> RunSetup {
     RunSetup::new(params, PlantParams::shipped().expect("rig"), wp, seed)
 }
 
+/// Runs `setup` for `secs`, every tick into `recording` (each must be written); returns the
+/// outcome and the measured normal force of every tick, to compare with what was recorded.
+fn record_run<S: sim::TickSink>(
+    setup: &RunSetup,
+    secs: f64,
+    recording: &mut Recording<S>,
+) -> (sim::RunOutcome, Vec<f64>) {
+    let mut normal = Vec::new();
+    let res = setup.run(
+        secs,
+        || false,
+        |s| {
+            assert!(recording.push(s));
+            normal.push(s.tel.force_normal_n);
+        },
+    );
+    (res, normal)
+}
+
 /// Every chunk of the recording store of an `.rrd` file, decoded with rerun's own decoder.
 fn rrd_chunks(path: &Path) -> Vec<rerun::log::Chunk> {
     use rerun::external::re_log_encoding::DecoderApp;
@@ -124,15 +143,7 @@ fn a_headless_recording_reads_back_with_every_tick_and_value() {
         CsvSink::create(&csv_path).expect("csv"),
     );
     let mut recording = Recording::new(sink);
-    let mut normal = Vec::new();
-    let res = setup.run(
-        20.0,
-        || false,
-        |s| {
-            assert!(recording.push(s));
-            normal.push(s.tel.force_normal_n);
-        },
-    );
+    let (res, normal) = record_run(&setup, 20.0, &mut recording);
     let summary = recording.finish().expect("finish");
     assert_eq!((summary.ticks, summary.gaps), (res.ticks, 0));
     assert_eq!(res.ticks, 20_000);
@@ -178,15 +189,7 @@ fn a_long_recording_rolls_into_parts_that_hold_every_tick_once() {
         .expect("rrd")
         .with_roll_every_ticks(10_000);
     let mut recording = Recording::new(sink);
-    let mut normal = Vec::new();
-    let res = setup.run(
-        25.0,
-        || false,
-        |s| {
-            assert!(recording.push(s));
-            normal.push(s.tel.force_normal_n);
-        },
-    );
+    let (res, normal) = record_run(&setup, 25.0, &mut recording);
     let parts = recording.sink().parts();
     assert_eq!(
         parts,

@@ -18,15 +18,19 @@
 //!   the parameter set, [`RerunLogger::set_params`]).
 
 mod blueprint;
+mod rrd;
 
 pub use blueprint::{Frame, PLOT_WINDOW_S, send_blueprint};
+pub use rrd::{
+    FILE_BATCH_TICKS, FILE_BATCHER, ROLL_EVERY_TICKS, RrdSink, file_stream, part_path, parts_label,
+};
 
 use control::Phase;
 use rerun::RecordingStream;
 use sim::scene::{self, Arrow, PathTrace, Scene};
 use sim::signals::{self, PLOTTED_LEN};
-use sim::{Contour, MetricsAccumulator, PlantParams, RecordError, Sample, TickSink, Workpiece};
-use std::path::{Path, PathBuf};
+use sim::{Contour, MetricsAccumulator, PlantParams, Sample, Workpiece};
+use std::path::Path;
 
 /// Application id of every contourlab recording.
 pub const APP_ID: &str = "contourlab";
@@ -384,179 +388,4 @@ fn arrow(a: &Arrow, rgb: [u8; 3]) -> rerun::Arrows2D {
 /// Entity path of a plotted signal: `plots/<group>/<leaf>`.
 pub fn series_path(p: &signals::Plot) -> String {
     format!("plots/{}/{}", p.group.name(), p.leaf)
-}
-
-/// Batch size of `send_columns` in a file recording, ticks (ten seconds at 1 kHz; a file is
-/// not watched live, so bigger batches cost nothing).
-pub const FILE_BATCH_TICKS: usize = 10_000;
-
-/// Batching of file streams: rerun's chunk batcher cuts the geometry's chunks every 10 s of
-/// wall time instead of its default 0.2 s.
-///
-/// Why: rerun's file sink keeps one manifest entry per chunk in memory until the file closes,
-/// to write the footer (upstream issue #12623), about 1 KB each. With rerun's defaults and
-/// one-second series batches a recording made ~3,700 chunks a minute and the process grew by
-/// ~3.4 MiB a minute; with these batches ~20x fewer chunks (README, "Streaming and recording
-/// cost"). The footer is kept: `rerun rrd verify` requires it, and it gives the viewer fast
-/// random access.
-pub const FILE_BATCHER: rerun::log::ChunkBatcherConfig = rerun::log::ChunkBatcherConfig {
-    flush_tick: std::time::Duration::from_secs(10),
-    ..rerun::log::ChunkBatcherConfig::DEFAULT
-};
-
-/// A stream that writes an `.rrd` file (refusing an existing one), batched by
-/// [`FILE_BATCHER`].
-pub fn file_stream(path: &Path, recording_id: &str) -> Result<RecordingStream, RecordError> {
-    sim::sink::check_new_file(path)?;
-    rerun::RecordingStreamBuilder::new(APP_ID)
-        .recording_id(recording_id)
-        .batcher_config(FILE_BATCHER)
-        .save(path)
-        .map_err(|e| RecordError::Rerun {
-            path: path.to_path_buf(),
-            source: Box::new(e),
-        })
-}
-
-/// Ticks per part of a `.rrd` recording (10 minutes at 1 kHz); see [`RrdSink`].
-pub const ROLL_EVERY_TICKS: u64 = 600_000;
-
-/// The file of part `n` (1-based) of a recording whose first part is `first`:
-/// `run.rrd`, `run.2.rrd`, `run.3.rrd`, ...
-pub fn part_path(first: &Path, n: u32) -> PathBuf {
-    if n <= 1 {
-        return first.to_path_buf();
-    }
-    let stem = first
-        .file_stem()
-        .map_or_else(|| "recording".into(), |s| s.to_string_lossy().into_owned());
-    first.with_file_name(format!("{stem}.{n}.rrd"))
-}
-
-/// A recording of `parts` parts whose first is `first`, as messages name it: `a.rrd`,
-/// `a.rrd (+ a.2.rrd)`, `a.rrd (+ a.2.rrd .. a.3.rrd)`.
-pub fn parts_label(first: &Path, parts: u32) -> String {
-    let label = first.display();
-    match parts {
-        0 | 1 => label.to_string(),
-        2 => format!("{label} (+ {})", part_path(first, 2).display()),
-        n => format!(
-            "{label} (+ {} .. {})",
-            part_path(first, 2).display(),
-            part_path(first, n).display()
-        ),
-    }
-}
-
-/// A `.rrd` recording of every tick: a [`RerunLogger`] on a file stream.
-///
-/// A long recording is written in parts of [`ROLL_EVERY_TICKS`] ticks, `run.rrd`, `run.2.rrd`,
-/// ... ([`part_path`]), each a complete file with its own footer and the static workpiece,
-/// all with the same recording id, so that `rerun run.rrd run.*.rrd` (or `contourlab view
-/// run.rrd`) opens them as one recording. Rerun's file sink keeps an index entry per chunk in
-/// memory until its file closes (upstream issue #12623); a roll swaps the stream's sink for the
-/// next file ([`RerunLogger::continue_in_file`]), which closes the part and frees its index, so
-/// memory stays flat however long the recording (with [`crate::bound_malloc_arenas`]).
-pub struct RrdSink {
-    logger: RerunLogger,
-    path: PathBuf,
-    roll_every_ticks: u64,
-    ticks_in_part: u64,
-    parts: u32,
-}
-
-impl RrdSink {
-    /// Creates `path` (never overwriting) for a run on `workpiece` with `plant`.
-    pub fn create(
-        path: &Path,
-        recording_id: &str,
-        workpiece: &Workpiece,
-        plant: &PlantParams,
-        geometry_hz: f64,
-    ) -> Result<Self, RecordError> {
-        let rec = file_stream(path, recording_id)?;
-        let logger = RerunLogger::new(rec, workpiece, plant, geometry_hz)
-            .map_err(|source| RecordError::Rerun {
-                path: path.to_path_buf(),
-                source,
-            })?
-            .with_batch_ticks(FILE_BATCH_TICKS);
-        Ok(Self {
-            logger,
-            path: path.to_path_buf(),
-            roll_every_ticks: ROLL_EVERY_TICKS,
-            ticks_in_part: 0,
-            parts: 1,
-        })
-    }
-
-    /// The same sink with the run's parameter set known: the recording gets the run's metrics
-    /// ([`RerunLogger::set_params`]).
-    pub fn with_params(mut self, params: &control::ControllerParams) -> Self {
-        self.logger.set_params(params);
-        self
-    }
-
-    /// Starts a new part every `ticks` ticks instead of every [`ROLL_EVERY_TICKS`] (at least
-    /// one batch of series, [`FILE_BATCH_TICKS`]).
-    pub fn with_roll_every_ticks(mut self, ticks: u64) -> Self {
-        self.roll_every_ticks = ticks.max(FILE_BATCH_TICKS as u64);
-        self
-    }
-
-    /// The first part's file.
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
-
-    /// How many parts were started so far.
-    pub fn part_count(&self) -> u32 {
-        self.parts
-    }
-
-    /// The files written so far, first part first.
-    pub fn parts(&self) -> Vec<PathBuf> {
-        (1..=self.parts).map(|n| part_path(&self.path, n)).collect()
-    }
-
-    /// The logger (for events and the geometry rate).
-    pub fn logger_mut(&mut self) -> &mut RerunLogger {
-        &mut self.logger
-    }
-
-    fn error(&self, source: RerunError) -> RecordError {
-        RecordError::Rerun {
-            path: part_path(&self.path, self.parts),
-            source,
-        }
-    }
-
-    /// Closes the current part (its footer written, its index freed) and continues in the
-    /// next file.
-    fn roll(&mut self) -> Result<(), RecordError> {
-        let next = part_path(&self.path, self.parts + 1);
-        sim::sink::check_new_file(&next)?;
-        self.logger
-            .continue_in_file(&next)
-            .map_err(|e| self.error(e))?;
-        self.parts += 1;
-        self.ticks_in_part = 0;
-        Ok(())
-    }
-}
-
-impl TickSink for RrdSink {
-    fn push(&mut self, s: &Sample) -> Result<(), RecordError> {
-        // A full part rolls when the next tick comes, so that a recording never ends on an
-        // empty part and a tick that could not be written is not counted.
-        if self.ticks_in_part >= self.roll_every_ticks {
-            self.roll()?;
-        }
-        self.logger.push(s).map_err(|e| self.error(e))?;
-        self.ticks_in_part += 1;
-        Ok(())
-    }
-    fn finish(&mut self) -> Result<(), RecordError> {
-        self.logger.finish().map_err(|e| self.error(e))
-    }
 }
