@@ -44,7 +44,7 @@ mod types;
 pub use filter::{LowPass, LowPass2, VelocityEstimator};
 pub use hybrid::{HybridController, HybridGains, HybridInputs, HybridOutput};
 pub use joint::{JointGains, JointOutput, JointSpaceController};
-pub use model::{ArmModel, ArmTerms};
+pub use model::{ArmModel, ArmTerms, JointTrig};
 pub use monitor::{MonitorCounts, MonitorLimits, SensorMonitor};
 pub use normal::{NormalEstimator, NormalEstimatorOutput, NormalGains};
 pub use params::{

@@ -63,12 +63,68 @@ pub struct ArmTerms {
     pub tip: Vec2,
 }
 
+/// Sines and cosines of the two joint angles.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JointTrig {
+    /// sin q1.
+    pub s1: f64,
+    /// cos q1.
+    pub c1: f64,
+    /// sin q2.
+    pub s2: f64,
+    /// cos q2.
+    pub c2: f64,
+}
+
+/// Largest angle step [`JointTrig::advanced`] takes by the angle-sum formulas, rad: there the
+/// series below are exact to well under an ulp (the first term left out, δ⁷/5040, is 2e-18).
+const ANGLE_SUM_MAX_RAD: f64 = 1e-2;
+
+impl JointTrig {
+    /// From the joint angles, rad (one `sincos` each).
+    #[inline]
+    pub fn of(q: &[f64; 2]) -> Self {
+        let (s1, c1) = libm::sincos(q[0]);
+        let (s2, c2) = libm::sincos(q[1]);
+        Self { s1, c1, s2, c2 }
+    }
+
+    /// At the angles `q` (rad) reached by steps `dq` from the angles of `self`: by the
+    /// angle-sum formulas with sin δ and cos δ from their series when both steps are small
+    /// (a few multiplications instead of two `sincos`; equal to [`JointTrig::of`] within a few
+    /// ulp per step), else from `q` directly.
+    #[inline]
+    pub fn advanced(&self, q: &[f64; 2], dq: &[f64; 2]) -> Self {
+        if dq[0].abs() > ANGLE_SUM_MAX_RAD || dq[1].abs() > ANGLE_SUM_MAX_RAD {
+            return Self::of(q);
+        }
+        let rot = |s: f64, c: f64, d: f64| {
+            let d2 = d * d;
+            let sin_d = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0));
+            // cos δ − 1, kept apart so that the sum loses nothing to rounding.
+            let cos_d_m1 = -d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
+            (
+                s + (s * cos_d_m1 + c * sin_d),
+                c + (c * cos_d_m1 - s * sin_d),
+            )
+        };
+        let (s1, c1) = rot(self.s1, self.c1, dq[0]);
+        let (s2, c2) = rot(self.s2, self.c2, dq[1]);
+        Self { s1, c1, s2, c2 }
+    }
+}
+
 impl ArmModel {
     /// D, C, J, J̇ and the tip at `(q, q̇)` in one go (one `sincos` per joint).
     #[inline]
     pub fn terms(&self, q: &[f64; 2], qd: &[f64; 2]) -> ArmTerms {
-        let (s1, c1) = libm::sincos(q[0]);
-        let (s2, c2) = libm::sincos(q[1]);
+        self.terms_at(&JointTrig::of(q), qd)
+    }
+
+    /// [`ArmModel::terms`] from the sines and cosines of the joint angles.
+    #[inline]
+    pub fn terms_at(&self, trig: &JointTrig, qd: &[f64; 2]) -> ArmTerms {
+        let JointTrig { s1, c1, s2, c2 } = *trig;
         let s12 = s1 * c2 + c1 * s2;
         let c12 = c1 * c2 - s1 * s2;
         let h = self.m2 * self.l1 * self.lc2 * s2;
@@ -209,6 +265,43 @@ impl ArmModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Three steps by the angle-sum formulas (a tick's substeps between exact evaluations)
+    /// land within a few ulp of `sincos` of the angles reached, for steps up to the limit and
+    /// angles all around; beyond the limit the angles are evaluated directly.
+    #[test]
+    fn advanced_trig_matches_sincos() {
+        let mut worst: f64 = 0.0;
+        for i in 0..2000 {
+            let q0 = [
+                -7.0 + 14.0 * f64::from(i) / 1999.0,
+                3.0 - 0.003 * f64::from(i),
+            ];
+            let dq = [
+                ANGLE_SUM_MAX_RAD * (f64::from(i % 37) / 18.0 - 1.0),
+                -ANGLE_SUM_MAX_RAD * (f64::from(i % 11) / 5.0 - 1.0),
+            ];
+            let mut q = q0;
+            let mut trig = JointTrig::of(&q0);
+            for _ in 0..3 {
+                q = [q[0] + dq[0], q[1] + dq[1]];
+                trig = trig.advanced(&q, &dq);
+            }
+            let exact = JointTrig::of(&q);
+            for (a, b) in [
+                (trig.s1, exact.s1),
+                (trig.c1, exact.c1),
+                (trig.s2, exact.s2),
+                (trig.c2, exact.c2),
+            ] {
+                worst = worst.max(libm::fabs(a - b));
+            }
+        }
+        // An ulp of a value near 1 is 2.2e-16; the rounding of q itself adds about that.
+        assert!(worst < 2e-15, "worst difference {worst:e}");
+        let far = JointTrig::of(&[0.0, 0.0]).advanced(&[0.5, -0.5], &[0.5, -0.5]);
+        assert_eq!(far, JointTrig::of(&[0.5, -0.5]));
+    }
 
     #[test]
     fn inertia_is_symmetric_positive_definite_over_the_workspace() {

@@ -46,7 +46,9 @@ pub use metrics::{Metrics, MetricsAccumulator};
 pub use plant::{Plant, PlantTruth};
 pub use presets::{ConfigError, DEFAULT_PRESET, PRESETS, PresetMeta, RunConfig, to_toml};
 pub use rig::{CONTROL_DT_SECS, END_MARGIN_M, REST_SPEED_M_S, Rig, Sample};
-pub use rig_params::{ContactParams, FrictionParams, PlantParams, RIG_TOML, SensorParams};
+pub use rig_params::{
+    ContactGeometry, ContactParams, FrictionParams, PlantParams, RIG_TOML, SensorParams,
+};
 pub use scene::{PathTrace, Scene};
 pub use setup::{REST_TIMEOUT_SECS, RunOutcome, RunSetup};
 pub use sink::{CsvOut, CsvSink, Recording, RecordingSummary, Tee, TickSink};

@@ -96,6 +96,19 @@ impl ContactParams {
     }
 }
 
+/// How often the plant asks the workpiece where the tool touches it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ContactGeometry {
+    /// Once per control tick, for the tool anywhere it can reach within the tick; each substep
+    /// moves every contact's penetration by the tool's displacement along its normal (the
+    /// geometry linearised over the tick, as MuJoCo holds a step's contacts fixed).
+    #[default]
+    PerTick,
+    /// In every substep, exactly (the reference the linearisation is checked against).
+    PerSubstep,
+}
+
 /// The whole rig: what `assets/rig.toml` holds.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -108,6 +121,10 @@ pub struct PlantParams {
     pub home_deg: [f64; 2],
     /// Plant integration steps per 1 ms control tick.
     pub substeps_per_tick: u32,
+    /// How often the contact geometry is queried. Optional in rig files (default: once per
+    /// tick, linearised in the substeps).
+    #[serde(default)]
+    pub contact_geometry: ContactGeometry,
     /// Joint friction.
     pub friction: FrictionParams,
     /// Sensors.

@@ -3,16 +3,25 @@
 
 mod friction;
 
-use crate::rig_params::PlantParams;
+use crate::rig_params::{ContactGeometry, PlantParams};
 use crate::workpiece::{Contact, Contour, NearSegments};
 use control::math::{sgn, sqrt};
-use control::{ArmModel, ArmTerms, DriveCommand, DriveLimits, SensorReadings, Vec2};
+use control::{ArmModel, ArmTerms, DriveCommand, DriveLimits, JointTrig, SensorReadings, Vec2};
 use rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// Most segments a tool can touch at once (two walls of a corner, plus margin).
 const MAX_CONTACTS: usize = 4;
+
+/// Most segments within a tick's reach of the tool: a traced edge of 0.35 mm segments has ten
+/// within a tick's reach at tracking speeds, about twenty at 600 mm/s.
+const MAX_CANDIDATES: usize = 32;
+
+/// How much further than its speed at the tick's start carries it the tool may move toward a
+/// segment within the tick and still find it among the tick's candidates, m: ½ a T² at
+/// 200 m/s², twice what the drives can give the tip.
+const TICK_REACH_SLACK_M: f64 = 1e-4;
 
 /// The plant's true state: for telemetry, tests and metrics that need ground truth
 /// (the controller never sees it).
@@ -55,13 +64,25 @@ pub struct Plant {
     qd: Vec2,
     dt_secs: f64,
     truth: PlantTruth,
-    contacts: [Contact; MAX_CONTACTS],
+    /// Arc length (m) and outward normal of the first segment touched in the last substep.
+    first_contact: (f64, Vec2),
+    /// The contacts the tool can make within the tick, found at its start (`tick_tip`), with
+    /// their penetration there (negative: not yet touching).
+    candidates: [Contact; MAX_CANDIDATES],
+    /// How many of `candidates` hold.
+    n_candidates: usize,
+    /// Tool centre where `candidates` were found, m.
+    tick_tip: Vec2,
+    /// The control period, s.
+    tick_secs: f64,
     /// The segments near the tool: the contact query's broad phase.
     near: NearSegments,
     last: SubstepResult,
     /// D, C, J, J̇ and the tip at the current (q, q̇): computed once at the end of each
     /// substep and used by the tick's truth and by the next substep (one `terms` per substep).
     terms: ArmTerms,
+    /// sin and cos of the joint angles `q`, for `terms`.
+    trig: JointTrig,
     /// Whether the workpiece is there (false: taken away, nothing to touch).
     workpiece_present: bool,
     /// Drives that give no torque (a failed amplifier or motor), shoulder and elbow.
@@ -87,7 +108,8 @@ impl Plant {
             params.home_deg[0].to_radians(),
             params.home_deg[1].to_radians(),
         );
-        let terms = model.terms(&[q.x, q.y], &[0.0; 2]);
+        let trig = JointTrig::of(&[q.x, q.y]);
+        let terms = model.terms_at(&trig, &[0.0; 2]);
         let mut p = Self {
             drives: DriveLimits {
                 torque_max_nm: params.torque_max_nm,
@@ -102,9 +124,14 @@ impl Plant {
             qd: Vec2::zeros(),
             dt_secs: control_dt_secs / f64::from(params.substeps_per_tick),
             truth: PlantTruth::default(),
-            contacts: [Contact::default(); MAX_CONTACTS],
+            first_contact: (0.0, Vec2::zeros()),
+            candidates: [Contact::default(); MAX_CANDIDATES],
+            n_candidates: 0,
+            tick_tip: Vec2::zeros(),
+            tick_secs: control_dt_secs,
             last: SubstepResult::default(),
             terms,
+            trig,
             workpiece_present: true,
             drive_lost: [false; 2],
             samples: 0,
@@ -224,42 +251,71 @@ impl Plant {
         }
         let tau = Vec2::new(tau_a[0], tau_a[1]);
         let n = self.params.substeps_per_tick;
+        if self.params.contact_geometry == ContactGeometry::PerTick {
+            let speed = (self.terms.jacobian * self.qd).norm();
+            self.find_candidates(speed * self.tick_secs + TICK_REACH_SLACK_M);
+        }
         for k in 1..=n {
             self.substep(&tau, k == n);
         }
         self.update_truth(tau_a);
     }
 
-    fn refresh_terms(&mut self) {
-        self.terms = self
-            .model
-            .terms(&[self.q.x, self.q.y], &[self.qd.x, self.qd.y]);
-    }
-
-    /// One substep of semi-implicit Euler; `last`: the tick's last, whose tip acceleration the
-    /// truth and the force sensor's inertial term read.
-    fn substep(&mut self, tau: &Vec2, last: bool) {
-        let terms = &self.terms;
-        let (d, c, j) = (&terms.inertia, &terms.coriolis, &terms.jacobian);
-        let v = j * self.qd;
-
-        // Contact: penalty normal force with damping, regularised Coulomb friction along it.
-        let cp = &self.params.contact;
-        let n_contacts = if self.workpiece_present {
+    /// Finds the contacts a tool up to `reach_m` further toward the workpiece than it is now
+    /// would make, with their penetration at the tool's present place.
+    fn find_candidates(&mut self, reach_m: f64) {
+        self.tick_tip = self.terms.tip;
+        self.n_candidates = if self.workpiece_present {
             self.contour.contacts_near(
                 &mut self.near,
-                &terms.tip,
-                cp.tool_radius_m,
-                &mut self.contacts,
+                &self.tick_tip,
+                self.params.contact.tool_radius_m + reach_m,
+                &mut self.candidates,
             )
         } else {
             0
         };
+        for k in &mut self.candidates[..self.n_candidates] {
+            k.penetration_m -= reach_m;
+        }
+    }
+
+    /// The arm's terms at the present state, with sin and cos of the joint angles from theirs.
+    fn refresh_terms(&mut self) {
+        self.trig = JointTrig::of(&[self.q.x, self.q.y]);
+        self.terms = self.model.terms_at(&self.trig, &[self.qd.x, self.qd.y]);
+    }
+
+    /// The contact force on the tool at the present terms (tip, Jacobian) and joint velocity,
+    /// N, and how many segments it touches: penalty normal force with damping, regularised
+    /// Coulomb friction along the surface. The penetrations move with the tool from where the
+    /// candidates were found (per substep: found here).
+    fn contact_force(&mut self) -> (Vec2, usize) {
+        if self.params.contact_geometry == ContactGeometry::PerSubstep {
+            self.find_candidates(0.0);
+        }
+        let disp = self.terms.tip - self.tick_tip;
+        let v = self.terms.jacobian * self.qd;
+        let cp = &self.params.contact;
+        let mut n_contacts = 0;
         let mut f_on_tool = Vec2::zeros();
-        for k in &self.contacts[..n_contacts] {
-            let n = k.normal_out;
+        for k in &self.candidates[..self.n_candidates] {
+            // To second order in the displacement: the normal turns by the angle
+            // `normal_rate · disp`, and the penetration bends with it.
+            let across = Vec2::new(-k.normal_out.y, k.normal_out.x);
+            let turn = k.normal_rate.dot(&disp);
+            let penetration_m =
+                k.penetration_m - k.normal_out.dot(&disp) - 0.5 * turn * across.dot(&disp);
+            if penetration_m <= 0.0 || n_contacts == MAX_CONTACTS {
+                continue;
+            }
+            let n = k.normal_out + across * turn;
+            if n_contacts == 0 {
+                self.first_contact = (k.s_m, n);
+            }
+            n_contacts += 1;
             let pen_rate = -v.dot(&n);
-            let fn_ = (cp.stiffness_n_m * k.penetration_m + cp.damping_n_s_m * pen_rate).max(0.0);
+            let fn_ = (cp.stiffness_n_m * penetration_m + cp.damping_n_s_m * pen_rate).max(0.0);
             let t = Vec2::new(-n.y, n.x);
             let slip = v.dot(&t);
             // Regularised Coulomb friction, x/√(1+x²): smooth through zero like tanh, cheaper.
@@ -267,6 +323,15 @@ impl Plant {
             let ff = -cp.friction_at(slip) * fn_ * x / sqrt(1.0 + x * x);
             f_on_tool += n * fn_ + t * ff;
         }
+        (f_on_tool, n_contacts)
+    }
+
+    /// One substep of semi-implicit Euler; `last`: the tick's last, whose tip acceleration the
+    /// truth and the force sensor's inertial term read.
+    fn substep(&mut self, tau: &Vec2, last: bool) {
+        let (f_on_tool, n_contacts) = self.contact_force();
+        let terms = &self.terms;
+        let (d, c, j) = (&terms.inertia, &terms.coriolis, &terms.jacobian);
         let f_c = -f_on_tool; // force the tool exerts on the workpiece, F_ext of (2.2)
 
         // Everything but friction: τ - C q̇ - Jᵀ F_ext.
@@ -287,14 +352,21 @@ impl Plant {
             self.last.tip_acc
         };
         self.qd = qd_new;
-        self.q += self.qd * self.dt_secs;
+        let dq = self.qd * self.dt_secs;
+        self.q += dq;
         self.last = SubstepResult {
             contact_force: f_c,
             tip_acc,
             friction: tau_f,
             contacts: n_contacts,
         };
-        self.refresh_terms();
+        if last {
+            // The tick ends on exact trigonometry: no rounding carried from tick to tick.
+            self.refresh_terms();
+        } else {
+            self.trig = self.trig.advanced(&[self.q.x, self.q.y], &[dq.x, dq.y]);
+            self.terms = self.model.terms_at(&self.trig, &[self.qd.x, self.qd.y]);
+        }
     }
 
     fn update_truth(&mut self, tau_a: [f64; 2]) {
@@ -312,10 +384,10 @@ impl Plant {
             let ang = if fc > 1e-9 {
                 control::math::atan2(f_c.y, f_c.x)
             } else {
-                let n = -self.contacts[0].normal_out;
+                let n = -self.first_contact.1;
                 control::math::atan2(n.y, n.x)
             };
-            (self.contacts[0].s_m, ang)
+            (self.first_contact.0, ang)
         } else {
             let (s, _, _) = self.contour.closest_point(&tip);
             (s, self.contour.normal_angle_at(s))
@@ -340,6 +412,7 @@ impl Plant {
 mod tests {
     use super::*;
     use crate::Workpiece;
+    use crate::rig_params::ContactGeometry;
 
     fn rig() -> PlantParams {
         PlantParams::shipped().unwrap()
@@ -407,5 +480,53 @@ mod tests {
         let res = 2.0 * core::f64::consts::PI / 1_024_000.0;
         let counts = r.q_rad[0] / res;
         assert!((counts - counts.round()).abs() < 1e-6 && (r.q_rad[0] - 0.123456789).abs() < res);
+    }
+
+    /// The contact geometry found once per tick and carried through the substeps to second
+    /// order is as accurate as finding it in every substep. Replaying 1 s of recorded tracking
+    /// commands (open loop, the tool rolling along the rough first edge at 3 mm/s), the tool's
+    /// path and contact force stay as close to a 64-substep reference either way; carried to
+    /// first order only (the normal not turning with the rough surface's slope) the path
+    /// strays about four times as far, as far as with one substep per tick.
+    #[test]
+    fn contact_geometry_per_tick_is_as_accurate_as_per_substep() {
+        use crate::bench::{TrackingProbe, bench_setup};
+        let probe = TrackingProbe::new(&bench_setup().unwrap(), 1000).unwrap();
+        let start = *probe.rig.plant().truth();
+        let run = |substeps: u32, geometry: ContactGeometry| {
+            let mut p = rig();
+            p.substeps_per_tick = substeps;
+            p.contact_geometry = geometry;
+            let mut plant = Plant::new(p, contour(), 1e-3, 1);
+            plant.set_state(start.q_rad, start.qd_rad_s);
+            let mut truths = Vec::with_capacity(probe.commands.len());
+            for c in &probe.commands {
+                plant.step(c);
+                assert!(plant.truth().contacts > 0, "the replay left the workpiece");
+                truths.push(*plant.truth());
+            }
+            truths
+        };
+        let reference = run(64, ContactGeometry::PerSubstep);
+        // RMS distance of the tool's path (m) and of the contact force (N) from the reference.
+        let error = |r: &[PlantTruth]| {
+            let (mut path, mut force) = (0.0, 0.0);
+            for (a, b) in r.iter().zip(&reference) {
+                path += (a.tip_m - b.tip_m).norm_squared();
+                force += (a.contact_force_n - b.contact_force_n).norm_squared();
+            }
+            let n = r.len() as f64;
+            (sqrt(path / n), sqrt(force / n))
+        };
+        let (path_substep, force_substep) = error(&run(4, ContactGeometry::PerSubstep));
+        let (path_tick, force_tick) = error(&run(4, ContactGeometry::PerTick));
+        // The check can fail: the reference is not the thing compared (4 substeps err by tens
+        // of micrometres from it).
+        assert!(path_substep > 5e-6, "path error {path_substep:e} m");
+        assert!(
+            path_tick < 1.05 * path_substep && force_tick < 1.05 * force_substep,
+            "per tick: {path_tick:e} m, {force_tick:e} N; per substep: {path_substep:e} m, \
+             {force_substep:e} N"
+        );
     }
 }

@@ -16,6 +16,11 @@ pub struct Contact {
     pub point: Vec2,
     /// Arc length of the contact point along the contour, m.
     pub s_m: f64,
+    /// How the normal turns as the tool centre moves, 1/m: moving it by `d` turns `normal_out`
+    /// by the angle `normal_rate · d` (toward `(-n.y, n.x)`). For a point (a corner) at
+    /// distance D, 1/D along the tangent; for an arc, its curvature at the tool centre's
+    /// distance; for the rough surface, the slope's change along the contour.
+    pub normal_rate: Vec2,
 }
 
 /// Per-segment values precomputed at load so a contact query needs no trigonometry.
@@ -74,6 +79,9 @@ impl SegCache {
 pub(crate) struct NearSegments {
     /// Tool centre at the last gathering, m; `None`: never gathered.
     center: Option<Vec2>,
+    /// The largest tool radius the gathering holds for, m (a query with a larger one gathers
+    /// again).
+    radius_m: f64,
     /// Segments whose bounding circle is within reach of a tool up to the margin away from
     /// `center`, in increasing order.
     indices: Vec<u32>,
@@ -83,11 +91,15 @@ pub(crate) struct NearSegments {
 /// gathered again, m: 2 mm, over three ticks at the free-motion velocity limit (600 mm/s).
 pub(crate) const NEAR_MARGIN_M: f64 = 2e-3;
 
+/// How much larger a tool may be than the one the near segments were gathered for, m.
+const NEAR_RADIUS_SLACK_M: f64 = 1e-3;
+
 impl NearSegments {
     /// Room for every segment of `contour`.
     pub(crate) fn for_contour(contour: &Contour) -> Self {
         Self {
             center: None,
+            radius_m: 0.0,
             indices: Vec::with_capacity(contour.segments.len()),
         }
     }
@@ -96,14 +108,17 @@ impl NearSegments {
     /// the last gathering. Any segment a tool within the margin can touch passes the exact
     /// query's bounding-circle test, and so is gathered here: the triangle inequality.
     fn refresh(&mut self, contour: &Contour, c: &Vec2, r: f64) {
-        if self
-            .center
-            .is_some_and(|c0| (c - c0).norm_squared() <= NEAR_MARGIN_M * NEAR_MARGIN_M)
+        if r <= self.radius_m
+            && self
+                .center
+                .is_some_and(|c0| (c - c0).norm_squared() <= NEAR_MARGIN_M * NEAR_MARGIN_M)
         {
             return;
         }
-        // A nanometre more, so that rounding cannot drop a segment on the very edge.
-        let reach = contour.reach_m(r) + NEAR_MARGIN_M + 1e-9;
+        // Room for a tool up to a millimetre larger (the plant's query grows with the tool's
+        // speed), and a nanometre more, so that rounding cannot drop a segment on the edge.
+        self.radius_m = r + NEAR_RADIUS_SLACK_M;
+        let reach = contour.reach_m(self.radius_m) + NEAR_MARGIN_M + 1e-9;
         self.indices.clear();
         for (i, k) in contour.cache.iter().enumerate() {
             let rb = k.bound_radius + reach;
@@ -326,30 +341,48 @@ impl Contour {
             let delta = c - p;
             let d = delta.norm();
             let interior = u > 0.0 && u < 1.0;
+            // How fast the nominal normal turns per metre the centre moves across it, and how
+            // far along the contour the contact point moves per metre (for the roughness).
+            let (geo_rate, s_per_m) = match *seg {
+                _ if !interior => (0.0, 0.0),
+                Segment::Line { .. } => (0.0, 1.0),
+                Segment::Arc {
+                    center,
+                    radius,
+                    sweep_rad,
+                    ..
+                } => {
+                    let dn = (c - center).norm();
+                    (-sweep_rad.signum() / dn, radius / dn)
+                }
+            };
             // Signed clearance of the centre from the nominal surface (negative: centre inside).
-            let (clear, nout_nominal) = if interior || d < 1e-12 {
-                (-delta.dot(&nin), -nin)
+            let (clear, nout_nominal, geo_rate) = if interior || d < 1e-12 {
+                (-delta.dot(&nin), -nin, geo_rate)
             } else {
                 let inside = delta.dot(&nin) > 0.0
                     && inside_joint(k.start, k.convex_prev_inward)
                     && inside_joint(k.end, k.convex_next_inward);
                 let sgn = if inside { -1.0 } else { 1.0 };
-                (sgn * d, delta / d * sgn)
+                (sgn * d, delta / d * sgn, sgn / d)
             };
             if r - clear + self.roughness_max_m <= 0.0 {
                 continue;
             }
             let s = self.starts_m[i] + u * k.length;
-            let (h, dh) = self.roughness.at(s);
+            let (h, dh, ddh) = self.roughness.at_with_curvature(s);
             let pen = r - clear + h;
             if pen > 0.0 {
                 // The rough surface tilts the normal by its slope.
                 let tilted = nout_nominal - t * dh;
+                let normal_out = tilted / tilted.norm();
+                let across = Vec2::new(-normal_out.y, normal_out.x);
                 out[n] = Contact {
                     penetration_m: pen,
-                    normal_out: tilted / tilted.norm(),
+                    normal_out,
                     point: p,
                     s_m: s,
+                    normal_rate: across * (geo_rate - ddh * s_per_m),
                 };
                 n += 1;
             }

@@ -46,6 +46,25 @@ impl Roughness {
         (h0 + (h1 - h0) * f, d0 + (d1 - d0) * f)
     }
 
+    /// [`Roughness::at`] with the slope's rate of change d²/ds² (constant within a table cell,
+    /// 1/m).
+    #[inline]
+    pub fn at_with_curvature(&self, s: f64) -> (f64, f64, f64) {
+        if self.table.is_empty() {
+            return (0.0, 0.0, 0.0);
+        }
+        let x = (s / ROUGHNESS_TABLE_STEP_M).max(0.0);
+        let k = (x as usize).min(self.table.len() - 2);
+        let f = (x - k as f64).min(1.0);
+        let (h0, d0) = self.table[k];
+        let (h1, d1) = self.table[k + 1];
+        (
+            h0 + (h1 - h0) * f,
+            d0 + (d1 - d0) * f,
+            (d1 - d0) / ROUGHNESS_TABLE_STEP_M,
+        )
+    }
+
     /// The offset and slope computed from the sinusoids directly.
     pub fn exact(&self, s: f64) -> (f64, f64) {
         let mut h = 0.0;
