@@ -35,15 +35,8 @@ impl Roughness {
     /// table (exact at its nodes).
     #[inline]
     pub fn at(&self, s: f64) -> (f64, f64) {
-        if self.table.is_empty() {
-            return (0.0, 0.0);
-        }
-        let x = (s / ROUGHNESS_TABLE_STEP_M).max(0.0);
-        let k = (x as usize).min(self.table.len() - 2);
-        let f = (x - k as f64).min(1.0);
-        let (h0, d0) = self.table[k];
-        let (h1, d1) = self.table[k + 1];
-        (h0 + (h1 - h0) * f, d0 + (d1 - d0) * f)
+        let (h, dh, _) = self.at_with_curvature(s);
+        (h, dh)
     }
 
     /// [`Roughness::at`] with the slope's rate of change d²/ds² (constant within a table cell,
