@@ -9,6 +9,7 @@ use nalgebra::Matrix2;
 /// the torque needed to hold it is within its breakaway torque. Takes the inertia `d`, the net
 /// torque without friction `tau_net` and the joint velocities `qd`; returns the joint
 /// accelerations, the friction torques and which joints stick.
+#[inline]
 pub(super) fn karnopp(
     fp: &FrictionParams,
     d: &Matrix2<f64>,
