@@ -118,14 +118,9 @@ pub(crate) fn view_cmd(a: ViewArgs) -> Result<()> {
     let viewer =
         WebViewer::host(a.web_port, a.grpc_port, false).map_err(|e| anyhow!("--web-port: {e}"))?;
     out!("web viewer: {}", viewer.url())?;
-    let parts = match served.parts {
-        1 => String::new(),
-        2 => " and its later part".to_string(),
-        n => format!(" and its {} later parts", n - 1),
-    };
     out!(
-        "serving {}{parts} ({} messages) on {}; Ctrl+C stops",
-        a.file.display(),
+        "serving {} ({} messages) on {}; Ctrl+C stops",
+        contourlab::rerun_log::parts_label(&a.file, served.parts),
         served.messages,
         web::proxy_url(a.grpc_port)
     )?;

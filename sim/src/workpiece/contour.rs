@@ -277,12 +277,13 @@ impl Contour {
             if (c - k.bound_center).norm_squared() > rb * rb {
                 continue;
             }
-            // Closest point p, its fraction u and the direction of travel there.
-            let (u, p, t) = match *seg {
+            // Closest point p, its fraction u and the direction of travel there; for an arc, the
+            // centre's distance from the arc's centre (0 for a line).
+            let (u, p, t, arc_dist) = match *seg {
                 Segment::Line { a, b } => {
                     let ab = b - a;
                     let u = ((c - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
-                    (u, a + ab * u, k.start_tangent)
+                    (u, a + ab * u, k.start_tangent, 0.0)
                 }
                 Segment::Arc {
                     center,
@@ -298,15 +299,16 @@ impl Contour {
                     }
                     let u = seg.closest(c);
                     if u <= 0.0 {
-                        (0.0, k.start, k.start_tangent)
+                        (0.0, k.start, k.start_tangent, dn)
                     } else if u >= 1.0 {
-                        (1.0, k.end, k.end_tangent)
+                        (1.0, k.end, k.end_tangent, dn)
                     } else {
                         let radial = d / dn;
                         (
                             u,
                             center + radial * radius,
                             Vec2::new(-radial.y, radial.x) * sweep_rad.signum(),
+                            dn,
                         )
                     }
                 }
@@ -341,24 +343,11 @@ impl Contour {
             let delta = c - p;
             let d = delta.norm();
             let interior = u > 0.0 && u < 1.0;
-            // How fast the nominal normal turns per metre the centre moves across it, and how
-            // far along the contour the contact point moves per metre (for the roughness).
-            let (geo_rate, s_per_m) = match *seg {
-                _ if !interior => (0.0, 0.0),
-                Segment::Line { .. } => (0.0, 1.0),
-                Segment::Arc {
-                    center,
-                    radius,
-                    sweep_rad,
-                    ..
-                } => {
-                    let dn = (c - center).norm();
-                    (-sweep_rad.signum() / dn, radius / dn)
-                }
-            };
-            // Signed clearance of the centre from the nominal surface (negative: centre inside).
-            let (clear, nout_nominal, geo_rate) = if interior || d < 1e-12 {
-                (-delta.dot(&nin), -nin, geo_rate)
+            // Signed clearance of the centre from the nominal surface (negative: centre inside),
+            // the nominal outward normal, and for a point contact (a joint or an end) how fast
+            // that normal turns per metre the centre moves across it (1/D).
+            let (clear, nout_nominal, point_rate) = if interior || d < 1e-12 {
+                (-delta.dot(&nin), -nin, 0.0)
             } else {
                 let inside = delta.dot(&nin) > 0.0
                     && inside_joint(k.start, k.convex_prev_inward)
@@ -373,6 +362,16 @@ impl Contour {
             let (h, dh, ddh) = self.roughness.at_with_curvature(s);
             let pen = r - clear + h;
             if pen > 0.0 {
+                // How fast the nominal normal turns per metre the centre moves across it, and
+                // how far along the contour the contact point moves per metre (the roughness's
+                // part of the turn).
+                let (geo_rate, s_per_m) = match *seg {
+                    _ if !interior => (point_rate, 0.0),
+                    Segment::Line { .. } => (0.0, 1.0),
+                    Segment::Arc {
+                        radius, sweep_rad, ..
+                    } => (-sweep_rad.signum() / arc_dist, radius / arc_dist),
+                };
                 // The rough surface tilts the normal by its slope.
                 let tilted = nout_nominal - t * dh;
                 let normal_out = tilted / tilted.norm();
