@@ -127,7 +127,7 @@ impl ArmModel {
         let JointTrig { s1, c1, s2, c2 } = *trig;
         let s12 = s1 * c2 + c1 * s2;
         let c12 = c1 * c2 - s1 * s2;
-        let h = self.m2 * self.l1 * self.lc2 * s2;
+        let h = self.coriolis_factor_at(trig);
         let w12 = qd[0] + qd[1];
         ArmTerms {
             inertia: self.inertia_at_cos_q2(c2),
@@ -146,6 +146,13 @@ impl ArmModel {
             ),
             tip: Vec2::new(self.l1 * c1 + self.l2 * c12, self.l1 * s1 + self.l2 * s12),
         }
+    }
+
+    /// h = m₂ l₁ l_c2 sin q₂, the factor of the Coriolis matrix (2.4):
+    /// C(q, q̇) = h [[-q̇₂, -(q̇₁ + q̇₂)], [q̇₁, 0]].
+    #[inline]
+    pub fn coriolis_factor_at(&self, trig: &JointTrig) -> f64 {
+        self.m2 * self.l1 * self.lc2 * trig.s2
     }
 
     /// The model with a point mass `mass_kg` added at the tool tip (distance `l2` from the

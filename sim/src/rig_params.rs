@@ -96,16 +96,19 @@ impl ContactParams {
     }
 }
 
-/// How often the plant asks the workpiece where the tool touches it.
+/// How often the plant asks the workpiece where the tool touches it, and the arm's model what
+/// its inertia and Jacobian are.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ContactGeometry {
     /// Once per control tick, for the tool anywhere it can reach within the tick; each substep
     /// moves every contact's penetration by the tool's displacement along its normal (the
-    /// geometry linearised over the tick, as MuJoCo holds a step's contacts fixed).
+    /// geometry linearised over the tick, as MuJoCo holds a step's contacts fixed); the arm's
+    /// D⁻¹, J and Coriolis factor are taken once, at the tick's midpoint.
     #[default]
     PerTick,
-    /// In every substep, exactly (the reference the linearisation is checked against).
+    /// In every substep, exactly, contact and arm (the reference the linearisation is checked
+    /// against).
     PerSubstep,
 }
 

@@ -13,7 +13,7 @@ fn with_recovery(mut params: ControllerParams, enabled: bool) -> ControllerParam
 }
 
 /// Every shipped preset on seeds 1-4 gives the same metrics with the reaction on (the default)
-/// and off: on the thesis piece, no loss of contact ever moves the tool 1 mm past its last
+/// and off: on the thesis piece, no loss of contact ever moves the tool 0.5 mm past its last
 /// contact (the bounce after first contact and the short losses where the fillet meets the
 /// arc move it away from the surface).
 #[test]
@@ -59,7 +59,7 @@ fn fast_on(workpiece: &str, seed: u64, recovery: bool) -> RunSetup {
 /// flies off the surface; the thesis's law brings it back with the force integral wound up.
 /// With the reaction, the search comes back at 3 mm/s along the normal: the tool still tracks
 /// to the end, and the hardest contact of the run is at most 0.7 times as hard (measured:
-/// 17.7 against 39.0 N on seed 1).
+/// 23.5 against 37.8 N on seed 1).
 #[test]
 fn the_search_softens_the_return_after_a_rounded_corner_at_20_mm_s() {
     let mut failures = Vec::new();
@@ -149,11 +149,13 @@ fn take_away(seed: u64, recovery: bool) -> Gone {
 }
 
 /// Taken away at 40 s: the thesis's law pushes into free space with the force integral
-/// winding up until the velocity limit stops the run, the true tip speed reaching 178-187 mm/s
+/// winding up until the velocity limit stops the run, the true tip speed reaching 178-193 mm/s
 /// (the limit watches the 3 Hz velocity estimate, which lags). The reaction starts searching
-/// within 0.2 s (measured 78-88 ms: 30 ms below 1 N and 1 mm past the last contact), slows the
+/// within 0.2 s (measured 55-61 ms: 30 ms below 1 N and 0.5 mm past the last contact; at
+/// 1 mm the tool's own inertia, read as it accelerates into the space where the surface was,
+/// passed 1 N first on seed 1, 88 ms after the removal), slows the
 /// tool to the search speeds (3 mm/s along the normal, 1 mm/s along the tangent), its peak
-/// (26-32 mm/s, reached before the search begins) under the 45 mm/s limit and a quarter of the
+/// (25-28 mm/s, reached before the search begins) under the 45 mm/s limit and a quarter of the
 /// thesis law's, and stops the run with "contact lost" once it has searched 10 mm. In both
 /// cases the arm is at rest 2 s after the stop.
 #[test]

@@ -189,9 +189,12 @@ param_table! {
         delay_ms: "loss delay" ["ms"] in 0.0..=1000.0, slider 0.0..=200.0,
             default 30.0 (Source::ThesisSilent), "", More;
         /// Distance the tool must have moved along the estimated normal past its last contact
-        /// before the search starts (the tool's penetration at 20 N is 0.1 mm).
+        /// before the search starts (the tool's penetration at 20 N is 0.1 mm); small enough
+        /// that the search starts before the tool's own inertia, as it accelerates into the
+        /// space where the surface was, reads as 1 N (about 90 ms after a loss on the thesis
+        /// rig).
         depth_mm: "loss depth" ["mm"] in 0.1..=50.0, slider 0.1..=10.0,
-            default 1.0 (Source::ThesisSilent), "", More;
+            default 0.5 (Source::ThesisSilent), "", More;
         /// Tangent speed while searching (in the commanded direction, at most the magnitude of v_c).
         tangent_speed_mm_s: "search v_t" ["mm/s"] in 0.0..=100.0, slider 0.0..=10.0,
             default 1.0 (Source::ThesisSilent), "(2.38)", More;

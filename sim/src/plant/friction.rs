@@ -6,17 +6,16 @@ use control::math::{exp, sgn};
 use nalgebra::Matrix2;
 
 /// Karnopp friction for two coupled joints: a joint inside the stick band stays stuck while
-/// the torque needed to hold it is within its breakaway torque. Takes the inertia `d`, the net
+/// the torque needed to hold it is within its breakaway torque. Takes the inverse inertia `minv`, the net
 /// torque without friction `tau_net` and the joint velocities `qd`; returns the joint
 /// accelerations, the friction torques and which joints stick.
 #[inline]
 pub(super) fn karnopp(
     fp: &FrictionParams,
-    d: &Matrix2<f64>,
+    minv: &Matrix2<f64>,
     tau_net: &Vec2,
     qd: &Vec2,
 ) -> (Vec2, Vec2, [bool; 2]) {
-    let minv = d.try_inverse().unwrap_or_else(Matrix2::zeros);
     // Stribeck curve: static at rest, falling to Coulomb over v_s (Gaussian shape).
     let kinetic = |i: usize, v: f64| {
         let dv = v / fp.stribeck_rad_s;

@@ -7,6 +7,7 @@ use crate::rig_params::{ContactGeometry, PlantParams};
 use crate::workpiece::{Contact, Contour, NearSegments};
 use control::math::{sgn, sqrt};
 use control::{ArmModel, ArmTerms, DriveCommand, DriveLimits, JointTrig, SensorReadings, Vec2};
+use nalgebra::Matrix2;
 use rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -22,6 +23,10 @@ const MAX_CANDIDATES: usize = 32;
 /// segment within the tick and still find it among the tick's candidates, m: ½ a T² at
 /// 200 m/s², twice what the drives can give the tip.
 const TICK_REACH_SLACK_M: f64 = 1e-4;
+
+/// Ticks over which the joints' sines and cosines are carried by angle sums before they are
+/// taken exactly again: each tick adds a rounding of a few ulp, so they stay within ~1e-14.
+const EXACT_TRIG_TICKS: u32 = 64;
 
 /// The plant's true state: for telemetry, tests and metrics that need ground truth
 /// (the controller never sees it).
@@ -66,13 +71,11 @@ pub struct Plant {
     truth: PlantTruth,
     /// Arc length (m) and outward normal of the first segment touched in the last substep.
     first_contact: (f64, Vec2),
-    /// The contacts the tool can make within the tick, found at its start (`tick_tip`), with
+    /// The contacts the tool can make within the tick, found at its start (`frame.q`), with
     /// their penetration there (negative: not yet touching).
     candidates: [Contact; MAX_CANDIDATES],
     /// How many of `candidates` hold.
     n_candidates: usize,
-    /// Tool centre where `candidates` were found, m.
-    tick_tip: Vec2,
     /// The control period, s.
     tick_secs: f64,
     /// The segments near the tool: the contact query's broad phase.
@@ -89,6 +92,40 @@ pub struct Plant {
     drive_lost: [bool; 2],
     /// Readings taken since the plant was built: the sensors' sample counter.
     samples: u32,
+    /// Ticks since `trig` was last taken by `sincos` rather than carried by angle sums.
+    ticks_since_exact_trig: u32,
+    /// The configuration terms the substeps use: of the tick's midpoint (per tick) or of the
+    /// substep's start (per substep).
+    frame: TickFrame,
+}
+
+/// The arm's configuration-dependent terms, held over a tick as MuJoCo holds its mass matrix
+/// over a step: taken where the joints will be half a tick on, so that J Δq is the tool's
+/// displacement to second order at the tick's end (the joints turn by ~1e-4 rad in a tick at
+/// tracking speed; D⁻¹, J and C move by parts in 10⁴ within it). The tick's end state and
+/// its terms are the arm's own, not the frame's.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct TickFrame {
+    /// Joint angles the terms are taken at, rad.
+    q: Vec2,
+    /// D(q)⁻¹.
+    inertia_inv: Matrix2<f64>,
+    /// J(q).
+    jacobian: Matrix2<f64>,
+    /// m₂ l₁ l_c2 sin q₂: C(q, q̇) for any q̇ (2.4).
+    coriolis_h: f64,
+}
+
+impl TickFrame {
+    /// The frame at joint angles `q`, whose sines and cosines are `trig` and terms `terms`.
+    fn at(model: &ArmModel, trig: &JointTrig, terms: &ArmTerms, q: Vec2) -> Self {
+        Self {
+            q,
+            inertia_inv: terms.inertia.try_inverse().unwrap_or_else(Matrix2::zeros),
+            jacobian: terms.jacobian,
+            coriolis_h: model.coriolis_factor_at(trig),
+        }
+    }
 }
 
 /// What the last substep computed, kept for the tick's truth and the sensor.
@@ -127,14 +164,15 @@ impl Plant {
             first_contact: (0.0, Vec2::zeros()),
             candidates: [Contact::default(); MAX_CANDIDATES],
             n_candidates: 0,
-            tick_tip: Vec2::zeros(),
             tick_secs: control_dt_secs,
             last: SubstepResult::default(),
+            frame: TickFrame::at(&model, &trig, &terms, q),
             terms,
             trig,
             workpiece_present: true,
             drive_lost: [false; 2],
             samples: 0,
+            ticks_since_exact_trig: 0,
         };
         p.update_truth([0.0; 2]);
         p
@@ -173,6 +211,7 @@ impl Plant {
         self.q = Vec2::new(q_rad[0], q_rad[1]);
         self.qd = Vec2::new(qd_rad_s[0], qd_rad_s[1]);
         self.last = SubstepResult::default();
+        self.ticks_since_exact_trig = 0;
         self.refresh_terms();
         self.update_truth([0.0; 2]);
     }
@@ -251,24 +290,43 @@ impl Plant {
         }
         let tau = Vec2::new(tau_a[0], tau_a[1]);
         let n = self.params.substeps_per_tick;
-        if self.params.contact_geometry == ContactGeometry::PerTick {
+        let per_tick = self.params.contact_geometry == ContactGeometry::PerTick;
+        if per_tick {
             let speed = (self.terms.jacobian * self.qd).norm();
             self.find_candidates(speed * self.tick_secs + TICK_REACH_SLACK_M);
+            // The frame of the tick's midpoint, where the joints will be half a tick on.
+            let half = self.qd * (0.5 * self.tick_secs);
+            let q_mid = self.q + half;
+            let trig = self.trig.advanced(&[q_mid.x, q_mid.y], &[half.x, half.y]);
+            let terms = self.model.terms_at(&trig, &[self.qd.x, self.qd.y]);
+            self.frame = TickFrame::at(&self.model, &trig, &terms, self.q);
         }
-        for k in 1..=n {
-            self.substep(&tau, k == n);
+        let mut qdd = Vec2::zeros();
+        for _ in 0..n {
+            if !per_tick {
+                self.frame = TickFrame::at(&self.model, &self.trig, &self.terms, self.q);
+                self.find_candidates(0.0);
+            }
+            qdd = self.substep(&tau);
+            if !per_tick {
+                self.refresh_terms();
+            }
         }
+        if per_tick {
+            self.end_tick_terms();
+        }
+        // The tip's acceleration at the tick's end (the truth's and the force sensor's).
+        self.last.tip_acc = self.terms.jacobian * qdd + self.terms.jacobian_dot * self.qd;
         self.update_truth(tau_a);
     }
 
     /// Finds the contacts a tool up to `reach_m` further toward the workpiece than it is now
     /// would make, with their penetration at the tool's present place.
     fn find_candidates(&mut self, reach_m: f64) {
-        self.tick_tip = self.terms.tip;
         self.n_candidates = if self.workpiece_present {
             self.contour.contacts_near(
                 &mut self.near,
-                &self.tick_tip,
+                &self.terms.tip,
                 self.params.contact.tool_radius_m + reach_m,
                 &mut self.candidates,
             )
@@ -280,22 +338,35 @@ impl Plant {
         }
     }
 
+    /// The terms at the tick's end: the sines and cosines carried from the tick's start by
+    /// angle sums (a few ulp per tick), taken exactly again every [`EXACT_TRIG_TICKS`] ticks.
+    fn end_tick_terms(&mut self) {
+        self.ticks_since_exact_trig += 1;
+        if self.ticks_since_exact_trig >= EXACT_TRIG_TICKS {
+            self.ticks_since_exact_trig = 0;
+            self.refresh_terms();
+        } else {
+            let dq = self.q - self.frame.q;
+            self.trig = self.trig.advanced(&[self.q.x, self.q.y], &[dq.x, dq.y]);
+            self.terms = self.model.terms_at(&self.trig, &[self.qd.x, self.qd.y]);
+        }
+    }
+
     /// The arm's terms at the present state, with sin and cos of the joint angles from theirs.
     fn refresh_terms(&mut self) {
         self.trig = JointTrig::of(&[self.q.x, self.q.y]);
         self.terms = self.model.terms_at(&self.trig, &[self.qd.x, self.qd.y]);
     }
 
-    /// The contact force on the tool at the present terms (tip, Jacobian) and joint velocity,
-    /// N, and how many segments it touches: penalty normal force with damping, regularised
+    /// The contact force on the tool at the present joint angles and velocities (the tool's
+    /// displacement and velocity through the frame's Jacobian), N, and how many segments it
+    /// touches: penalty normal force with damping, regularised
     /// Coulomb friction along the surface. The penetrations move with the tool from where the
     /// candidates were found (per substep: found here).
     fn contact_force(&mut self) -> (Vec2, usize) {
-        if self.params.contact_geometry == ContactGeometry::PerSubstep {
-            self.find_candidates(0.0);
-        }
-        let disp = self.terms.tip - self.tick_tip;
-        let v = self.terms.jacobian * self.qd;
+        let j = &self.frame.jacobian;
+        let disp = j * (self.q - self.frame.q);
+        let v = j * self.qd;
         let cp = &self.params.contact;
         let mut n_contacts = 0;
         let mut f_on_tool = Vec2::zeros();
@@ -318,25 +389,33 @@ impl Plant {
             let fn_ = (cp.stiffness_n_m * penetration_m + cp.damping_n_s_m * pen_rate).max(0.0);
             let t = Vec2::new(-n.y, n.x);
             let slip = v.dot(&t);
-            // Regularised Coulomb friction, x/√(1+x²): smooth through zero like tanh, cheaper.
-            let x = slip / cp.friction_slip_m_s;
-            let ff = -cp.friction_at(slip) * fn_ * x / sqrt(1.0 + x * x);
+            // Regularised Coulomb friction, x/√(1+x²) with x = slip / v_slip: smooth through
+            // zero like tanh, cheaper; written slip/√(v_slip² + slip²), one division.
+            let vs = cp.friction_slip_m_s;
+            let ff = -cp.friction_at(slip) * fn_ * slip / sqrt(vs * vs + slip * slip);
             f_on_tool += n * fn_ + t * ff;
         }
         (f_on_tool, n_contacts)
     }
 
-    /// One substep of semi-implicit Euler; `last`: the tick's last, whose tip acceleration the
-    /// truth and the force sensor's inertial term read.
-    fn substep(&mut self, tau: &Vec2, last: bool) {
+    /// One substep of semi-implicit Euler with the arm's configuration terms of the tick's
+    /// frame; returns the joint accelerations.
+    fn substep(&mut self, tau: &Vec2) -> Vec2 {
         let (f_on_tool, n_contacts) = self.contact_force();
-        let terms = &self.terms;
-        let (d, c, j) = (&terms.inertia, &terms.coriolis, &terms.jacobian);
+        let frame = &self.frame;
         let f_c = -f_on_tool; // force the tool exerts on the workpiece, F_ext of (2.2)
+        let (qd1, qd2) = (self.qd.x, self.qd.y);
+        let h = frame.coriolis_h;
+        let coriolis = Matrix2::new(-h * qd2, -h * (qd1 + qd2), h * qd1, 0.0);
 
         // Everything but friction: τ - C q̇ - Jᵀ F_ext.
-        let tau_net = tau - c * self.qd - j.transpose() * f_c;
-        let (qdd, tau_f, stuck) = friction::karnopp(&self.params.friction, d, &tau_net, &self.qd);
+        let tau_net = tau - coriolis * self.qd - frame.jacobian.transpose() * f_c;
+        let (qdd, tau_f, stuck) = friction::karnopp(
+            &self.params.friction,
+            &frame.inertia_inv,
+            &tau_net,
+            &self.qd,
+        );
         let mut qd_new = self.qd + qdd * self.dt_secs;
         for i in 0..2 {
             if stuck[i] {
@@ -346,27 +425,15 @@ impl Plant {
                 qd_new[i] = 0.0;
             }
         }
-        let tip_acc = if last {
-            j * qdd + terms.jacobian_dot * qd_new
-        } else {
-            self.last.tip_acc
-        };
         self.qd = qd_new;
-        let dq = self.qd * self.dt_secs;
-        self.q += dq;
+        self.q += self.qd * self.dt_secs;
         self.last = SubstepResult {
             contact_force: f_c,
-            tip_acc,
+            tip_acc: self.last.tip_acc,
             friction: tau_f,
             contacts: n_contacts,
         };
-        if last {
-            // The tick ends on exact trigonometry: no rounding carried from tick to tick.
-            self.refresh_terms();
-        } else {
-            self.trig = self.trig.advanced(&[self.q.x, self.q.y], &[dq.x, dq.y]);
-            self.terms = self.model.terms_at(&self.trig, &[self.qd.x, self.qd.y]);
-        }
+        qdd
     }
 
     fn update_truth(&mut self, tau_a: [f64; 2]) {
@@ -483,7 +550,8 @@ mod tests {
     }
 
     /// The contact geometry found once per tick and carried through the substeps to second
-    /// order is as accurate as finding it in every substep. Replaying 1 s of recorded tracking
+    /// order, with the arm's terms of the tick's midpoint, is as accurate as finding both in
+    /// every substep. Replaying 1 s of recorded tracking
     /// commands (open loop, the tool rolling along the rough first edge at 3 mm/s), the tool's
     /// path and contact force stay as close to a 64-substep reference either way; carried to
     /// first order only (the normal not turning with the rough surface's slope) the path
