@@ -106,7 +106,8 @@ pub struct Plant {
 /// its terms are the arm's own, not the frame's.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct TickFrame {
-    /// Joint angles the terms are taken at, rad.
+    /// Joint angles the tool's displacement within the tick is measured from (where the tick's
+    /// contact candidates were found), rad.
     q: Vec2,
     /// D(q)⁻¹.
     inertia_inv: Matrix2<f64>,
@@ -117,7 +118,8 @@ struct TickFrame {
 }
 
 impl TickFrame {
-    /// The frame at joint angles `q`, whose sines and cosines are `trig` and terms `terms`.
+    /// The frame of the arm's terms `terms` (at the angles whose sines and cosines are `trig`),
+    /// displacements measured from joint angles `q`.
     fn at(model: &ArmModel, trig: &JointTrig, terms: &ArmTerms, q: Vec2) -> Self {
         Self {
             q,
