@@ -273,9 +273,9 @@ impl ArmModel {
 mod tests {
     use super::*;
 
-    /// Three steps by the angle-sum formulas (a tick's substeps between exact evaluations)
-    /// land within a few ulp of `sincos` of the angles reached, for steps up to the limit and
-    /// angles all around; beyond the limit the angles are evaluated directly.
+    /// Three steps by the angle-sum formulas land within a few ulp of `sincos` of the angles
+    /// reached, and 64 (the plant's ticks between exact evaluations) within 4e-14, for steps up
+    /// to the limit and angles all around; beyond the limit the angles are evaluated directly.
     #[test]
     fn advanced_trig_matches_sincos() {
         let mut worst: f64 = 0.0;
@@ -306,6 +306,32 @@ mod tests {
         }
         // An ulp of a value near 1 is 2.2e-16; the rounding of q itself adds about that.
         assert!(worst < 2e-15, "worst difference {worst:e}");
+        let mut worst_64: f64 = 0.0;
+        for i in 0..500 {
+            let dq = [
+                ANGLE_SUM_MAX_RAD * (f64::from(i % 37) / 18.0 - 1.0),
+                -ANGLE_SUM_MAX_RAD * (f64::from(i % 11) / 5.0 - 1.0),
+            ];
+            let mut q = [-7.0 + 0.028 * f64::from(i), 3.0 - 0.012 * f64::from(i)];
+            let mut trig = JointTrig::of(&q);
+            for _ in 0..64 {
+                q = [q[0] + dq[0], q[1] + dq[1]];
+                trig = trig.advanced(&q, &dq);
+            }
+            let exact = JointTrig::of(&q);
+            for (a, b) in [
+                (trig.s1, exact.s1),
+                (trig.c1, exact.c1),
+                (trig.s2, exact.s2),
+                (trig.c2, exact.c2),
+            ] {
+                worst_64 = worst_64.max(libm::fabs(a - b));
+            }
+        }
+        assert!(
+            worst_64 < 4e-14,
+            "worst difference after 64 steps {worst_64:e}"
+        );
         let far = JointTrig::of(&[0.0, 0.0]).advanced(&[0.5, -0.5], &[0.5, -0.5]);
         assert_eq!(far, JointTrig::of(&[0.5, -0.5]));
     }

@@ -1,13 +1,14 @@
 //! The plant: arm dynamics (2.2)-(2.4), friction, drives, sensors and contact, integrated at a
 //! finer step than the 1 ms control tick.
 
+mod frame;
 mod friction;
 
 use crate::rig_params::{ContactGeometry, PlantParams};
 use crate::workpiece::{Contact, Contour, NearSegments};
 use control::math::{sgn, sqrt};
 use control::{ArmModel, ArmTerms, DriveCommand, DriveLimits, JointTrig, SensorReadings, Vec2};
-use nalgebra::Matrix2;
+use frame::TickFrame;
 use rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -25,7 +26,8 @@ const MAX_CANDIDATES: usize = 32;
 const TICK_REACH_SLACK_M: f64 = 1e-4;
 
 /// Ticks over which the joints' sines and cosines are carried by angle sums before they are
-/// taken exactly again: each tick adds a rounding of a few ulp, so they stay within ~1e-14.
+/// taken exactly again: each tick adds a rounding of a few ulp, so they stay within 3e-14 (tested
+/// at the angle-sum limit, 0.01 rad a tick: `advanced_trig_matches_sincos`).
 const EXACT_TRIG_TICKS: u32 = 64;
 
 /// The plant's true state: for telemetry, tests and metrics that need ground truth
@@ -97,37 +99,6 @@ pub struct Plant {
     /// The configuration terms the substeps use: of the tick's midpoint (per tick) or of the
     /// substep's start (per substep).
     frame: TickFrame,
-}
-
-/// The arm's configuration-dependent terms, held over a tick as MuJoCo holds its mass matrix
-/// over a step: taken where the joints will be half a tick on, so that J Δq is the tool's
-/// displacement to second order at the tick's end (the joints turn by ~1e-4 rad in a tick at
-/// tracking speed; D⁻¹, J and C move by parts in 10⁴ within it). The tick's end state and
-/// its terms are the arm's own, not the frame's.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct TickFrame {
-    /// Joint angles the tool's displacement within the tick is measured from (where the tick's
-    /// contact candidates were found), rad.
-    q: Vec2,
-    /// D(q)⁻¹.
-    inertia_inv: Matrix2<f64>,
-    /// J(q).
-    jacobian: Matrix2<f64>,
-    /// m₂ l₁ l_c2 sin q₂: C(q, q̇) for any q̇ (2.4).
-    coriolis_h: f64,
-}
-
-impl TickFrame {
-    /// The frame of the arm's terms `terms` (at the angles whose sines and cosines are `trig`),
-    /// displacements measured from joint angles `q`.
-    fn at(model: &ArmModel, trig: &JointTrig, terms: &ArmTerms, q: Vec2) -> Self {
-        Self {
-            q,
-            inertia_inv: terms.inertia.try_inverse().unwrap_or_else(Matrix2::zeros),
-            jacobian: terms.jacobian,
-            coriolis_h: model.coriolis_factor_at(trig),
-        }
-    }
 }
 
 /// What the last substep computed, kept for the tick's truth and the sensor.
@@ -296,12 +267,8 @@ impl Plant {
         if per_tick {
             let speed = (self.terms.jacobian * self.qd).norm();
             self.find_candidates(speed * self.tick_secs + TICK_REACH_SLACK_M);
-            // The frame of the tick's midpoint, where the joints will be half a tick on.
-            let half = self.qd * (0.5 * self.tick_secs);
-            let q_mid = self.q + half;
-            let trig = self.trig.advanced(&[q_mid.x, q_mid.y], &[half.x, half.y]);
-            let terms = self.model.terms_at(&trig, &[self.qd.x, self.qd.y]);
-            self.frame = TickFrame::at(&self.model, &trig, &terms, self.q);
+            self.frame =
+                TickFrame::midpoint(&self.model, &self.trig, self.q, self.qd, self.tick_secs);
         }
         let mut qdd = Vec2::zeros();
         for _ in 0..n {
@@ -406,12 +373,9 @@ impl Plant {
         let (f_on_tool, n_contacts) = self.contact_force();
         let frame = &self.frame;
         let f_c = -f_on_tool; // force the tool exerts on the workpiece, F_ext of (2.2)
-        let (qd1, qd2) = (self.qd.x, self.qd.y);
-        let h = frame.coriolis_h;
-        let coriolis = Matrix2::new(-h * qd2, -h * (qd1 + qd2), h * qd1, 0.0);
 
         // Everything but friction: τ - C q̇ - Jᵀ F_ext.
-        let tau_net = tau - coriolis * self.qd - frame.jacobian.transpose() * f_c;
+        let tau_net = tau - frame.coriolis(&self.qd) * self.qd - frame.jacobian.transpose() * f_c;
         let (qdd, tau_f, stuck) = friction::karnopp(
             &self.params.friction,
             &frame.inertia_inv,

@@ -1,0 +1,57 @@
+//! The arm's configuration-dependent terms, held over a control tick.
+
+use control::{ArmModel, ArmTerms, JointTrig, Vec2};
+use nalgebra::Matrix2;
+
+/// The arm's configuration-dependent terms, held over a tick as MuJoCo holds its mass matrix
+/// over a step: taken where the joints will be half a tick on, so that J Δq is the tool's
+/// displacement to second order at the tick's end (the joints turn by ~1e-4 rad in a tick at
+/// tracking speed; D⁻¹, J and C move by parts in 10⁴ within it). The tick's end state and
+/// its terms are the arm's own, not the frame's.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(super) struct TickFrame {
+    /// Joint angles the tool's displacement within the tick is measured from (where the tick's
+    /// contact candidates were found), rad.
+    pub(super) q: Vec2,
+    /// D(q)⁻¹.
+    pub(super) inertia_inv: Matrix2<f64>,
+    /// J(q).
+    pub(super) jacobian: Matrix2<f64>,
+    /// m₂ l₁ l_c2 sin q₂: C(q, q̇) for any q̇ (2.4).
+    coriolis_h: f64,
+}
+
+impl TickFrame {
+    /// The frame of the arm's terms `terms` (at the angles whose sines and cosines are `trig`),
+    /// displacements measured from joint angles `q`.
+    pub(super) fn at(model: &ArmModel, trig: &JointTrig, terms: &ArmTerms, q: Vec2) -> Self {
+        Self {
+            q,
+            inertia_inv: terms.inertia.try_inverse().unwrap_or_else(Matrix2::zeros),
+            jacobian: terms.jacobian,
+            coriolis_h: model.coriolis_factor_at(trig),
+        }
+    }
+
+    /// The frame of a tick of `tick_secs` that starts at joint angles `q` (sines and cosines
+    /// `trig`) and velocities `qd`: its terms half a tick on, by angle sums.
+    pub(super) fn midpoint(
+        model: &ArmModel,
+        trig: &JointTrig,
+        q: Vec2,
+        qd: Vec2,
+        tick_secs: f64,
+    ) -> Self {
+        let half = qd * (0.5 * tick_secs);
+        let q_mid = q + half;
+        let trig_mid = trig.advanced(&[q_mid.x, q_mid.y], &[half.x, half.y]);
+        let terms = model.terms_at(&trig_mid, &[qd.x, qd.y]);
+        Self::at(model, &trig_mid, &terms, q)
+    }
+
+    /// C(q, q̇) of (2.4) at the frame's angles and velocities `qd`.
+    pub(super) fn coriolis(&self, qd: &Vec2) -> Matrix2<f64> {
+        let h = self.coriolis_h;
+        Matrix2::new(-h * qd.y, -h * (qd.x + qd.y), h * qd.x, 0.0)
+    }
+}
