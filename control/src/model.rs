@@ -100,9 +100,11 @@ impl JointTrig {
         }
         let rot = |s: f64, c: f64, d: f64| {
             let d2 = d * d;
-            let sin_d = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0));
+            // The series' coefficients as products: a division each would cost more than the
+            // rest of the series.
+            let sin_d = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0)));
             // cos δ − 1, kept apart so that the sum loses nothing to rounding.
-            let cos_d_m1 = -d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
+            let cos_d_m1 = -d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
             (
                 s + (s * cos_d_m1 + c * sin_d),
                 c + (c * cos_d_m1 - s * sin_d),

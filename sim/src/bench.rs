@@ -43,8 +43,12 @@ pub struct BenchResult {
     /// Plant steps of 1 ms (one control period, all its substeps) per wall second: the figure
     /// compared with MuJoCo's steps per second at dt 1 ms (`tools/mujoco/`).
     pub plant_steps_per_s: f64,
-    /// Plant substeps per tick.
+    /// Plant substeps per tick (in every tick with the semi-implicit Euler integrator, in the
+    /// ticks the midpoint step turns down with the midpoint one).
     pub substeps_per_tick: u32,
+    /// Share of the timed plant steps taken in one midpoint step ([`crate::Integrator`]; 0
+    /// with the semi-implicit Euler integrator).
+    pub midpoint_share: f64,
     /// Simulated duration of the timed run, s.
     pub simulated_s: f64,
     /// Repeats behind each median.
@@ -135,6 +139,7 @@ pub fn bench(repeats: usize) -> Result<BenchResult, BenchError> {
     let probe = TrackingProbe::new(&setup, n)?;
     let mut ticks = Vec::with_capacity(repeats);
     let mut steps = Vec::with_capacity(repeats);
+    let mut midpoint_share = 0.0;
     for _ in 0..repeats {
         let mut sup = probe.rig.supervisor().clone();
         let t0 = Instant::now();
@@ -143,12 +148,14 @@ pub fn bench(repeats: usize) -> Result<BenchResult, BenchError> {
         }
         ticks.push(t0.elapsed().as_secs_f64() * 1e9 / n as f64);
         let mut pl = probe.rig.plant().clone();
+        let before = pl.integrator_ticks();
         let t0 = Instant::now();
         for c in &probe.commands {
             pl.step(black_box(c));
         }
         black_box(pl.truth());
         steps.push(t0.elapsed().as_secs_f64() * 1e9 / n as f64);
+        midpoint_share = (pl.integrator_ticks().midpoint - before.midpoint) as f64 / n as f64;
     }
     let wall_s = median(walls);
     let plant_step_ns = median(steps);
@@ -159,6 +166,7 @@ pub fn bench(repeats: usize) -> Result<BenchResult, BenchError> {
         plant_step_ns,
         plant_steps_per_s: 1e9 / plant_step_ns,
         substeps_per_tick: setup.rig.substeps_per_tick,
+        midpoint_share,
         simulated_s: simulated,
         repeats,
     })

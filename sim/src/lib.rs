@@ -43,11 +43,12 @@ mod workpiece;
 pub use error::{FileError, RecordError, report};
 pub use faults::{Fault, FaultKind, FaultPlan};
 pub use metrics::{Metrics, MetricsAccumulator};
-pub use plant::{Plant, PlantTruth};
+pub use plant::{IntegratorTicks, Plant, PlantTruth};
 pub use presets::{ConfigError, DEFAULT_PRESET, PRESETS, PresetMeta, RunConfig, to_toml};
 pub use rig::{CONTROL_DT_SECS, END_MARGIN_M, REST_SPEED_M_S, Rig, Sample};
 pub use rig_params::{
-    ContactGeometry, ContactParams, FrictionParams, PlantParams, RIG_TOML, SensorParams,
+    ContactGeometry, ContactParams, DEFAULT_MIDPOINT_TOLERANCE_M_S, FrictionParams, Integrator,
+    PlantParams, RIG_TOML, SensorParams,
 };
 pub use scene::{PathTrace, Scene};
 pub use setup::{REST_TIMEOUT_SECS, RunOutcome, RunSetup};

@@ -108,8 +108,33 @@ pub enum ContactGeometry {
     #[default]
     PerTick,
     /// In every substep, exactly, contact and arm (the reference the linearisation is checked
-    /// against).
+    /// against), and always in semi-implicit Euler substeps whatever the integrator.
     PerSubstep,
+}
+
+/// How the plant integrates a control tick (with `contact_geometry = "per-tick"`; the
+/// per-substep reference always takes semi-implicit Euler substeps).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    /// One drift-kick-drift step over the whole tick (second order: the forces at the tick's
+    /// midpoint, with the velocity there predicted from the last acceleration and the jump of
+    /// the drive torques), kept when nothing happens within the tick: no joint sticks, stops
+    /// or reverses, no contact starts or ends, no contact's slip reverses, and the predicted
+    /// velocity of the tool at the midpoint is within `midpoint_tolerance_m_s` of the one the
+    /// step's own acceleration gives. Otherwise the tick is taken again from its start in
+    /// `substeps_per_tick` semi-implicit Euler substeps.
+    #[default]
+    Midpoint,
+    /// `substeps_per_tick` semi-implicit Euler substeps in every tick.
+    SemiImplicitEuler,
+}
+
+/// The tolerance on the midpoint step's velocity error when a rig file gives none, m/s.
+pub const DEFAULT_MIDPOINT_TOLERANCE_M_S: f64 = 3e-5;
+
+fn default_midpoint_tolerance() -> f64 {
+    DEFAULT_MIDPOINT_TOLERANCE_M_S
 }
 
 /// The whole rig: what `assets/rig.toml` holds.
@@ -122,8 +147,20 @@ pub struct PlantParams {
     pub torque_max_nm: [f64; 2],
     /// Joint angles at power-up, degrees.
     pub home_deg: [f64; 2],
-    /// Plant integration steps per 1 ms control tick.
+    /// Semi-implicit Euler substeps per 1 ms control tick: in every tick with
+    /// [`Integrator::SemiImplicitEuler`], in the ticks the midpoint step does not keep with
+    /// [`Integrator::Midpoint`].
     pub substeps_per_tick: u32,
+    /// How a tick is integrated. Optional in rig files (default: one midpoint step where
+    /// nothing happens within the tick).
+    #[serde(default)]
+    pub integrator: Integrator,
+    /// The largest difference between the tool's velocity at the tick's midpoint as predicted
+    /// (from the last acceleration and the jump of the drive torques) and as the midpoint
+    /// step's own acceleration gives it, for which the step is kept, m/s. Optional in rig
+    /// files (default [`DEFAULT_MIDPOINT_TOLERANCE_M_S`]).
+    #[serde(default = "default_midpoint_tolerance")]
+    pub midpoint_tolerance_m_s: f64,
     /// How often the contact geometry is queried. Optional in rig files (default: once per
     /// tick, linearised in the substeps).
     #[serde(default)]
@@ -250,6 +287,7 @@ impl PlantParams {
             nonneg("contact.static_friction_coefficient", mu_s)?;
         }
         pos("contact.friction_stribeck_m_s", c.friction_stribeck_m_s)?;
+        pos("midpoint_tolerance_m_s", self.midpoint_tolerance_m_s)?;
         if !(1..=100).contains(&self.substeps_per_tick) {
             return Err(invalid(
                 file,

@@ -73,7 +73,8 @@ impl Scene {
         let r = mm(tool_radius_m);
         let contact = (t.phase == Phase::Tracking).then(|| {
             let n = [t.theta_n_rad.cos(), t.theta_n_rad.sin()];
-            let nt = [s.truth.normal_rad.cos(), s.truth.normal_rad.sin()];
+            let normal_rad = s.truth.normal_rad();
+            let nt = [normal_rad.cos(), normal_rad.sin()];
             let contact = [tip[0] + n[0] * r, tip[1] + n[1] * r];
             let k = VELOCITY_ARROW_MM_PER_MM_S * 1e3;
             let f = FORCE_ARROW_MM_PER_N;

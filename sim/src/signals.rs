@@ -259,7 +259,7 @@ pub const SIGNALS: &[Signal] = &[
     Signal {
         name: "true_normal_rad",
         unit: "rad",
-        get: |s| s.truth.normal_rad,
+        get: |s| s.truth.normal_rad(),
         plot: plot(PlotGroup::ThetaN, "true", "θ_n true [deg]", DEG, [60, 190, 90]),
     },
     Signal { name: "true_arc_length_m", unit: "m", get: |s| s.truth.s_m, plot: None },

@@ -27,7 +27,7 @@ fn the_contour_tracked_backwards_from_its_far_end() {
         || false,
         |x| {
             if x.tel.phase == Phase::Tracking && x.tel.estimator_updating && x.truth.contacts == 1 {
-                let e = (x.tel.theta_n_rad - x.truth.normal_rad).to_degrees();
+                let e = (x.tel.theta_n_rad - x.truth.normal_rad()).to_degrees();
                 worst_deg = worst_deg.max(e.abs());
                 lowest_s = lowest_s.min(x.truth.s_m);
             }

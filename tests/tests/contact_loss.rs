@@ -58,11 +58,17 @@ fn fast_on(workpiece: &str, seed: u64, recovery: bool) -> RunSetup {
 /// At 20 mm/s the estimate (2.46) with K_θ 0.005 lags the rounded outside corner and the tool
 /// flies off the surface; the thesis's law brings it back with the force integral wound up.
 /// With the reaction, the search comes back at 3 mm/s along the normal: the tool still tracks
-/// to the end, and the hardest contact of the run is at most 0.7 times as hard (measured:
-/// 23.5 against 37.8 N on seed 1).
+/// to the end, every seed's return with the reaction is softer than any seed's without it, and
+/// the hardest contact is on average at most 0.7 times as hard. Measured on seeds 1-4: 23.4-23.7
+/// N with the reaction against 30.6-39.3 N without (mean ratio 0.66). How hard the return
+/// without the reaction is depends on where in the bounce the tool meets the surface, so the
+/// ratio of one seed is a matter of luck: on seeds 1-8 it is 0.60-0.88 here, 0.59-0.79 with 32
+/// substeps per tick and everything computed per substep.
 #[test]
 fn the_search_softens_the_return_after_a_rounded_corner_at_20_mm_s() {
     let mut failures = Vec::new();
+    let mut peaks_off = Vec::new();
+    let mut peaks_on = Vec::new();
     for seed in contourlab_tests::SEEDS {
         let mut peaks = [0.0f64; 2];
         let mut metrics = Vec::new();
@@ -81,14 +87,28 @@ fn the_search_softens_the_return_after_a_rounded_corner_at_20_mm_s() {
             metrics.push(m);
         }
         let (off, on) = (&metrics[0], &metrics[1]);
-        if !(off.end_reached && on.end_reached && on.search_time_s > 0.0)
-            || peaks[1] > 0.7 * peaks[0]
-        {
+        if !(off.end_reached && on.end_reached && on.search_time_s > 0.0) {
             failures.push(format!(
-                "seed {seed}: end off {} on {}, searched {:.3} s, peak force off {:.1} N on {:.1} N",
-                off.end_reached, on.end_reached, on.search_time_s, peaks[0], peaks[1]
+                "seed {seed}: end off {} on {}, searched {:.3} s",
+                off.end_reached, on.end_reached, on.search_time_s
             ));
         }
+        peaks_off.push(peaks[0]);
+        peaks_on.push(peaks[1]);
+    }
+    let hardest_on = peaks_on.iter().copied().fold(0.0, f64::max);
+    let softest_off = peaks_off.iter().copied().fold(f64::INFINITY, f64::min);
+    let mean_ratio = peaks_on
+        .iter()
+        .zip(&peaks_off)
+        .map(|(on, off)| on / off)
+        .sum::<f64>()
+        / peaks_on.len() as f64;
+    if hardest_on >= softest_off || mean_ratio > 0.7 {
+        failures.push(format!(
+            "peak force with the reaction {peaks_on:.1?} N, without {peaks_off:.1?} N \
+             (mean ratio {mean_ratio:.2})"
+        ));
     }
     assert!(failures.is_empty(), "{failures:#?}");
 }

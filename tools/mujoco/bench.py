@@ -8,8 +8,8 @@ plant, side by side on this machine.
 MuJoCo's figure comes from `mujoco.rollout` (the loop runs in C, no Python per step): 150 s at
 dt 1 ms under a constant joint torque that presses the tool into the corner between the box and
 the cylinder (two contacts for nearly the whole run). contourlab's comes from
-`contourlab bench --json` (`plant_steps_per_s`: one 1 ms plant step, all its substeps, 10 s
-into tracking the thesis workpiece). Both are medians over the repeats.
+`contourlab bench --json` (`plant_steps_per_s`: one 1 ms plant step, however it is integrated,
+10 s into tracking the thesis workpiece). Both are medians over the repeats.
 """
 import argparse
 import json
@@ -87,8 +87,10 @@ def main():
         return
     b = contourlab_bench(a.contourlab, a.repeats)
     cl = b["plant_steps_per_s"]
-    print(f"contourlab: {cl / 1e3:8.0f} k steps/s ({1e6 / cl:.2f} us per 1 ms step, "
-          f"{b['substeps_per_tick']} substeps); 150 s run in {b['wall_s'] * 1e3:.0f} ms")
+    share = b.get("midpoint_share", 0.0)
+    print(f"contourlab: {cl / 1e3:8.0f} k steps/s ({1e6 / cl:.2f} us per 1 ms step; "
+          f"{share * 100:.0f}% one midpoint step, the rest {b['substeps_per_tick']} substeps); "
+          f"150 s run in {b['wall_s'] * 1e3:.0f} ms")
     print(f"ratio: {cl / mj:.1f}x")
     print(json.dumps({"mujoco_steps_per_s": mj, "contourlab_plant_steps_per_s": cl,
                       "ratio": cl / mj}))

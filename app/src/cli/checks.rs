@@ -319,7 +319,7 @@ pub(crate) fn bench_cmd(json: bool, repeats: u32) -> Result<()> {
         return Ok(());
     }
     out!(
-        "150 s Table 3.2 P+DOB run ({} s simulated, {} substeps/tick, median of {}):",
+        "150 s Table 3.2 P+DOB run ({} s simulated, {} substeps/tick where taken, median of {}):",
         b.simulated_s,
         b.substeps_per_tick,
         b.repeats
@@ -328,6 +328,10 @@ pub(crate) fn bench_cmd(json: bool, repeats: u32) -> Result<()> {
     out!("  real-time factor {:>10.0} x", b.realtime_factor)?;
     out!("  control tick     {:>10.0} ns", b.tick_ns)?;
     out!("  plant step (1 ms){:>10.0} ns", b.plant_step_ns)?;
+    out!(
+        "  midpoint steps   {:>10.1} % of the plant steps",
+        b.midpoint_share * 100.0
+    )?;
     out!(
         "  plant steps/s    {:>10.2} M (1 ms steps)",
         b.plant_steps_per_s * 1e-6

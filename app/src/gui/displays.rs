@@ -35,7 +35,7 @@ impl Workbench {
                     "θ_n",
                     format!("{:7.2}°", t.theta_n_rad.to_degrees()),
                     "θ_n true",
-                    format!("{:7.2}°", s.truth.normal_rad.to_degrees()),
+                    format!("{:7.2}°", s.truth.normal_rad().to_degrees()),
                 );
                 row(
                     ui,

@@ -21,13 +21,24 @@ pub(super) struct TickFrame {
     coriolis_h: f64,
 }
 
+/// The inverse of a 2×2 matrix by one division (nalgebra's takes four), zero if singular.
+#[inline]
+fn inverse(m: &Matrix2<f64>) -> Matrix2<f64> {
+    let det = m.m11 * m.m22 - m.m21 * m.m12;
+    if det == 0.0 {
+        return Matrix2::zeros();
+    }
+    Matrix2::new(m.m22, -m.m12, -m.m21, m.m11) * (1.0 / det)
+}
+
 impl TickFrame {
     /// The frame of the arm's terms `terms` (at the angles whose sines and cosines are `trig`),
     /// displacements measured from joint angles `q`.
+    #[inline]
     pub(super) fn at(model: &ArmModel, trig: &JointTrig, terms: &ArmTerms, q: Vec2) -> Self {
         Self {
             q,
-            inertia_inv: terms.inertia.try_inverse().unwrap_or_else(Matrix2::zeros),
+            inertia_inv: inverse(&terms.inertia),
             jacobian: terms.jacobian,
             coriolis_h: model.coriolis_factor_at(trig),
         }
@@ -35,6 +46,7 @@ impl TickFrame {
 
     /// The frame of a tick of `tick_secs` that starts at joint angles `q` (sines and cosines
     /// `trig`) and velocities `qd`: its terms half a tick on, by angle sums.
+    #[inline]
     pub(super) fn midpoint(
         model: &ArmModel,
         trig: &JointTrig,

@@ -6,19 +6,21 @@ use control::math::{exp, sgn};
 use nalgebra::Matrix2;
 
 /// Karnopp friction for two coupled joints: a joint inside the stick band stays stuck while
-/// the torque needed to hold it is within its breakaway torque. Takes the inverse inertia `minv`, the net
-/// torque without friction `tau_net` and the joint velocities `qd`; returns the joint
-/// accelerations, the friction torques and which joints stick.
+/// the torque needed to hold it is within its breakaway torque. Takes the inverse inertia
+/// `minv`, the net torque without friction `tau_net`, the joint velocities `qd` and
+/// 1 / `fp.stribeck_rad_s`; returns the joint accelerations, the friction torques and which
+/// joints stick.
 #[inline]
 pub(super) fn karnopp(
     fp: &FrictionParams,
     minv: &Matrix2<f64>,
     tau_net: &Vec2,
     qd: &Vec2,
+    inv_stribeck_s_rad: f64,
 ) -> (Vec2, Vec2, [bool; 2]) {
     // Stribeck curve: static at rest, falling to Coulomb over v_s (Gaussian shape).
     let kinetic = |i: usize, v: f64| {
-        let dv = v / fp.stribeck_rad_s;
+        let dv = v * inv_stribeck_s_rad;
         sgn(v) * (fp.coulomb_nm[i] + (fp.static_nm[i] - fp.coulomb_nm[i]) * exp(-dv * dv))
             + fp.viscous_nm_s_rad[i] * v
     };

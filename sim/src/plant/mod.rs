@@ -1,10 +1,11 @@
-//! The plant: arm dynamics (2.2)-(2.4), friction, drives, sensors and contact, integrated at a
-//! finer step than the 1 ms control tick.
+//! The plant: arm dynamics (2.2)-(2.4), friction, drives, sensors and contact, integrated over
+//! each 1 ms control tick in one second-order midpoint step where nothing happens within it,
+//! and in finer semi-implicit Euler substeps where something does ([`crate::Integrator`]).
 
 mod frame;
 mod friction;
 
-use crate::rig_params::{ContactGeometry, PlantParams};
+use crate::rig_params::{ContactGeometry, Integrator, PlantParams};
 use crate::workpiece::{Contact, Contour, NearSegments};
 use control::math::{sgn, sqrt};
 use control::{ArmModel, ArmTerms, DriveCommand, DriveLimits, JointTrig, SensorReadings, Vec2};
@@ -50,13 +51,22 @@ pub struct PlantTruth {
     pub contacts: u32,
     /// Arc length of the (first) contact or of the closest point, m.
     pub s_m: f64,
-    /// True contact-normal angle (inward, from the tool into the workpiece), rad; when two
-    /// walls are touched, the direction of the total contact force.
-    pub normal_rad: f64,
+    /// Direction of the true contact normal (inward, from the tool into the workpiece; not
+    /// normalised); when two walls are touched, the total contact force's. Its angle is
+    /// [`PlantTruth::normal_rad`], taken when read rather than in every step.
+    pub normal_in: Vec2,
     /// Applied joint torques after the drives' saturation, N m.
     pub tau_applied_nm: [f64; 2],
     /// Joint friction torques, N m.
     pub friction_nm: [f64; 2],
+}
+
+impl PlantTruth {
+    /// True contact-normal angle (inward, from the tool into the workpiece), rad; when two
+    /// walls are touched, the direction of the total contact force.
+    pub fn normal_rad(&self) -> f64 {
+        control::math::atan2(self.normal_in.y, self.normal_in.x)
+    }
 }
 
 /// The simulated rig.
@@ -99,6 +109,41 @@ pub struct Plant {
     /// The configuration terms the substeps use: of the tick's midpoint (per tick) or of the
     /// substep's start (per substep).
     frame: TickFrame,
+    /// The joint accelerations last evaluated (by the midpoint step or the last substep): the
+    /// midpoint step's prediction, with the jump of the drive torques added, rad/s².
+    qdd_prev: Vec2,
+    /// The drive torques of the last tick, N m.
+    tau_prev: Vec2,
+    /// Ticks since the state was set, by how they were integrated.
+    ticks: IntegratorTicks,
+    /// 1 / the joints' Stribeck velocity, s/rad: a product in each evaluation, not a quotient.
+    inv_stribeck_s_rad: f64,
+}
+
+/// How the plant's ticks since its state was last set were integrated
+/// ([`crate::Integrator`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct IntegratorTicks {
+    /// Ticks taken in one midpoint step.
+    pub midpoint: u64,
+    /// Ticks taken in substeps: with the semi-implicit Euler integrator or the per-substep
+    /// geometry every tick, with the midpoint integrator the ticks where an event or the
+    /// tolerance turned the midpoint step down.
+    pub substeps: u64,
+}
+
+/// The forces and accelerations at one state of the arm (one evaluation of the dynamics).
+#[derive(Clone, Copy, Debug)]
+struct Evaluation {
+    qdd: Vec2,
+    friction: Vec2,
+    stuck: [bool; 2],
+    contact_force: Vec2,
+    contacts: usize,
+    /// Which candidates touch (bit k: `candidates[k]`).
+    touching: u32,
+    /// Arc length and normal of the first contact.
+    first_contact: (f64, Vec2),
 }
 
 /// What the last substep computed, kept for the tick's truth and the sensor.
@@ -146,6 +191,10 @@ impl Plant {
             drive_lost: [false; 2],
             samples: 0,
             ticks_since_exact_trig: 0,
+            qdd_prev: Vec2::zeros(),
+            tau_prev: Vec2::zeros(),
+            ticks: IntegratorTicks::default(),
+            inv_stribeck_s_rad: 1.0 / params.friction.stribeck_rad_s,
         };
         p.update_truth([0.0; 2]);
         p
@@ -185,6 +234,9 @@ impl Plant {
         self.qd = Vec2::new(qd_rad_s[0], qd_rad_s[1]);
         self.last = SubstepResult::default();
         self.ticks_since_exact_trig = 0;
+        self.qdd_prev = Vec2::zeros();
+        self.tau_prev = Vec2::zeros();
+        self.ticks = IntegratorTicks::default();
         self.refresh_terms();
         self.update_truth([0.0; 2]);
     }
@@ -213,6 +265,11 @@ impl Plant {
     /// True state after the last step.
     pub fn truth(&self) -> &PlantTruth {
         &self.truth
+    }
+
+    /// How the ticks since the state was last set were integrated.
+    pub fn integrator_ticks(&self) -> IntegratorTicks {
+        self.ticks
     }
 
     /// What the sensors report now: quantised encoders and the biased, noisy wrist sensor,
@@ -270,17 +327,31 @@ impl Plant {
             self.frame =
                 TickFrame::midpoint(&self.model, &self.trig, self.q, self.qd, self.tick_secs);
         }
-        let mut qdd = Vec2::zeros();
-        for _ in 0..n {
-            if !per_tick {
-                self.frame = TickFrame::at(&self.model, &self.trig, &self.terms, self.q);
-                self.find_candidates(0.0);
+        let midpoint = if per_tick && self.params.integrator == Integrator::Midpoint {
+            self.midpoint_step(&tau)
+        } else {
+            None
+        };
+        let qdd = if let Some(qdd) = midpoint {
+            self.ticks.midpoint += 1;
+            qdd
+        } else {
+            self.ticks.substeps += 1;
+            let mut qdd = Vec2::zeros();
+            for _ in 0..n {
+                if !per_tick {
+                    self.frame = TickFrame::at(&self.model, &self.trig, &self.terms, self.q);
+                    self.find_candidates(0.0);
+                }
+                qdd = self.substep(&tau);
+                if !per_tick {
+                    self.refresh_terms();
+                }
             }
-            qdd = self.substep(&tau);
-            if !per_tick {
-                self.refresh_terms();
-            }
-        }
+            qdd
+        };
+        self.qdd_prev = qdd;
+        self.tau_prev = tau;
         if per_tick {
             self.end_tick_terms();
         }
@@ -327,33 +398,38 @@ impl Plant {
         self.terms = self.model.terms_at(&self.trig, &[self.qd.x, self.qd.y]);
     }
 
-    /// The contact force on the tool at the present joint angles and velocities (the tool's
-    /// displacement and velocity through the frame's Jacobian), N, and how many segments it
-    /// touches: penalty normal force with damping, regularised
-    /// Coulomb friction along the surface. The penetrations move with the tool from where the
-    /// candidates were found (per substep: found here).
-    fn contact_force(&mut self) -> (Vec2, usize) {
-        let j = &self.frame.jacobian;
-        let disp = j * (self.q - self.frame.q);
-        let v = j * self.qd;
+    /// The contact force on the tool at joint angles `q` and velocities `qd` (the tool's
+    /// displacement and velocity through the frame's Jacobian): penalty normal force with
+    /// damping, regularised Coulomb friction along the surface; with the friction torques and
+    /// the joint accelerations they give under drive torques `tau` (2.2). The penetrations
+    /// move with the tool from where the candidates were found (per substep: found here).
+    #[inline]
+    fn evaluate(&self, tau: &Vec2, q: Vec2, qd: Vec2) -> Evaluation {
+        let frame = &self.frame;
+        let j = &frame.jacobian;
+        let disp = j * (q - frame.q);
+        let v = j * qd;
         let cp = &self.params.contact;
-        let mut n_contacts = 0;
+        let mut contacts = 0;
+        let mut touching = 0;
+        let mut first_contact = self.first_contact;
         let mut f_on_tool = Vec2::zeros();
-        for k in &self.candidates[..self.n_candidates] {
+        for (idx, k) in self.candidates[..self.n_candidates].iter().enumerate() {
             // To second order in the displacement: the normal turns by the angle
             // `normal_rate · disp`, and the penetration bends with it.
             let across = Vec2::new(-k.normal_out.y, k.normal_out.x);
             let turn = k.normal_rate.dot(&disp);
             let penetration_m =
                 k.penetration_m - k.normal_out.dot(&disp) - 0.5 * turn * across.dot(&disp);
-            if penetration_m <= 0.0 || n_contacts == MAX_CONTACTS {
+            if penetration_m <= 0.0 || contacts == MAX_CONTACTS {
                 continue;
             }
+            touching |= 1 << idx;
             let n = k.normal_out + across * turn;
-            if n_contacts == 0 {
-                self.first_contact = (k.s_m, n);
+            if contacts == 0 {
+                first_contact = (k.s_m, n);
             }
-            n_contacts += 1;
+            contacts += 1;
             let pen_rate = -v.dot(&n);
             let fn_ = (cp.stiffness_n_m * penetration_m + cp.damping_n_s_m * pen_rate).max(0.0);
             let t = Vec2::new(-n.y, n.x);
@@ -364,27 +440,106 @@ impl Plant {
             let ff = -cp.friction_at(slip) * fn_ * slip / sqrt(vs * vs + slip * slip);
             f_on_tool += n * fn_ + t * ff;
         }
-        (f_on_tool, n_contacts)
+        let f_c = -f_on_tool; // force the tool exerts on the workpiece, F_ext of (2.2)
+        // Everything but friction: τ - C q̇ - Jᵀ F_ext.
+        let tau_net = tau - frame.coriolis(&qd) * qd - j.transpose() * f_c;
+        let (qdd, friction, stuck) = friction::karnopp(
+            &self.params.friction,
+            &frame.inertia_inv,
+            &tau_net,
+            &qd,
+            self.inv_stribeck_s_rad,
+        );
+        Evaluation {
+            qdd,
+            friction,
+            stuck,
+            contact_force: f_c,
+            contacts,
+            touching,
+            first_contact,
+        }
+    }
+
+    /// The whole tick in one drift-kick-drift step ([`Integrator::Midpoint`]): the joints
+    /// drift half a tick, the forces there (with the velocity predicted from the last
+    /// acceleration and the jump of the drive torques) kick the velocity over the whole tick,
+    /// and the joints drift the second half with the new velocity. Returns the joint
+    /// accelerations, or `None`, leaving the plant as it was, when something happens within
+    /// the tick that a smooth step cannot resolve: a joint in Karnopp's stick band at either
+    /// end, stuck at the midpoint or reversing; a contact starting or ending, or its slip
+    /// reversing; or the predicted midpoint velocity of the tool off the one the step's
+    /// acceleration gives by more than the tolerance.
+    fn midpoint_step(&mut self, tau: &Vec2) -> Option<Vec2> {
+        let t = self.tick_secs;
+        let band = self.params.friction.stick_band_rad_s;
+        let qd0 = self.qd;
+        if qd0.x.abs() < band || qd0.y.abs() < band {
+            return None;
+        }
+        let a_pred = self.qdd_prev + self.frame.inertia_inv * (tau - self.tau_prev);
+        let q_mid = self.q + qd0 * (0.5 * t);
+        let e = self.evaluate(tau, q_mid, qd0 + a_pred * (0.5 * t));
+        let qd1 = qd0 + e.qdd * t;
+        let q1 = q_mid + qd1 * (0.5 * t);
+        let keeps_moving = |v0: f64, v1: f64| v1.abs() >= band && sgn(v1) == sgn(v0);
+        let tol = self.params.midpoint_tolerance_m_s;
+        let error_m_s2 = (self.frame.jacobian * (e.qdd - a_pred) * (0.5 * t)).norm_squared();
+        if e.stuck[0]
+            || e.stuck[1]
+            || !keeps_moving(qd0.x, qd1.x)
+            || !keeps_moving(qd0.y, qd1.y)
+            || error_m_s2 > tol * tol
+            || self.contacts_change(qd0, q1, qd1, e.touching)
+        {
+            return None;
+        }
+        self.q = q1;
+        self.qd = qd1;
+        self.first_contact = e.first_contact;
+        self.last = SubstepResult {
+            contact_force: e.contact_force,
+            tip_acc: self.last.tip_acc,
+            friction: e.friction,
+            contacts: e.contacts,
+        };
+        Some(e.qdd)
+    }
+
+    /// Whether the candidates that touch at the tick's start (where they were found, joint
+    /// velocities `qd0`) or at its end (joint angles `q1`, velocities `qd1`) are not those of
+    /// `touching`, or a contact's slip has changed sign between the two.
+    fn contacts_change(&self, qd0: Vec2, q1: Vec2, qd1: Vec2, touching: u32) -> bool {
+        let j = &self.frame.jacobian;
+        let d1 = j * (q1 - self.frame.q);
+        let (v0, v1) = (j * qd0, j * qd1);
+        for (idx, k) in self.candidates[..self.n_candidates].iter().enumerate() {
+            let across = Vec2::new(-k.normal_out.y, k.normal_out.x);
+            let turn = k.normal_rate.dot(&d1);
+            let pen1 = k.penetration_m - k.normal_out.dot(&d1) - 0.5 * turn * across.dot(&d1);
+            let mid = touching & (1 << idx) != 0;
+            if (k.penetration_m > 0.0) != mid || (pen1 > 0.0) != mid {
+                return true;
+            }
+            if mid {
+                let n1 = k.normal_out + across * turn;
+                let slip0 = v0.dot(&across);
+                let slip1 = v1.x * -n1.y + v1.y * n1.x;
+                if sgn(slip0) != sgn(slip1) {
+                    return true;
+                }
+            }
+        }
+        false
     }
 
     /// One substep of semi-implicit Euler with the arm's configuration terms of the tick's
     /// frame; returns the joint accelerations.
     fn substep(&mut self, tau: &Vec2) -> Vec2 {
-        let (f_on_tool, n_contacts) = self.contact_force();
-        let frame = &self.frame;
-        let f_c = -f_on_tool; // force the tool exerts on the workpiece, F_ext of (2.2)
-
-        // Everything but friction: τ - C q̇ - Jᵀ F_ext.
-        let tau_net = tau - frame.coriolis(&self.qd) * self.qd - frame.jacobian.transpose() * f_c;
-        let (qdd, tau_f, stuck) = friction::karnopp(
-            &self.params.friction,
-            &frame.inertia_inv,
-            &tau_net,
-            &self.qd,
-        );
-        let mut qd_new = self.qd + qdd * self.dt_secs;
+        let e = self.evaluate(tau, self.q, self.qd);
+        let mut qd_new = self.qd + e.qdd * self.dt_secs;
         for i in 0..2 {
-            if stuck[i] {
+            if e.stuck[i] {
                 qd_new[i] = 0.0;
             } else if self.qd[i] != 0.0 && sgn(qd_new[i]) != sgn(self.qd[i]) {
                 // Crossed zero within the step: stop here and let stiction decide next step.
@@ -393,13 +548,14 @@ impl Plant {
         }
         self.qd = qd_new;
         self.q += self.qd * self.dt_secs;
+        self.first_contact = e.first_contact;
         self.last = SubstepResult {
-            contact_force: f_c,
+            contact_force: e.contact_force,
             tip_acc: self.last.tip_acc,
-            friction: tau_f,
-            contacts: n_contacts,
+            friction: e.friction,
+            contacts: e.contacts,
         };
-        qdd
+        e.qdd
     }
 
     fn update_truth(&mut self, tau_a: [f64; 2]) {
@@ -412,18 +568,16 @@ impl Plant {
         let q = [self.q.x, self.q.y];
         let terms = self.terms;
         let tip = terms.tip;
-        let (s_m, normal_rad) = if n_contacts > 0 {
-            let fc = f_c.norm();
-            let ang = if fc > 1e-9 {
-                control::math::atan2(f_c.y, f_c.x)
+        let (s_m, normal_in) = if n_contacts > 0 {
+            let dir = if f_c.norm_squared() > 1e-18 {
+                f_c
             } else {
-                let n = -self.first_contact.1;
-                control::math::atan2(n.y, n.x)
+                -self.first_contact.1
             };
-            (self.first_contact.0, ang)
+            (self.first_contact.0, dir)
         } else {
             let (s, _, _) = self.contour.closest_point(&tip);
-            (s, self.contour.normal_angle_at(s))
+            (s, self.contour.normal_at(s))
         };
         self.truth = PlantTruth {
             q_rad: q,
@@ -434,7 +588,7 @@ impl Plant {
             contact_force_n: f_c,
             contacts: n_contacts as u32,
             s_m,
-            normal_rad,
+            normal_in,
             tau_applied_nm: tau_a,
             friction_nm: [tau_f.x, tau_f.y],
         };
@@ -515,22 +669,25 @@ mod tests {
         assert!((counts - counts.round()).abs() < 1e-6 && (r.q_rad[0] - 0.123456789).abs() < res);
     }
 
-    /// The contact geometry found once per tick and carried through the substeps to second
-    /// order, with the arm's terms of the tick's midpoint, is as accurate as finding both in
-    /// every substep. Replaying 1 s of recorded tracking
-    /// commands (open loop, the tool rolling along the rough first edge at 3 mm/s), the tool's
-    /// path and contact force stay as close to a 64-substep reference either way; carried to
-    /// first order only (the normal not turning with the rough surface's slope) the path
-    /// strays about four times as far, as far as with one substep per tick.
-    #[test]
-    fn contact_geometry_per_tick_is_as_accurate_as_per_substep() {
+    /// 1 s of recorded tracking commands (the tool rolling along the rough first edge at
+    /// 3 mm/s), replayed open loop from the same state: the truths of each tick with
+    /// `substeps` substeps, the geometry `geometry` and the integrator `integrator`, the RMS
+    /// distance of their path (m) and contact force (N) from a 64-substep per-substep
+    /// reference's, and how the ticks were integrated.
+    fn replay_error(
+        substeps: u32,
+        geometry: ContactGeometry,
+        integrator: Integrator,
+    ) -> (f64, f64, IntegratorTicks) {
         use crate::bench::{TrackingProbe, bench_setup};
-        let probe = TrackingProbe::new(&bench_setup().unwrap(), 1000).unwrap();
-        let start = *probe.rig.plant().truth();
-        let run = |substeps: u32, geometry: ContactGeometry| {
+        use std::sync::OnceLock;
+        static PROBE: OnceLock<(TrackingProbe, Vec<PlantTruth>)> = OnceLock::new();
+        let run = |probe: &TrackingProbe, substeps, geometry, integrator| {
+            let start = *probe.rig.plant().truth();
             let mut p = rig();
             p.substeps_per_tick = substeps;
             p.contact_geometry = geometry;
+            p.integrator = integrator;
             let mut plant = Plant::new(p, contour(), 1e-3, 1);
             plant.set_state(start.q_rad, start.qd_rad_s);
             let mut truths = Vec::with_capacity(probe.commands.len());
@@ -539,21 +696,39 @@ mod tests {
                 assert!(plant.truth().contacts > 0, "the replay left the workpiece");
                 truths.push(*plant.truth());
             }
-            truths
+            (truths, plant.integrator_ticks())
         };
-        let reference = run(64, ContactGeometry::PerSubstep);
-        // RMS distance of the tool's path (m) and of the contact force (N) from the reference.
-        let error = |r: &[PlantTruth]| {
-            let (mut path, mut force) = (0.0, 0.0);
-            for (a, b) in r.iter().zip(&reference) {
-                path += (a.tip_m - b.tip_m).norm_squared();
-                force += (a.contact_force_n - b.contact_force_n).norm_squared();
-            }
-            let n = r.len() as f64;
-            (sqrt(path / n), sqrt(force / n))
-        };
-        let (path_substep, force_substep) = error(&run(4, ContactGeometry::PerSubstep));
-        let (path_tick, force_tick) = error(&run(4, ContactGeometry::PerTick));
+        let (probe, reference) = PROBE.get_or_init(|| {
+            let probe = TrackingProbe::new(&bench_setup().unwrap(), 1000).unwrap();
+            let (reference, _) = run(
+                &probe,
+                64,
+                ContactGeometry::PerSubstep,
+                Integrator::SemiImplicitEuler,
+            );
+            (probe, reference)
+        });
+        let (truths, ticks) = run(probe, substeps, geometry, integrator);
+        let (mut path, mut force) = (0.0, 0.0);
+        for (a, b) in truths.iter().zip(reference) {
+            path += (a.tip_m - b.tip_m).norm_squared();
+            force += (a.contact_force_n - b.contact_force_n).norm_squared();
+        }
+        let n = truths.len() as f64;
+        (sqrt(path / n), sqrt(force / n), ticks)
+    }
+
+    /// The contact geometry found once per tick and carried through the substeps to second
+    /// order, with the arm's terms of the tick's midpoint, is as accurate as finding both in
+    /// every substep: on the replay, the tool's path and contact force stay as close to the
+    /// reference either way; carried to first order only (the normal not turning with the
+    /// rough surface's slope) the path strays about four times as far, as far as with one
+    /// substep per tick.
+    #[test]
+    fn contact_geometry_per_tick_is_as_accurate_as_per_substep() {
+        let euler = Integrator::SemiImplicitEuler;
+        let (path_substep, force_substep, _) = replay_error(4, ContactGeometry::PerSubstep, euler);
+        let (path_tick, force_tick, _) = replay_error(4, ContactGeometry::PerTick, euler);
         // The check can fail: the reference is not the thing compared (4 substeps err by tens
         // of micrometres from it).
         assert!(path_substep > 5e-6, "path error {path_substep:e} m");
@@ -562,5 +737,47 @@ mod tests {
             "per tick: {path_tick:e} m, {force_tick:e} N; per substep: {path_substep:e} m, \
              {force_substep:e} N"
         );
+    }
+
+    /// The midpoint step, second order, strays a tenth as far from the reference's path as
+    /// four semi-implicit Euler substeps (measured: 2.7 against 27.6 µm), with as small a
+    /// contact-force error (0.0145 against 0.0139 N: the force it reports is the midpoint's,
+    /// half a tick before the reference's), and is kept in nearly every tick of smooth
+    /// tracking (999 of 1000).
+    #[test]
+    fn the_midpoint_step_is_more_accurate_than_substeps_in_smooth_tracking() {
+        let (path_euler, force_euler, euler_ticks) =
+            replay_error(4, ContactGeometry::PerTick, Integrator::SemiImplicitEuler);
+        let (path_mid, force_mid, mid_ticks) =
+            replay_error(4, ContactGeometry::PerTick, Integrator::Midpoint);
+        assert_eq!(euler_ticks.midpoint, 0);
+        assert!(
+            path_mid < 0.2 * path_euler && force_mid < 1.1 * force_euler,
+            "midpoint: {path_mid:e} m, {force_mid:e} N; substeps: {path_euler:e} m, \
+             {force_euler:e} N"
+        );
+        assert!(mid_ticks.midpoint >= 950, "{mid_ticks:?}");
+    }
+
+    /// Where a joint is in Karnopp's stick band, the tick is taken in substeps: at rest, and
+    /// held by stiction against a torque below breakaway, no tick is a midpoint step; once
+    /// the joint slides freely, the midpoint step takes over.
+    #[test]
+    fn stuck_joints_are_integrated_in_substeps() {
+        let p = rig();
+        let mut plant = Plant::new(p, contour(), 1e-3, 1);
+        let below = DriveLimits::default().command_for([0.8 * p.friction.static_nm[0], 0.0]);
+        for _ in 0..200 {
+            plant.step(&below);
+        }
+        let held = plant.integrator_ticks();
+        assert_eq!((held.midpoint, held.substeps), (0, 200));
+        let above = DriveLimits::default()
+            .command_for([3.0 * p.friction.static_nm[0], 3.0 * p.friction.static_nm[1]]);
+        for _ in 0..200 {
+            plant.step(&above);
+        }
+        let sliding = plant.integrator_ticks();
+        assert!(sliding.midpoint > 150, "{sliding:?}");
     }
 }

@@ -34,6 +34,8 @@ struct SegCache {
     start_tangent: Vec2,
     end_tangent: Vec2,
     length: f64,
+    /// 1 / the squared distance from start to end (a line's closest point by a product), 1/m².
+    inv_length2: f64,
     /// At a convex joint with the previous segment (the contour turns right there, toward the
     /// workpiece, by more than [`CONVEX_JOINT_RAD`]): the previous segment's inward normal at
     /// the joint. The workpiece near such a joint is the intersection of the two half-planes,
@@ -65,6 +67,10 @@ impl SegCache {
             start_tangent: seg.tangent(0.0),
             end_tangent: seg.tangent(1.0),
             length: seg.length(),
+            inv_length2: match *seg {
+                Segment::Line { a, b } => 1.0 / (b - a).norm_squared(),
+                Segment::Arc { .. } => 0.0,
+            },
             convex_prev_inward: None,
             convex_next_inward: None,
         }
@@ -201,9 +207,14 @@ impl Contour {
 
     /// Inward normal angle at arc length `s_m`, rad.
     pub fn normal_angle_at(&self, s_m: f64) -> f64 {
-        let (i, u) = self.locate(s_m);
-        let n = self.segments[i].normal(u);
+        let n = self.normal_at(s_m);
         atan2(n.y, n.x)
+    }
+
+    /// Inward unit normal of the nominal contour at arc length `s_m`.
+    pub fn normal_at(&self, s_m: f64) -> Vec2 {
+        let (i, u) = self.locate(s_m);
+        self.segments[i].normal(u)
     }
 
     fn locate(&self, s_m: f64) -> (usize, f64) {
@@ -282,7 +293,7 @@ impl Contour {
             let (u, p, t, arc_dist) = match *seg {
                 Segment::Line { a, b } => {
                     let ab = b - a;
-                    let u = ((c - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+                    let u = ((c - a).dot(&ab) * k.inv_length2).clamp(0.0, 1.0);
                     (u, a + ab * u, k.start_tangent, 0.0)
                 }
                 Segment::Arc {
@@ -374,7 +385,7 @@ impl Contour {
                 };
                 // The rough surface tilts the normal by its slope.
                 let tilted = nout_nominal - t * dh;
-                let normal_out = tilted / tilted.norm();
+                let normal_out = tilted * (1.0 / tilted.norm());
                 let across = Vec2::new(-normal_out.y, normal_out.x);
                 out[n] = Contact {
                     penetration_m: pen,

@@ -46,16 +46,15 @@ impl Roughness {
         if self.table.is_empty() {
             return (0.0, 0.0, 0.0);
         }
-        let x = (s / ROUGHNESS_TABLE_STEP_M).max(0.0);
+        // Products by the step's inverse rather than quotients by the step: this runs in every
+        // contact query.
+        let inv_step = 1.0 / ROUGHNESS_TABLE_STEP_M;
+        let x = (s * inv_step).max(0.0);
         let k = (x as usize).min(self.table.len() - 2);
         let f = (x - k as f64).min(1.0);
         let (h0, d0) = self.table[k];
         let (h1, d1) = self.table[k + 1];
-        (
-            h0 + (h1 - h0) * f,
-            d0 + (d1 - d0) * f,
-            (d1 - d0) / ROUGHNESS_TABLE_STEP_M,
-        )
+        (h0 + (h1 - h0) * f, d0 + (d1 - d0) * f, (d1 - d0) * inv_step)
     }
 
     /// The offset and slope computed from the sinusoids directly.
