@@ -60,10 +60,12 @@ fn fast_on(workpiece: &str, seed: u64, recovery: bool) -> RunSetup {
 /// With the reaction, the search comes back at 3 mm/s along the normal: the tool still tracks
 /// to the end, every seed's return with the reaction is softer than any seed's without it, and
 /// the hardest contact is on average at most 0.7 times as hard. Measured on seeds 1-4: 23.4-23.7
-/// N with the reaction against 30.6-39.3 N without (mean ratio 0.66). How hard the return
-/// without the reaction is depends on where in the bounce the tool meets the surface, so the
-/// ratio of one seed is a matter of luck: on seeds 1-8 it is 0.60-0.88 here, 0.59-0.79 with 32
-/// substeps per tick and everything computed per substep.
+/// N with the reaction against 30.6-39.3 N without (mean ratio 0.66). This replaces a check of
+/// the ratio on every seed (at most 0.7), which the midpoint plant fails on seed 4 (0.77): how
+/// hard the return without the reaction is depends on where in the bounce the tool meets the
+/// surface, so the ratio of one seed is a matter of luck, and the converged reference (32
+/// substeps per tick, everything computed per substep) fails that check too, on seeds 1 and
+/// 3; on seeds 1-8 the ratio is 0.60-0.88 here, 0.59-0.79 for the reference.
 #[test]
 fn the_search_softens_the_return_after_a_rounded_corner_at_20_mm_s() {
     let mut failures = Vec::new();

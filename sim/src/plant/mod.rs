@@ -21,6 +21,9 @@ const MAX_CONTACTS: usize = 4;
 /// within a tick's reach at tracking speeds, about twenty at 600 mm/s.
 const MAX_CANDIDATES: usize = 32;
 
+// The midpoint step marks the touching candidates in the bits of a u32.
+const _: () = assert!(MAX_CANDIDATES <= 32);
+
 /// How much further than its speed at the tick's start carries it the tool may move toward a
 /// segment within the tick and still find it among the tick's candidates, m: ½ a T² at
 /// 200 m/s², twice what the drives can give the tip.
@@ -43,9 +46,12 @@ pub struct PlantTruth {
     pub tip_m: Vec2,
     /// Tool-centre velocity, m/s.
     pub tip_vel_m_s: Vec2,
-    /// Tool-centre acceleration, m/s².
+    /// Tool-centre acceleration, m/s²: J q̈ + J̇ q̇ with J, J̇ and q̇ of the tick's end and q̈
+    /// of its last evaluation (the midpoint's after a midpoint step, the last substep's).
     pub tip_acc_m_s2: Vec2,
-    /// Force the tool exerts on the workpiece, N.
+    /// Force the tool exerts on the workpiece, N, at the tick's last evaluation: half a tick
+    /// old after a midpoint step, a quarter after four substeps (as are `contacts`, `s_m`,
+    /// `normal_in` and `friction_nm`).
     pub contact_force_n: Vec2,
     /// Number of segments touched.
     pub contacts: u32,
@@ -81,7 +87,8 @@ pub struct Plant {
     qd: Vec2,
     dt_secs: f64,
     truth: PlantTruth,
-    /// Arc length (m) and outward normal of the first segment touched in the last substep.
+    /// Arc length (m) and outward normal of the first segment touched at the last evaluation
+    /// kept (the midpoint step's or the last substep's).
     first_contact: (f64, Vec2),
     /// The contacts the tool can make within the tick, found at its start (`frame.q`), with
     /// their penetration there (negative: not yet touching).
@@ -92,6 +99,7 @@ pub struct Plant {
     tick_secs: f64,
     /// The segments near the tool: the contact query's broad phase.
     near: NearSegments,
+    /// What the last evaluation kept computed.
     last: SubstepResult,
     /// D, C, J, J̇ and the tip at the current (q, q̇): computed once at the end of each
     /// substep and used by the tick's truth and by the next substep (one `terms` per substep).
@@ -106,8 +114,8 @@ pub struct Plant {
     samples: u32,
     /// Ticks since `trig` was last taken by `sincos` rather than carried by angle sums.
     ticks_since_exact_trig: u32,
-    /// The configuration terms the substeps use: of the tick's midpoint (per tick) or of the
-    /// substep's start (per substep).
+    /// The configuration terms the midpoint step and the substeps use: of the tick's midpoint
+    /// (per tick) or of the substep's start (per substep).
     frame: TickFrame,
     /// The joint accelerations last evaluated (by the midpoint step or the last substep): the
     /// midpoint step's prediction, with the jump of the drive torques added, rad/s².
@@ -146,7 +154,8 @@ struct Evaluation {
     first_contact: (f64, Vec2),
 }
 
-/// What the last substep computed, kept for the tick's truth and the sensor.
+/// What the last evaluation kept (the midpoint step's or the last substep's) computed, for the
+/// tick's truth and the sensor.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct SubstepResult {
     contact_force: Vec2,
@@ -402,7 +411,8 @@ impl Plant {
     /// displacement and velocity through the frame's Jacobian): penalty normal force with
     /// damping, regularised Coulomb friction along the surface; with the friction torques and
     /// the joint accelerations they give under drive torques `tau` (2.2). The penetrations
-    /// move with the tool from where the candidates were found (per substep: found here).
+    /// move with the tool from where the candidates were found (at the tick's start, or per
+    /// substep at the substep's).
     #[inline]
     fn evaluate(&self, tau: &Vec2, q: Vec2, qd: Vec2) -> Evaluation {
         let frame = &self.frame;
@@ -484,12 +494,13 @@ impl Plant {
         let q1 = q_mid + qd1 * (0.5 * t);
         let keeps_moving = |v0: f64, v1: f64| v1.abs() >= band && sgn(v1) == sgn(v0);
         let tol = self.params.midpoint_tolerance_m_s;
-        let error_m_s2 = (self.frame.jacobian * (e.qdd - a_pred) * (0.5 * t)).norm_squared();
+        let error_sq_m2_s2 = (self.frame.jacobian * (e.qdd - a_pred) * (0.5 * t)).norm_squared();
         if e.stuck[0]
             || e.stuck[1]
             || !keeps_moving(qd0.x, qd1.x)
             || !keeps_moving(qd0.y, qd1.y)
-            || error_m_s2 > tol * tol
+            || error_sq_m2_s2.is_nan()
+            || error_sq_m2_s2 > tol * tol
             || self.contacts_change(qd0, q1, qd1, e.touching)
         {
             return None;
@@ -740,10 +751,11 @@ mod tests {
     }
 
     /// The midpoint step, second order, strays a tenth as far from the reference's path as
-    /// four semi-implicit Euler substeps (measured: 2.7 against 27.6 µm), with as small a
-    /// contact-force error (0.0145 against 0.0139 N: the force it reports is the midpoint's,
-    /// half a tick before the reference's), and is kept in nearly every tick of smooth
-    /// tracking (999 of 1000).
+    /// four semi-implicit Euler substeps (measured: 2.7 against 27.6 µm), with a contact-force
+    /// error 4% larger (0.0145 against 0.0139 N; the bound allows 10%): the force it reports
+    /// is the midpoint's, half a tick before the reference's, where the substeps' is a quarter
+    /// tick before it, so this measure is biased against it. It is kept in nearly every tick
+    /// of smooth tracking (999 of 1000).
     #[test]
     fn the_midpoint_step_is_more_accurate_than_substeps_in_smooth_tracking() {
         let (path_euler, force_euler, euler_ticks) =
@@ -757,6 +769,70 @@ mod tests {
              {force_euler:e} N"
         );
         assert!(mid_ticks.midpoint >= 950, "{mid_ticks:?}");
+    }
+
+    /// A midpoint step turned down leaves nothing behind: with a tolerance no step meets, the
+    /// replay is the substeps' bit for bit.
+    #[test]
+    fn a_turned_down_midpoint_step_leaves_the_plant_as_it_was() {
+        use crate::bench::{TrackingProbe, bench_setup};
+        let probe = TrackingProbe::new(&bench_setup().unwrap(), 300).unwrap();
+        let start = *probe.rig.plant().truth();
+        let run = |integrator, tol| {
+            let mut p = rig();
+            p.integrator = integrator;
+            p.midpoint_tolerance_m_s = tol;
+            let mut plant = Plant::new(p, contour(), 1e-3, 1);
+            plant.set_state(start.q_rad, start.qd_rad_s);
+            let truths: Vec<_> = probe
+                .commands
+                .iter()
+                .map(|c| {
+                    plant.step(c);
+                    *plant.truth()
+                })
+                .collect();
+            (truths, plant.integrator_ticks())
+        };
+        let (euler, _) = run(Integrator::SemiImplicitEuler, 3e-5);
+        let (refused, ticks) = run(Integrator::Midpoint, f64::MIN_POSITIVE);
+        assert_eq!(ticks.midpoint, 0, "{ticks:?}");
+        assert!(euler == refused, "a turned-down step changed the plant");
+        // And with the shipped tolerance the steps are taken, so the comparison can differ.
+        let (kept, ticks) = run(Integrator::Midpoint, 3e-5);
+        assert!(ticks.midpoint > 250 && kept != euler, "{ticks:?}");
+    }
+
+    /// The first contact of the approach starts within a tick taken in substeps: in the tick
+    /// where the truth first reports it, or (when it starts in the last quarter of a tick,
+    /// after the substep the truth reports) in the one before; the ticks of free flight
+    /// before it are midpoint steps.
+    #[test]
+    fn the_first_contact_is_taken_in_substeps() {
+        let mut rig = crate::bench::bench_setup().unwrap().rig();
+        let mut substep_ticks = Vec::new();
+        let mut first = None;
+        for k in 0..20_000 {
+            let before = rig.plant().integrator_ticks().substeps;
+            rig.step();
+            substep_ticks.push(rig.plant().integrator_ticks().substeps > before);
+            if rig.plant().truth().contacts > 0 {
+                first = Some(k);
+                break;
+            }
+        }
+        let k = first.expect("the approach reaches the workpiece");
+        assert!(
+            substep_ticks[k] || substep_ticks[k - 1],
+            "first contact at tick {k} in midpoint steps"
+        );
+        // The ticks of free flight just before are midpoint steps (all 30 before it, measured):
+        // the substeps are there for the contact, not for the whole approach.
+        assert!(
+            substep_ticks[k - 11..k - 1].iter().all(|s| !s),
+            "{:?}",
+            &substep_ticks[k - 11..=k]
+        );
     }
 
     /// Where a joint is in Karnopp's stick band, the tick is taken in substeps: at rest, and
