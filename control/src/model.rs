@@ -280,56 +280,46 @@ mod tests {
     /// to the limit and angles all around; beyond the limit the angles are evaluated directly.
     #[test]
     fn advanced_trig_matches_sincos() {
-        let mut worst: f64 = 0.0;
-        for i in 0..2000 {
-            let q0 = [
-                -7.0 + 14.0 * f64::from(i) / 1999.0,
-                3.0 - 0.003 * f64::from(i),
-            ];
+        // The largest difference from `sincos` after `steps` angle-sum steps of the `i`-th
+        // step size from `q0`.
+        let drift = |i: u32, q0: [f64; 2], steps: usize| {
             let dq = [
                 ANGLE_SUM_MAX_RAD * (f64::from(i % 37) / 18.0 - 1.0),
                 -ANGLE_SUM_MAX_RAD * (f64::from(i % 11) / 5.0 - 1.0),
             ];
             let mut q = q0;
             let mut trig = JointTrig::of(&q0);
-            for _ in 0..3 {
+            for _ in 0..steps {
                 q = [q[0] + dq[0], q[1] + dq[1]];
                 trig = trig.advanced(&q, &dq);
             }
             let exact = JointTrig::of(&q);
-            for (a, b) in [
+            [
                 (trig.s1, exact.s1),
                 (trig.c1, exact.c1),
                 (trig.s2, exact.s2),
                 (trig.c2, exact.c2),
-            ] {
-                worst = worst.max(libm::fabs(a - b));
-            }
-        }
+            ]
+            .iter()
+            .fold(0.0f64, |w, (a, b)| w.max(libm::fabs(a - b)))
+        };
+        let worst = (0..2000)
+            .map(|i| {
+                let q0 = [
+                    -7.0 + 14.0 * f64::from(i) / 1999.0,
+                    3.0 - 0.003 * f64::from(i),
+                ];
+                drift(i, q0, 3)
+            })
+            .fold(0.0f64, f64::max);
         // An ulp of a value near 1 is 2.2e-16; the rounding of q itself adds about that.
         assert!(worst < 2e-15, "worst difference {worst:e}");
-        let mut worst_64: f64 = 0.0;
-        for i in 0..500 {
-            let dq = [
-                ANGLE_SUM_MAX_RAD * (f64::from(i % 37) / 18.0 - 1.0),
-                -ANGLE_SUM_MAX_RAD * (f64::from(i % 11) / 5.0 - 1.0),
-            ];
-            let mut q = [-7.0 + 0.028 * f64::from(i), 3.0 - 0.012 * f64::from(i)];
-            let mut trig = JointTrig::of(&q);
-            for _ in 0..64 {
-                q = [q[0] + dq[0], q[1] + dq[1]];
-                trig = trig.advanced(&q, &dq);
-            }
-            let exact = JointTrig::of(&q);
-            for (a, b) in [
-                (trig.s1, exact.s1),
-                (trig.c1, exact.c1),
-                (trig.s2, exact.s2),
-                (trig.c2, exact.c2),
-            ] {
-                worst_64 = worst_64.max(libm::fabs(a - b));
-            }
-        }
+        let worst_64 = (0..500)
+            .map(|i| {
+                let q0 = [-7.0 + 0.028 * f64::from(i), 3.0 - 0.012 * f64::from(i)];
+                drift(i, q0, 64)
+            })
+            .fold(0.0f64, f64::max);
         assert!(
             worst_64 < 4e-14,
             "worst difference after 64 steps {worst_64:e}"
