@@ -58,7 +58,7 @@ fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("run");
     g.sample_size(10);
     g.bench_function("table_3_2_150s", |b| {
-        b.iter(|| black_box(setup.run(BENCH_RUN_SECS, || false, |_| {}).ticks))
+        b.iter(|| black_box(setup.run(BENCH_RUN_SECS, || false, |_, _| {}).ticks))
     });
     g.finish();
 }

@@ -42,7 +42,7 @@ pub fn run_preset(name: &str, seed: u64, duration_secs: f64) -> Observed {
     let outcome = setup.run(
         duration_secs,
         || false,
-        |s| {
+        |s, _| {
             let (t, truth) = (&s.tel, &s.truth);
             if t.phase != Phase::Tracking {
                 return;
@@ -78,7 +78,7 @@ pub fn metrics_on_seeds(name: &str, duration_secs: f64) -> Vec<sim::Metrics> {
                     .name(format!("{name}-seed-{seed}"))
                     .spawn_scoped(scope, move || {
                         setup(name, seed)
-                            .run(duration_secs, || false, |_| {})
+                            .run(duration_secs, || false, |_, _| {})
                             .metrics
                     })
                     .expect("a thread")

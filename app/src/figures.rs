@@ -125,7 +125,7 @@ impl Trace {
 }
 
 impl TickSink for Trace {
-    fn push(&mut self, s: &Sample) -> Result<(), RecordError> {
+    fn push(&mut self, s: &Sample, _events: &[sim::RunEvent]) -> Result<(), RecordError> {
         self.time_s.push(s.tel.time_s as f32);
         let mut row = [0.0f32; PLOTTED_LEN];
         for (v, x) in row.iter_mut().zip(signals::plotted_row(s)) {

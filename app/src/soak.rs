@@ -5,18 +5,20 @@
 //! Invariants, each counted as a violation when broken:
 //! - every tick the loop ran reached the telemetry thread (no ring drop) and the recording
 //!   (recorded = run, no gap), and the window ring saw consecutive tick numbers;
+//! - no run event was dropped (loop and window), and every parameter set in force was one
+//!   the soak sent;
 //! - no allocation inside a tick (the counting allocator of `main.rs`);
 //! - a finite drive command within ±0.85 and finite torques at every tick;
 //! - resident memory under the set bound.
 
 use crate::rt::{Command, LoopStats, RtConfig};
 use crate::telemetry::resident_bytes;
-use crate::telemetry::{RecordingState, TelemetryCommand, ViewerTarget};
+use crate::telemetry::{RecordingState, TelemetryCommand, ViewerTarget, WindowMsg};
 use control::{PARAMS, Panel};
 use rand_core::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
-use sim::{Fault, FaultKind, RunSetup};
+use sim::{EventKind, Fault, FaultKind, RunSetup};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -75,8 +77,16 @@ pub struct SoakSummary {
     pub resets: u64,
     /// Times the viewer connected and disconnected.
     pub viewer_toggles: u64,
-    /// Stops seen, by reason.
-    pub stops: BTreeMap<String, u64>,
+    /// Stops seen, by kind (the `stopped` events' `stop_kind`).
+    pub stops: BTreeMap<&'static str, u64>,
+    /// Run events seen by the window, by kind.
+    pub events: BTreeMap<&'static str, u64>,
+    /// Run events the loop dropped (no room in their tick, or a full ring).
+    pub event_drops: u64,
+    /// Events and metrics the window's ring dropped.
+    pub window_msg_drops: u64,
+    /// Parameter sets in force whose version the soak never sent.
+    pub unknown_param_versions: u64,
     /// Loop stalls the thread went through.
     pub loop_stalls: u64,
     /// Resident memory after the first second, at most, and at the end, MiB.
@@ -120,8 +130,8 @@ pub fn soak(
     };
     let (wp, plant) = ((*opts.setup.workpiece).clone(), opts.setup.rig);
     let mut rt = crate::rt::spawn(cfg)?;
-    let samples = rt.take_samples();
-    let mut tel = crate::telemetry::spawn(samples, wp, plant, base, ViewerTarget::None, 50.0)?;
+    let (samples, events) = rt.take_streams();
+    let mut tel = crate::telemetry::spawn(samples, events, wp, plant, ViewerTarget::None, 50.0)?;
     tel.send(TelemetryCommand::StartRecording(opts.record_dir.clone()));
     let mut sum = SoakSummary {
         seed: opts.seed,
@@ -132,7 +142,6 @@ pub fn soak(
     let mut next_report = 10.0;
     let mut next_tick: Option<u64> = None;
     let mut window_drops_seen = 0u64;
-    let mut last_stop: Option<String> = None;
     let mut loop_stats = LoopStats::default();
     let mut version = 0u64;
     let mut viewer_on = false;
@@ -146,14 +155,8 @@ pub fn soak(
             sum.bad_commands += u64::from(!ok);
             sum.ticks_seen += 1;
             next_tick = Some(s.tick + 1);
-            let stop = t.stop.map(|r| r.to_string());
-            if stop.is_some() && stop != last_stop {
-                *sum.stops
-                    .entry(stop.clone().unwrap_or_default())
-                    .or_default() += 1;
-            }
-            last_stop = stop;
         }
+        read_events(&mut sum, &mut tel.window_msgs, version);
         // Tick continuity, allowing for the window ring's counted drops.
         let st = tel.status();
         if let Some(n) = next_tick {
@@ -234,6 +237,7 @@ pub fn soak(
     while tel.window.pop().is_ok() {
         sum.ticks_seen += 1;
     }
+    read_events(&mut sum, &mut tel.window_msgs, version);
     let st = tel.status();
     fill(&mut sum, &loop_stats, &st, start.elapsed().as_secs_f64());
     let paths = match &st.recording {
@@ -245,6 +249,7 @@ pub fn soak(
         sum.recording = vec![
             paths.rrd.display().to_string(),
             paths.csv.display().to_string(),
+            paths.events.display().to_string(),
         ];
     }
     let mut v = Vec::new();
@@ -268,6 +273,18 @@ pub fn soak(
     }
     if sum.tick_allocations != Some(0) {
         v.push(format!("tick allocations: {:?}", sum.tick_allocations));
+    }
+    if sum.event_drops > 0 || sum.window_msg_drops > 0 {
+        v.push(format!(
+            "run events dropped: {} by the loop, {} on the window ring",
+            sum.event_drops, sum.window_msg_drops
+        ));
+    }
+    if sum.unknown_param_versions > 0 {
+        v.push(format!(
+            "{} parameter sets in force that the soak never sent",
+            sum.unknown_param_versions
+        ));
     }
     if sum.bad_commands > 0 {
         v.push(format!("{} ticks with a bad command", sum.bad_commands));
@@ -300,6 +317,24 @@ fn fill(
     sum.ticks_recorded = st.recording.ticks();
     sum.recording_gaps = st.recording.gaps();
     sum.window_drops = st.window_drops;
+    sum.event_drops = ls.event_drops;
+    sum.window_msg_drops = st.window_msg_drops;
+}
+
+/// Counts the run events the window got: by kind, the stops by their kind, and parameter sets
+/// whose version is beyond the last one sent (`sent_version`).
+fn read_events(sum: &mut SoakSummary, msgs: &mut rtrb::Consumer<WindowMsg>, sent_version: u64) {
+    while let Ok(m) = msgs.pop() {
+        let WindowMsg::Event(e) = m else { continue };
+        *sum.events.entry(e.kind.name()).or_default() += 1;
+        match e.kind {
+            EventKind::Stopped { reason } => {
+                *sum.stops.entry(reason.kind().name()).or_default() += 1
+            }
+            EventKind::Params(p) if p.version > sent_version => sum.unknown_param_versions += 1,
+            _ => {}
+        }
+    }
 }
 
 /// A uniform number in [0, 1).

@@ -132,35 +132,28 @@ fn short_run_writes_csv_with_header_and_every_tick() {
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     let header = lines.next().unwrap();
-    assert!(header.starts_with("time_s [s],phase_code [1],"), "{header}");
+    assert!(
+        header.starts_with("time_s [s],phase_code [1],stop_code [1],"),
+        "{header}"
+    );
     assert_eq!(lines.count() as u64, v["ticks"].as_u64().unwrap());
-    for key in [
-        "mean_tangent_velocity_mm_s",
-        "rms_velocity_error_mm_s",
-        "mean_normal_force_n",
-        "rms_force_error_n",
-        "mean_abs_tangent_force_n",
-        "max_abs_tangent_disturbance_n",
-        "velocity_overshoot_mm_s",
-        "torque_chatter_nm",
-        "velocity_chatter_mm_s",
-        "jam_time_s",
-        "contact_loss_time_s",
-        "distance_mm",
-        "end_reached",
-        "safety_stop",
-        "stop",
-        "tracking_start_s",
-        "rms_tangent_velocity_error_mm_s",
-        "separation_time_s",
-        "motion_start_s",
-        "last_junction_stall_s",
-        "last_junction_min_tangent_force_n",
-        "search_time_s",
-    ] {
-        assert!(v["metrics"].get(key).is_some(), "metric {key} missing");
-    }
-    assert_eq!(v["metrics"].as_object().unwrap().len(), 22);
+    // The keys are the metrics table's, in its order, and nothing else.
+    let keys: Vec<&str> = v["metrics"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
+    let table: Vec<&str> = sim::metrics::metric_keys().collect();
+    let mut sorted = table.clone();
+    sorted.sort_unstable();
+    assert_eq!(keys, sorted, "serde_json's map sorts the keys");
+    assert!(table.len() >= 23 && table.contains(&"stop_kind"));
+    assert_eq!(
+        v["metrics"]["stop_kind"],
+        serde_json::Value::Null,
+        "1 s: no stop"
+    );
     // A second run never overwrites the first one's file.
     let (code, out, err) = contourlab(&["run", "--duration", "1", "--csv", csv.to_str().unwrap()]);
     assert_ne!(code, 0);

@@ -6,7 +6,7 @@ use control::Phase;
 use egui::accesskit::Role;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use sim::{PlantParams, RunConfig, Workpiece};
+use sim::{PlantParams, RunConfig, RunSetup, Workpiece};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -119,7 +119,7 @@ fn start_stop_and_reset_buttons_drive_the_run() {
         b.last.is_some_and(|s| s.tel.phase == Phase::Stopped)
     });
     assert!(
-        h.query_by_label_contains("STOPPED: stopped by operator")
+        h.query_by_label_contains("STOPPED (user_stop): stopped by operator")
             .is_some()
     );
     h.get_by_label("Reset").click();
@@ -341,7 +341,7 @@ fn the_sweep_panel_runs_shows_progress_and_applies_the_best_value() {
         let r = &result.runs[7];
         let mut alone = sweep.base.with_params(sweep.params_at(3));
         alone.seed = r.seed;
-        assert_eq!(alone.run(150.0, || false, |_| {}).metrics, r.metrics);
+        assert_eq!(alone.run(150.0, || false, |_, _| {}).metrics, r.metrics);
         let curve = p.curve();
         assert_eq!(curve.len(), 4);
         let best = curve
@@ -369,6 +369,9 @@ fn the_sweep_panel_runs_shows_progress_and_applies_the_best_value() {
     );
 }
 
+/// The window's "this run" is the telemetry thread's one metrics observer over the live loop's
+/// ticks: a run started after idle ticks ends with the summary `contourlab run` gives for the
+/// same set, seed and workpiece, bit for bit.
 #[test]
 fn metrics_go_live_summarise_the_run_and_stay_as_the_previous_run() {
     let mut b = bench();
@@ -377,15 +380,27 @@ fn metrics_go_live_summarise_the_run_and_stay_as_the_previous_run() {
     step_until(&mut h, "idle", |b| {
         b.last.is_some_and(|s| s.tel.phase == Phase::Idle)
     });
-    assert!(h.query_by_label("no tracking yet").is_some());
+    assert!(h.query_by_label("no run yet").is_some());
     h.get_by_label("Start").click();
-    step_until_for(&mut h, 30, "live metrics", |b| b.live.current().is_some());
+    step_until_for(&mut h, 30, "live metrics", |b| {
+        b.metrics.run.current().is_some()
+    });
     assert!(h.query_by_label("live, over the tracking phase").is_some());
     step_until_for(&mut h, 60, "the end of the contour", |b| {
-        b.live.summary.is_some()
+        b.metrics.run.summary().is_some()
     });
-    let summary = h.state().live.summary.clone().expect("summary");
+    let summary = h.state().metrics.run.summary().cloned().expect("summary");
     assert!(summary.end_reached, "{summary:?}");
+    let headless = {
+        let b = h.state();
+        RunSetup::new(b.loaded.params, b.plant, b.workpiece.clone(), 1)
+            .run(150.0, || false, |_, _| {})
+            .metrics
+    };
+    assert_eq!(
+        summary, headless,
+        "the window's summary is `run`'s, bit for bit"
+    );
     // The mean tangent velocity is near v_c.
     let v_c = h.state().applied.velocity.v_c_mm_s;
     assert!(
@@ -394,7 +409,7 @@ fn metrics_go_live_summarise_the_run_and_stay_as_the_previous_run() {
     );
     h.step();
     assert!(
-        h.query_by_label_contains("run ended: end of contour")
+        h.query_by_label_contains("run ended (end_of_contour): end of contour reached")
             .is_some()
     );
     assert!(
@@ -416,14 +431,14 @@ fn metrics_go_live_summarise_the_run_and_stay_as_the_previous_run() {
     assert!(prev.start_s.is_some() && b.run_start_s.is_none());
     assert_eq!(prev.metrics.as_ref(), Some(&summary));
     assert!(!prev.history.is_empty());
-    assert!(b.live.current().is_none() && b.history.len() < 10_000);
+    assert!(b.metrics.run.current().is_none() && b.history.len() < 10_000);
     h.step();
     assert!(
         h.query_by_label("previous run").is_some(),
         "no overlay switch"
     );
     assert!(
-        h.query_by_label("previous run -> this: K_v 10 -> 20")
+        h.query_by_label("previous run -> this: K_v: 10 -> 20 1/s")
             .is_some()
     );
 }

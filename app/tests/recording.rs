@@ -33,8 +33,8 @@ fn record_run<S: sim::TickSink>(
     let res = setup.run(
         secs,
         || false,
-        |s| {
-            assert!(recording.push(s));
+        |s, e| {
+            assert!(recording.push(s, e));
             normal.push(s.tel.force_normal_n);
         },
     );
@@ -265,7 +265,7 @@ fn record_live(
 ) -> (PathBuf, PathBuf, telemetry::TelemetryStatus) {
     let dir = temp_dir(name);
     let setup = setup(1);
-    let (wp, plant, set) = ((*setup.workpiece).clone(), setup.rig, setup.params);
+    let (wp, plant) = ((*setup.workpiece).clone(), setup.rig);
     let cfg = RtConfig {
         autostart: true,
         realtime: false,
@@ -273,8 +273,8 @@ fn record_live(
         ..RtConfig::new(setup)
     };
     let mut rt = spawn_loop(cfg).expect("loop");
-    let samples = rt.take_samples();
-    let mut tel = telemetry::spawn(samples, wp, plant, set, viewer, 50.0).expect("telemetry");
+    let (samples, events) = rt.take_streams();
+    let mut tel = telemetry::spawn(samples, events, wp, plant, viewer, 50.0).expect("telemetry");
     assert!(tel.send(TelemetryCommand::StartRecording(dir.clone())));
     let end = Instant::now() + Duration::from_secs_f64(secs);
     let mut during = Some(during);
@@ -386,16 +386,16 @@ fn bad_folders_and_existing_files_are_refused() {
     );
     // Through the telemetry thread: an error notice and a failed state, and the loop goes on.
     let setup = setup(1);
-    let (wp, plant, set) = ((*setup.workpiece).clone(), setup.rig, setup.params);
+    let (wp, plant) = ((*setup.workpiece).clone(), setup.rig);
     let mut rt = spawn_loop(RtConfig {
         autostart: true,
         realtime: false,
         ..RtConfig::new(setup)
     })
     .expect("loop");
-    let samples = rt.take_samples();
+    let (samples, events) = rt.take_streams();
     let mut tel =
-        telemetry::spawn(samples, wp, plant, set, ViewerTarget::None, 50.0).expect("telemetry");
+        telemetry::spawn(samples, events, wp, plant, ViewerTarget::None, 50.0).expect("telemetry");
     tel.send(TelemetryCommand::StartRecording(dir.join("missing")));
     let wait = Instant::now() + Duration::from_secs(5);
     let notice = loop {
@@ -422,8 +422,9 @@ fn bad_folders_and_existing_files_are_refused() {
     tel.shutdown();
 }
 
-/// A parameter edit (old → new) reaches the recording as a text event at the simulated time of
-/// the first tick that runs with the new set, not at the time it was typed or at t = 0.
+/// A parameter set (old → new) reaches the recording as its `params` event at the tick it
+/// takes effect, not at the time it was typed or at t = 0: as text in the `.rrd` at that tick's
+/// simulated time, and as a line of the recording's events file with that tick.
 #[test]
 fn parameter_edits_are_recorded_at_the_tick_they_take_effect() {
     let dir = temp_dir("edits");
@@ -436,9 +437,9 @@ fn parameter_edits_are_recorded_at_the_tick_they_take_effect() {
         ..RtConfig::new(setup)
     })
     .expect("loop");
-    let samples = rt.take_samples();
+    let (samples, events) = rt.take_streams();
     let mut tel =
-        telemetry::spawn(samples, wp, plant, params, ViewerTarget::None, 50.0).expect("telemetry");
+        telemetry::spawn(samples, events, wp, plant, ViewerTarget::None, 50.0).expect("telemetry");
     assert!(tel.send(TelemetryCommand::StartRecording(dir.clone())));
     let mut took_effect = None;
     let mut sent = false;
@@ -448,16 +449,11 @@ fn parameter_edits_are_recorded_at_the_tick_they_take_effect() {
         while let Ok(s) = tel.window.pop() {
             if !sent && s.tel.time_s > 2.0 {
                 params.velocity.k_v = 13.5;
-                assert!(tel.send(TelemetryCommand::ParamEdits {
-                    version: 1,
-                    params: Box::new(params),
-                    edits: vec!["K_v: 10 -> 13.5 1/s".into()],
-                }));
                 assert!(rt.send(contourlab::rt::Command::Apply { version: 1, params }));
                 sent = true;
             }
             if s.params_version == 1 && took_effect.is_none() {
-                took_effect = Some(s.tel.time_s);
+                took_effect = Some((s.tick, s.tel.time_s));
             }
         }
         std::thread::sleep(Duration::from_millis(5));
@@ -474,10 +470,21 @@ fn parameter_edits_are_recorded_at_the_tick_they_take_effect() {
     let events = rrd_events(&dir.join("contourlab-001.rrd"));
     let edit: Vec<_> = events
         .iter()
-        .filter(|(_, text)| text == "edit K_v: 10 -> 13.5 1/s")
+        .filter(|(_, text)| text == "parameter set 1 in force: K_v: 10 -> 13.5 1/s")
         .collect();
     assert_eq!(edit.len(), 1, "{events:?}");
-    let at_ns = (took_effect.expect("applied") * 1e9).round() as i64;
+    let (tick, time_s) = took_effect.expect("applied");
+    let lines = std::fs::read_to_string(dir.join("contourlab-001.events.jsonl")).expect("events");
+    let params: Vec<serde_json::Value> = lines
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a JSON line"))
+        .filter(|v: &serde_json::Value| v["kind"] == "params")
+        .collect();
+    assert_eq!(params.len(), 1, "{lines}");
+    assert_eq!(params[0]["tick"], tick);
+    assert_eq!(params[0]["changes"][0]["key"], "velocity.k_v");
+    assert_eq!(params[0]["changes"][0]["new"], 13.5);
+    let at_ns = (time_s * 1e9).round() as i64;
     assert!(
         (edit[0].0 - at_ns).abs() <= 1,
         "edit logged at {} ns, the set took effect at {at_ns} ns",
@@ -504,7 +511,11 @@ fn a_full_disk_under_the_csv_leaves_both_files_readable() {
     );
     let mut recording = Recording::new(sink);
     let mut took = 0u64;
-    let res = setup.run(10.0, || false, |s| took += u64::from(recording.push(s)));
+    let res = setup.run(
+        10.0,
+        || false,
+        |s, e| took += u64::from(recording.push(s, e)),
+    );
     assert_eq!(res.ticks, 10_000, "the run stopped with the disk");
     assert!(took < res.ticks, "the disk never filled");
     let (result, sink) = recording.finish_into_sink();

@@ -49,10 +49,10 @@ pub use monitor::{MonitorCounts, MonitorLimits, SensorMonitor};
 pub use normal::{NormalEstimator, NormalEstimatorOutput, NormalGains};
 pub use params::{
     ControllerParams, EstimationParams, ForceParams, MonitorParams, MotionParams, ORDERED, PARAMS,
-    Panel, ParamError, ParamSpec, RecoveryGains, RecoveryParams, SafetyParams, SequenceParams,
-    SiParams, Source, TangentController, VelocityParams, param,
+    Panel, ParamChange, ParamError, ParamSpec, RecoveryGains, RecoveryParams, SafetyParams,
+    SequenceParams, SiParams, Source, TangentController, VelocityParams, param,
 };
-pub use phase::{Phase, StopReason};
+pub use phase::{Phase, Sensor, StopKind, StopReason};
 pub use safety::SafetyLimits;
 pub use sequencer::{Fixture, Reference, SequenceTiming, Sequencer};
 pub use supervisor::Supervisor;

@@ -16,7 +16,7 @@
 //! | a force reading at the sensor's range | saturated | ride through up to `saturation`, then stop ([`StopReason::ForceSaturated`]) |
 //! | a force reading far from the last accepted one | a spike | rejected (the last accepted reading is used); `spike_ticks` in a row: stop ([`StopReason::ForceImplausible`]) |
 
-use crate::phase::StopReason;
+use crate::phase::{Sensor, StopReason};
 use crate::types::SensorReadings;
 
 /// The monitor's limits, SI units (from `MonitorParams`).
@@ -167,7 +167,7 @@ impl SensorMonitor {
         for (i, stale) in self.encoder_stale.iter().enumerate() {
             if *stale >= encoder_limit {
                 note(StopReason::SensorStale {
-                    sensor: if i == 0 { "encoder 1" } else { "encoder 2" },
+                    sensor: Sensor::Encoder(if i == 0 { 1 } else { 2 }),
                     ms: f64::from(*stale) * dt_secs * 1e3,
                 });
             }
@@ -184,7 +184,7 @@ impl SensorMonitor {
             self.counts.stale_force_ticks += 1;
             if self.force_stale >= ticks(limits.force_stale_s, dt_secs) {
                 note(StopReason::SensorStale {
-                    sensor: "force sensor",
+                    sensor: Sensor::Force,
                     ms: f64::from(self.force_stale) * dt_secs * 1e3,
                 });
             }
@@ -298,7 +298,7 @@ mod tests {
             (
                 9,
                 StopReason::SensorStale {
-                    sensor: "force sensor",
+                    sensor: Sensor::Force,
                     ms: 5.0
                 }
             )
@@ -336,7 +336,7 @@ mod tests {
             (
                 14,
                 StopReason::SensorStale {
-                    sensor: "encoder 1",
+                    sensor: Sensor::Encoder(1),
                     ..
                 }
             )

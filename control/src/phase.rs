@@ -34,6 +34,30 @@ impl Phase {
         }
     }
 
+    /// Every phase, in the order of a run (Idle 0 to Stopped 6).
+    pub const ALL: [Self; 7] = [
+        Self::Idle,
+        Self::BiasCapture,
+        Self::MoveToStart,
+        Self::Settle,
+        Self::Approach,
+        Self::Tracking,
+        Self::Stopped,
+    ];
+
+    /// Machine-readable name (snake case): the run events' `from` and `to`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Idle => "idle",
+            Self::BiasCapture => "bias_capture",
+            Self::MoveToStart => "move_to_start",
+            Self::Settle => "settle",
+            Self::Approach => "approach",
+            Self::Tracking => "tracking",
+            Self::Stopped => "stopped",
+        }
+    }
+
     /// Numeric code for telemetry files (the order of the variants, Idle 0 to Stopped 6).
     pub fn code(self) -> f64 {
         f64::from(self as u8)
@@ -83,8 +107,8 @@ pub enum StopReason {
     Unreachable,
     /// A sensor stopped updating: its sample counter stood still for the monitor's limit.
     SensorStale {
-        /// Which sensor ("force sensor", "encoder 1", "encoder 2").
-        sensor: &'static str,
+        /// Which sensor.
+        sensor: Sensor,
         /// How long it had not updated, ms.
         ms: f64,
     },
@@ -123,21 +147,177 @@ pub enum StopReason {
     },
 }
 
-impl StopReason {
+/// A sensor the monitor watches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sensor {
+    /// The wrist force/torque sensor.
+    Force,
+    /// A joint's encoder: 1 (shoulder) or 2 (elbow).
+    Encoder(u8),
+}
+
+impl core::fmt::Display for Sensor {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Force => write!(f, "force sensor"),
+            Self::Encoder(joint) => write!(f, "encoder {joint}"),
+        }
+    }
+}
+
+/// The machine-readable kind of a [`StopReason`]: what targets, tests, files and the window
+/// match on, never the human message. Its [`StopKind::name`] is the `stop_kind` of
+/// `contourlab run --json`, the run events and Rerun; its [`StopKind::code`] the CSV's
+/// `stop_code` column.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopKind {
+    /// [`StopReason::EndOfContour`].
+    EndOfContour,
+    /// [`StopReason::Operator`].
+    UserStop,
+    /// [`StopReason::Emergency`].
+    EmergencyStop,
+    /// [`StopReason::VelocityLimit`].
+    VelocityLimit,
+    /// [`StopReason::NonFinite`].
+    NonFinite,
+    /// [`StopReason::Workspace`].
+    Workspace,
+    /// [`StopReason::Singular`].
+    Singularity,
+    /// [`StopReason::NoContact`].
+    NoContact,
+    /// [`StopReason::Unreachable`].
+    Unreachable,
+    /// [`StopReason::SensorStale`] of the force sensor.
+    SensorForceStale,
+    /// [`StopReason::SensorStale`] of an encoder.
+    SensorEncoderStale,
+    /// [`StopReason::EncoderJump`].
+    SensorEncoderJump,
+    /// [`StopReason::ForceSaturated`].
+    SensorForceSaturated,
+    /// [`StopReason::ForceImplausible`].
+    SensorForceImplausible,
+    /// [`StopReason::DriveFault`].
+    DriveNotReady,
+    /// [`StopReason::LoopStall`].
+    LoopStalled,
+    /// [`StopReason::ContactLost`].
+    ContactLost,
+}
+
+impl StopKind {
+    /// Every kind, in the order of their codes (1 to 17).
+    pub const ALL: [Self; 17] = [
+        Self::EndOfContour,
+        Self::UserStop,
+        Self::EmergencyStop,
+        Self::VelocityLimit,
+        Self::NonFinite,
+        Self::Workspace,
+        Self::Singularity,
+        Self::NoContact,
+        Self::Unreachable,
+        Self::SensorForceStale,
+        Self::SensorEncoderStale,
+        Self::SensorEncoderJump,
+        Self::SensorForceSaturated,
+        Self::SensorForceImplausible,
+        Self::DriveNotReady,
+        Self::LoopStalled,
+        Self::ContactLost,
+    ];
+
+    /// The stable name, snake case (`velocity_limit`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::EndOfContour => "end_of_contour",
+            Self::UserStop => "user_stop",
+            Self::EmergencyStop => "emergency_stop",
+            Self::VelocityLimit => "velocity_limit",
+            Self::NonFinite => "non_finite",
+            Self::Workspace => "workspace",
+            Self::Singularity => "singularity",
+            Self::NoContact => "no_contact",
+            Self::Unreachable => "unreachable",
+            Self::SensorForceStale => "sensor_force_stale",
+            Self::SensorEncoderStale => "sensor_encoder_stale",
+            Self::SensorEncoderJump => "sensor_encoder_jump",
+            Self::SensorForceSaturated => "sensor_force_saturated",
+            Self::SensorForceImplausible => "sensor_force_implausible",
+            Self::DriveNotReady => "drive_not_ready",
+            Self::LoopStalled => "loop_stalled",
+            Self::ContactLost => "contact_lost",
+        }
+    }
+
+    /// The kind of a name (`None` for an unknown one).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// The CSV's `stop_code`: 1 to 17 in [`StopKind::ALL`] order (0 is "not stopped").
+    pub fn code(self) -> u8 {
+        self as u8 + 1
+    }
+
     /// Whether the stop is a fault the controller detected (not the contour's end, not the
     /// operator).
-    pub fn is_fault(&self) -> bool {
-        !matches!(self, Self::EndOfContour | Self::Operator | Self::Emergency)
+    pub fn is_fault(self) -> bool {
+        !matches!(
+            self,
+            Self::EndOfContour | Self::UserStop | Self::EmergencyStop
+        )
     }
 
     /// Whether the stop switches the drives off instead of braking: the emergency stop, and a
     /// stale encoder (braking needs the joint velocity the encoders no longer give).
-    pub fn drives_off(&self) -> bool {
+    pub fn drives_off(self) -> bool {
+        matches!(self, Self::EmergencyStop | Self::SensorEncoderStale)
+    }
+}
+
+impl StopReason {
+    /// The machine-readable kind.
+    pub fn kind(&self) -> StopKind {
         match self {
-            Self::Emergency => true,
-            Self::SensorStale { sensor, .. } => sensor.starts_with("encoder"),
-            _ => false,
+            Self::EndOfContour => StopKind::EndOfContour,
+            Self::Operator => StopKind::UserStop,
+            Self::Emergency => StopKind::EmergencyStop,
+            Self::VelocityLimit { .. } => StopKind::VelocityLimit,
+            Self::NonFinite { .. } => StopKind::NonFinite,
+            Self::Workspace { .. } => StopKind::Workspace,
+            Self::Singular => StopKind::Singularity,
+            Self::NoContact => StopKind::NoContact,
+            Self::Unreachable => StopKind::Unreachable,
+            Self::SensorStale {
+                sensor: Sensor::Force,
+                ..
+            } => StopKind::SensorForceStale,
+            Self::SensorStale {
+                sensor: Sensor::Encoder(_),
+                ..
+            } => StopKind::SensorEncoderStale,
+            Self::EncoderJump { .. } => StopKind::SensorEncoderJump,
+            Self::ForceSaturated { .. } => StopKind::SensorForceSaturated,
+            Self::ForceImplausible { .. } => StopKind::SensorForceImplausible,
+            Self::DriveFault { .. } => StopKind::DriveNotReady,
+            Self::LoopStall { .. } => StopKind::LoopStalled,
+            Self::ContactLost { .. } => StopKind::ContactLost,
         }
+    }
+
+    /// Whether the stop is a fault the controller detected (not the contour's end, not the
+    /// operator).
+    pub fn is_fault(&self) -> bool {
+        self.kind().is_fault()
+    }
+
+    /// Whether the stop switches the drives off instead of braking ([`StopKind::drives_off`]).
+    pub fn drives_off(&self) -> bool {
+        self.kind().drives_off()
     }
 }
 
@@ -183,5 +363,43 @@ impl core::fmt::Display for StopReason {
             Self::Emergency => write!(f, "emergency stop: drives off"),
             Self::EndOfContour => write!(f, "end of contour reached"),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stop_kinds_have_unique_names_and_codes_in_order() {
+        for (i, k) in StopKind::ALL.iter().enumerate() {
+            assert_eq!(usize::from(k.code()), i + 1, "{k:?}");
+            assert_eq!(StopKind::from_name(k.name()), Some(*k));
+            assert!(
+                k.name()
+                    .bytes()
+                    .all(|b| b.is_ascii_lowercase() || b == b'_')
+            );
+        }
+        assert_eq!(StopKind::from_name("velocity limit"), None);
+    }
+
+    #[test]
+    fn a_stale_encoder_turns_the_drives_off_a_stale_force_sensor_brakes() {
+        let encoder = StopReason::SensorStale {
+            sensor: Sensor::Encoder(2),
+            ms: 6.0,
+        };
+        let force = StopReason::SensorStale {
+            sensor: Sensor::Force,
+            ms: 6.0,
+        };
+        assert!(encoder.drives_off() && !force.drives_off());
+        assert_eq!(
+            encoder.to_string(),
+            "encoder 2 stale: no new reading for 6 ms"
+        );
+        assert_eq!(force.kind().name(), "sensor_force_stale");
+        assert!(StopReason::Emergency.drives_off() && !StopReason::Operator.drives_off());
     }
 }

@@ -69,6 +69,9 @@ pub struct Telemetry {
     pub recovering: bool,
     /// Ramped velocity command, m/s.
     pub v_c_m_s: f64,
+    /// The velocity command the ramp heads for (the set's v_c), m/s: the ramp is done when
+    /// `v_c_m_s` equals it.
+    pub v_c_target_m_s: f64,
     /// Velocity reference x (2.38), m/s.
     pub v_ref_x_m_s: f64,
     /// Velocity reference y (2.38), m/s.

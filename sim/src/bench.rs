@@ -3,9 +3,9 @@
 
 use crate::error::FileError;
 use crate::presets::{ConfigError, DEFAULT_PRESET, RunConfig};
-use crate::rig::CONTROL_DT_SECS;
 use crate::rig::Rig;
 use crate::rig_params::PlantParams;
+use crate::sample::CONTROL_DT_SECS;
 use crate::setup::RunSetup;
 use crate::workpiece::Workpiece;
 use control::{DriveCommand, Phase, SensorReadings};
@@ -131,7 +131,7 @@ pub fn bench(repeats: usize) -> Result<BenchResult, BenchError> {
     let mut simulated = 0.0;
     for _ in 0..repeats {
         let t0 = Instant::now();
-        let out = setup.run(BENCH_RUN_SECS, || false, |_| {});
+        let out = setup.run(BENCH_RUN_SECS, || false, |_, _| {});
         walls.push(t0.elapsed().as_secs_f64());
         simulated = out.ticks as f64 * CONTROL_DT_SECS;
     }

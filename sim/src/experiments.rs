@@ -149,11 +149,17 @@ pub fn run_variants<S: TickSink + Send>(
                 .name(format!("variant-{}", v.preset))
                 .spawn_scoped(scope, move || {
                     let mut recording = sink.map(Recording::new);
-                    let outcome = v.setup.run(duration_secs, cancelled, |s| {
+                    let outcome = v.setup.run(duration_secs, cancelled, |s, events| {
                         if let Some(r) = recording.as_mut() {
-                            r.push(s);
+                            r.push(s, events);
                         }
                     });
+                    if let Some(r) = recording.as_mut() {
+                        r.metrics(
+                            outcome.stop_time_s.unwrap_or(outcome.end_time_s),
+                            &outcome.metrics,
+                        );
+                    }
                     let done = recording.map(Recording::finish_into_sink);
                     let (recording, sink) = match done {
                         Some((r, s)) => (Some(r), Some(s)),

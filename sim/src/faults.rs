@@ -8,8 +8,8 @@
 //! `Copy`, so that a plan or a fault can travel to the 1 kHz loop without allocating.
 
 use crate::plant::Plant;
-use crate::rig::CONTROL_DT_SECS;
 use crate::rig_params::SensorParams;
+use crate::sample::CONTROL_DT_SECS;
 use control::SensorReadings;
 use core::fmt;
 use core::str::FromStr;
@@ -309,6 +309,8 @@ pub struct FaultInjector {
     /// Which faults of the plan were injected live ([`FaultInjector::inject_live`]): a reset
     /// drops them.
     live: [bool; MAX_FAULTS],
+    /// Which faults of the plan began or ended acting at the last tick, one bit per slot.
+    changed: u16,
 }
 
 impl FaultInjector {
@@ -351,6 +353,27 @@ impl FaultInjector {
         *self = Self::new(plan);
     }
 
+    /// The same plan, the live faults kept, nothing acted yet: the injector of a run that
+    /// starts now (the idle ticks before a Start leave no trace).
+    pub fn restart(&mut self) {
+        *self = Self {
+            plan: self.plan,
+            live: self.live,
+            ..Self::default()
+        };
+    }
+
+    /// The faults that began (`true`) or ended (`false`) acting at the last tick, in plan order.
+    pub fn transitions(&self) -> impl Iterator<Item = (Fault, bool)> + '_ {
+        let changed = self.changed;
+        self.plan
+            .faults
+            .iter()
+            .enumerate()
+            .filter(move |(i, _)| changed & (1 << i) != 0)
+            .filter_map(|(i, f)| f.map(|f| (f, self.was_active[i])))
+    }
+
     /// Kinds acting at the last tick, as [`FaultKind::bit`]s.
     pub fn active(&self) -> u16 {
         self.active
@@ -368,6 +391,7 @@ impl FaultInjector {
     /// the workpiece taken away or put back, drives lost or back. Returns whether the loop
     /// stalls at this tick.
     pub fn world(&mut self, k: Option<u64>, plant: &mut Plant) -> bool {
+        self.changed = 0;
         if self.plan.is_empty() {
             // Nothing planned: nothing acts, nothing ever acted (`was_active` all false).
             self.active = 0;
@@ -396,6 +420,7 @@ impl FaultInjector {
                     _ => {}
                 }
                 self.was_active[i] = now;
+                self.changed |= 1 << i;
             }
             stalled |= now && f.kind == FaultKind::LoopStall;
         }

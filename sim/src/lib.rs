@@ -10,7 +10,9 @@
 //!   rough edges, and the fixture that goes with it;
 //! - the rig ([`Rig`]): the controller of `contourlab-control` driving the plant, one
 //!   [`Rig::step`] per tick, which also decides the end of the contour;
-//! - a run ([`RunSetup`]: parameters, rig, workpiece, fixture, seed) and its [`Metrics`];
+//! - a run ([`RunSetup`]: parameters, rig, workpiece, fixture, seed), its story as data
+//!   ([`RunEvent`], decided in [`Rig::step`]) and its [`Metrics`] (one table, [`METRICS`],
+//!   and one [`MetricsObserver`] that every driver feeds);
 //! - the shipped presets ([`RunConfig`]) and the experiment sets of Section 3.3
 //!   ([`experiments`]);
 //! - what-if sweeps of one or two parameters over seeds ([`sweep`]);
@@ -26,13 +28,15 @@
 pub mod bench;
 pub mod calibrate;
 mod error;
+pub mod events;
 pub mod experiments;
 pub mod faults;
-mod metrics;
+pub mod metrics;
 mod plant;
 mod presets;
 mod rig;
 mod rig_params;
+mod sample;
 pub mod scene;
 mod setup;
 pub mod signals;
@@ -41,18 +45,20 @@ pub mod sweep;
 mod workpiece;
 
 pub use error::{FileError, RecordError, report};
+pub use events::{EventKind, RunEvent};
 pub use faults::{Fault, FaultKind, FaultPlan};
-pub use metrics::{Metrics, MetricsAccumulator};
+pub use metrics::{METRICS, MetricValue, Metrics, MetricsObserver};
 pub use plant::{IntegratorTicks, Plant, PlantTruth};
 pub use presets::{ConfigError, DEFAULT_PRESET, PRESETS, PresetMeta, RunConfig, to_toml};
-pub use rig::{CONTROL_DT_SECS, END_MARGIN_M, REST_SPEED_M_S, Rig, Sample};
+pub use rig::{END_MARGIN_M, EVENTS_PER_TICK, REST_SPEED_M_S, Rig, TickOutput};
 pub use rig_params::{
     ContactGeometry, ContactParams, DEFAULT_MIDPOINT_TOLERANCE_M_S, FrictionParams, Integrator,
     PlantParams, RIG_TOML, SensorParams,
 };
+pub use sample::{CONTROL_DT_SECS, Sample};
 pub use scene::{PathTrace, Scene};
 pub use setup::{REST_TIMEOUT_SECS, RunOutcome, RunSetup};
-pub use sink::{CsvOut, CsvSink, Recording, RecordingSummary, Tee, TickSink};
+pub use sink::{CsvOut, CsvSink, EventsSink, Recording, RecordingSummary, Tee, TickSink};
 pub use workpiece::{
     Contact, Contour, Fixture, LIBRARY as WORKPIECES, ROUGHNESS_TABLE_STEP_M, Roughness,
     SVG_TOLERANCE_MM, Segment, THESIS_WORKPIECE_TOML, Workpiece,

@@ -2,7 +2,7 @@
 //! joints, tool, contact point, estimated and true normals, velocity and force arrows, and the
 //! traversed path. Millimetres in the base frame.
 
-use crate::rig::Sample;
+use crate::sample::Sample;
 use crate::workpiece::Contour;
 use control::{ArmModel, Phase};
 

@@ -1,11 +1,13 @@
 //! What a run is made of ([`RunSetup`]) and the headless driver that runs one.
 
+use crate::events::{EventKind, RunEvent};
 use crate::faults::FaultPlan;
-use crate::metrics::{Metrics, MetricsAccumulator};
-use crate::rig::{CONTROL_DT_SECS, Rig, Sample};
+use crate::metrics::{Metrics, MetricsObserver};
+use crate::rig::Rig;
 use crate::rig_params::PlantParams;
+use crate::sample::{CONTROL_DT_SECS, Sample};
 use crate::workpiece::Workpiece;
-use control::{ControllerParams, Fixture, Phase, StopReason};
+use control::{ControllerParams, Fixture, StopReason};
 use std::sync::Arc;
 
 /// Everything that decides a run's numbers: the controller's parameters, the rig, the
@@ -75,9 +77,21 @@ impl RunSetup {
         }
     }
 
+    /// A rig for this setup, idle.
+    pub fn idle_rig(&self) -> Rig {
+        Rig::new(
+            &self.params,
+            self.rig,
+            self.workpiece.contour.clone(),
+            &self.fixture,
+            self.seed,
+            self.faults,
+        )
+    }
+
     /// A started rig for this setup.
     pub fn rig(&self) -> Rig {
-        let mut rig = Rig::new(self);
+        let mut rig = self.idle_rig();
         rig.start();
         rig
     }
@@ -85,45 +99,59 @@ impl RunSetup {
     /// Runs for `duration_secs` of simulated time, or until the run has stopped (end of contour
     /// or a safety stop) and the arm has come to rest (at most [`REST_TIMEOUT_SECS`] after the
     /// stop, past `duration_secs` if need be, so that a recording shows the reaction), or until
-    /// `cancelled` returns true (checked after every tick), calling `on_sample` with every
-    /// tick.
+    /// `cancelled` returns true (checked after every tick), calling `on_tick` with every tick's
+    /// sample and events. The metrics are the [`MetricsObserver`]'s, as every view has them.
     pub fn run(
         &self,
         duration_secs: f64,
         cancelled: impl Fn() -> bool,
-        mut on_sample: impl FnMut(&Sample),
+        mut on_tick: impl FnMut(&Sample, &[RunEvent]),
     ) -> RunOutcome {
         let mut rig = self.rig();
-        let mut acc = MetricsAccumulator::new(&self.params, &self.workpiece.contour);
+        let mut observer = MetricsObserver::new(&self.workpiece.contour);
         let ticks = (duration_secs / CONTROL_DT_SECS).round() as u64;
         let mut max_s: f64 = 0.0;
         let mut done = 0;
         let rest_limit = (REST_TIMEOUT_SECS / CONTROL_DT_SECS).round() as u64;
-        let mut stopped_for = None::<u64>;
+        let mut stop = None::<StopReason>;
+        let mut stop_time_s = None::<f64>;
+        let mut end_time_s = 0.0;
+        let mut stopped_for = 0u64;
         let mut at_rest = 0u32;
-        while done < ticks || stopped_for.is_some() {
-            let s = rig.step();
-            on_sample(&s);
-            acc.push(&s);
+        while done < ticks || stop.is_some() {
+            let out = rig.step();
+            let s = out.sample;
+            on_tick(&s, out.events);
+            observer.observe(out.events, &s);
+            for e in out.events {
+                if let EventKind::Stopped { reason } = e.kind {
+                    stop = Some(reason);
+                    stop_time_s = Some(e.time_s);
+                }
+            }
+            end_time_s = s.tel.time_s;
             done += 1;
-            if s.tel.phase == Phase::Tracking {
+            if s.tel.phase == control::Phase::Tracking {
                 max_s = max_s.max(s.truth.s_m);
             }
             if cancelled() {
                 break;
             }
-            if rig.phase() == Phase::Stopped {
-                let n = stopped_for.get_or_insert(0);
-                *n += 1;
+            // After the stop's tick (the last tracked one at the end of the contour), the arm
+            // brakes to rest.
+            if stop.is_some() {
+                stopped_for += 1;
                 at_rest = if rig.at_rest() { at_rest + 1 } else { 0 };
-                if at_rest >= REST_TICKS || *n >= rest_limit {
+                if at_rest >= REST_TICKS || stopped_for >= rest_limit {
                     break;
                 }
             }
         }
         RunOutcome {
-            metrics: acc.finish(rig.stop_reason()),
-            stop: rig.stop_reason(),
+            metrics: observer.current().unwrap_or_default(),
+            stop,
+            stop_time_s,
+            end_time_s,
             monitor: rig.supervisor().monitor_counts(),
             ticks: done,
             max_arc_length_m: max_s,
@@ -136,8 +164,12 @@ impl RunSetup {
 pub struct RunOutcome {
     /// The thesis's metrics over the tracking phase.
     pub metrics: Metrics,
-    /// Why the run stopped, if it did.
+    /// Why the run stopped, if it did (its stopped event).
     pub stop: Option<StopReason>,
+    /// When it stopped, s of simulated time.
+    pub stop_time_s: Option<f64>,
+    /// Simulated time of the last tick, s.
+    pub end_time_s: f64,
     /// What the controller's sensor monitor rode through.
     pub monitor: control::MonitorCounts,
     /// Ticks simulated.

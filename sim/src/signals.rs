@@ -2,7 +2,7 @@
 //! read it from a tick, and for the plotted ones their plot, label, display scale and colour.
 //! The CSV header, the window's plots and history, and the Rerun series all come from here.
 
-use crate::rig::Sample;
+use crate::sample::Sample;
 use core::f64::consts::PI;
 
 /// The plots the signals are grouped in, laid out like the thesis's figures.
@@ -152,6 +152,7 @@ const GREEN: [u8; 3] = [140, 230, 140];
 pub const SIGNALS: &[Signal] = &[
     Signal { name: "time_s", unit: "s", get: |s| s.tel.time_s, plot: None },
     Signal { name: "phase_code", unit: "1", get: |s| s.tel.phase.code(), plot: None },
+    Signal { name: "stop_code", unit: "1", get: |s| s.tel.stop.map_or(0.0, |r| f64::from(r.kind().code())), plot: None },
     Signal { name: "q1_rad", unit: "rad", get: |s| s.tel.q1_rad, plot: None },
     Signal { name: "q2_rad", unit: "rad", get: |s| s.tel.q2_rad, plot: None },
     Signal { name: "qd1_rad_s", unit: "rad/s", get: |s| s.tel.qd1_rad_s, plot: None },

@@ -1,17 +1,26 @@
-//! Where ticks go: a [`TickSink`] takes every tick of a run (CSV here, `.rrd` in the app, both
-//! through [`Tee`]); a [`Recording`] wraps one with the tick-sequence check and keeps the first
-//! error, so that a failed write stops the writing, never the run.
+//! Where ticks go: a [`TickSink`] takes every tick of a run with its events (CSV and the events'
+//! JSON Lines here, `.rrd` in the app, together through [`Tee`]); a [`Recording`] wraps one with
+//! the tick-sequence check and keeps the first error, so that a failed write stops the writing,
+//! never the run.
 
 use crate::error::RecordError;
-use crate::rig::Sample;
+use crate::events::RunEvent;
+use crate::metrics::Metrics;
+use crate::sample::Sample;
 use crate::signals::SIGNALS;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// A destination for every tick of a run.
 pub trait TickSink {
-    /// Takes one tick.
-    fn push(&mut self, sample: &Sample) -> Result<(), RecordError>;
+    /// Takes one tick and its events (the events belong before the sample).
+    fn push(&mut self, sample: &Sample, events: &[RunEvent]) -> Result<(), RecordError>;
+    /// Takes the run's metrics when it ended, at simulated time `time_s` (a sink that shows
+    /// them, the `.rrd`'s document; others ignore them).
+    fn metrics(&mut self, time_s: f64, metrics: &Metrics) -> Result<(), RecordError> {
+        let _ = (time_s, metrics);
+        Ok(())
+    }
     /// Writes out what is buffered; the sink is complete afterwards.
     fn finish(&mut self) -> Result<(), RecordError>;
     /// After a failed write: how many ticks the sink's file holds whole, where it knows (a
@@ -22,8 +31,11 @@ pub trait TickSink {
 }
 
 impl<S: TickSink + ?Sized> TickSink for Box<S> {
-    fn push(&mut self, sample: &Sample) -> Result<(), RecordError> {
-        (**self).push(sample)
+    fn push(&mut self, sample: &Sample, events: &[RunEvent]) -> Result<(), RecordError> {
+        (**self).push(sample, events)
+    }
+    fn metrics(&mut self, time_s: f64, m: &Metrics) -> Result<(), RecordError> {
+        (**self).metrics(time_s, m)
     }
     fn finish(&mut self) -> Result<(), RecordError> {
         (**self).finish()
@@ -37,9 +49,13 @@ impl<S: TickSink + ?Sized> TickSink for Box<S> {
 pub struct Tee<A, B>(pub A, pub B);
 
 impl<A: TickSink, B: TickSink> TickSink for Tee<A, B> {
-    fn push(&mut self, sample: &Sample) -> Result<(), RecordError> {
-        self.0.push(sample)?;
-        self.1.push(sample)
+    fn push(&mut self, sample: &Sample, events: &[RunEvent]) -> Result<(), RecordError> {
+        self.0.push(sample, events)?;
+        self.1.push(sample, events)
+    }
+    fn metrics(&mut self, time_s: f64, m: &Metrics) -> Result<(), RecordError> {
+        self.0.metrics(time_s, m)?;
+        self.1.metrics(time_s, m)
     }
     fn finish(&mut self) -> Result<(), RecordError> {
         let a = self.0.finish();
@@ -56,8 +72,11 @@ impl<A: TickSink, B: TickSink> TickSink for Tee<A, B> {
 
 /// An optional sink: `None` takes everything and writes nothing.
 impl<S: TickSink> TickSink for Option<S> {
-    fn push(&mut self, sample: &Sample) -> Result<(), RecordError> {
-        self.as_mut().map_or(Ok(()), |s| s.push(sample))
+    fn push(&mut self, sample: &Sample, events: &[RunEvent]) -> Result<(), RecordError> {
+        self.as_mut().map_or(Ok(()), |s| s.push(sample, events))
+    }
+    fn metrics(&mut self, time_s: f64, m: &Metrics) -> Result<(), RecordError> {
+        self.as_mut().map_or(Ok(()), |s| s.metrics(time_s, m))
     }
     fn finish(&mut self) -> Result<(), RecordError> {
         self.as_mut().map_or(Ok(()), TickSink::finish)
@@ -239,7 +258,8 @@ impl<W: CsvOut> CsvSink<W> {
 }
 
 impl<W: CsvOut> TickSink for CsvSink<W> {
-    fn push(&mut self, s: &Sample) -> Result<(), RecordError> {
+    /// A row per tick; the events are not the CSV's (a stop shows in its `stop_code` column).
+    fn push(&mut self, s: &Sample, _events: &[RunEvent]) -> Result<(), RecordError> {
         write_csv_row(&mut self.buf, s).map_err(|source| RecordError::Write {
             path: self.path.clone(),
             source,
@@ -255,6 +275,74 @@ impl<W: CsvOut> TickSink for CsvSink<W> {
     }
     fn kept(&self) -> Option<u64> {
         self.failed.then_some(self.written_rows)
+    }
+}
+
+/// Every event of a run as one JSON object per line (JSON Lines, `run --events FILE.jsonl`):
+/// `{"tick", "time_s", "kind", ...}`, see [`RunEvent`]'s serialisation. Each line is written
+/// out as it comes (events are rare), so a run that is cut short keeps every event before it.
+pub struct EventsSink<W: Write> {
+    out: W,
+    path: PathBuf,
+    line: Vec<u8>,
+    written: u64,
+}
+
+impl EventsSink<std::fs::File> {
+    /// Creates `path` (never overwriting a file).
+    pub fn create(path: &Path) -> Result<Self, RecordError> {
+        Ok(Self::new(create_new(path)?, path))
+    }
+}
+
+impl<W: Write> EventsSink<W> {
+    /// An events sink on any writer (`path` names it in errors).
+    pub fn new(out: W, path: &Path) -> Self {
+        Self {
+            out,
+            path: path.to_path_buf(),
+            line: Vec::with_capacity(512),
+            written: 0,
+        }
+    }
+
+    /// Events written so far.
+    pub fn written(&self) -> u64 {
+        self.written
+    }
+
+    /// The writer (for sinks in memory).
+    pub fn into_inner(self) -> W {
+        self.out
+    }
+
+    /// Writes one event as a line.
+    pub fn write_event(&mut self, e: &RunEvent) -> Result<(), RecordError> {
+        let err = |source| RecordError::Write {
+            path: self.path.clone(),
+            source,
+        };
+        self.line.clear();
+        serde_json::to_writer(&mut self.line, e).map_err(|e| err(e.into()))?;
+        self.line.push(b'\n');
+        self.out.write_all(&self.line).map_err(err)?;
+        self.written += 1;
+        Ok(())
+    }
+}
+
+impl<W: Write> TickSink for EventsSink<W> {
+    fn push(&mut self, _sample: &Sample, events: &[RunEvent]) -> Result<(), RecordError> {
+        for e in events {
+            self.write_event(e)?;
+        }
+        Ok(())
+    }
+    fn finish(&mut self) -> Result<(), RecordError> {
+        self.out.flush().map_err(|source| RecordError::Write {
+            path: self.path.clone(),
+            source,
+        })
     }
 }
 
@@ -324,8 +412,9 @@ impl<S: TickSink> Recording<S> {
         }
     }
 
-    /// Takes one tick; after an error, ignores it. Returns whether it was written.
-    pub fn push(&mut self, s: &Sample) -> bool {
+    /// Takes one tick and its events; after an error, ignores them. Returns whether the tick
+    /// was written.
+    pub fn push(&mut self, s: &Sample, events: &[RunEvent]) -> bool {
         if self.error.is_some() {
             return false;
         }
@@ -333,7 +422,7 @@ impl<S: TickSink> Recording<S> {
             self.summary.gaps += 1;
         }
         self.last_tick = Some(s.tick);
-        match self.sink.push(s) {
+        match self.sink.push(s, events) {
             Ok(()) => {
                 self.summary.ticks += 1;
                 true
@@ -342,6 +431,16 @@ impl<S: TickSink> Recording<S> {
                 self.error = Some(e);
                 false
             }
+        }
+    }
+
+    /// Gives the sink the run's metrics when it ended ([`TickSink::metrics`]); after an error,
+    /// ignores them.
+    pub fn metrics(&mut self, time_s: f64, m: &Metrics) {
+        if self.error.is_none()
+            && let Err(e) = self.sink.metrics(time_s, m)
+        {
+            self.error = Some(e);
         }
     }
 
@@ -404,7 +503,7 @@ mod tests {
         let mut r = Recording::new(CsvSink::new(disk, Path::new("/small/run.csv")).unwrap());
         let mut refused = 0;
         for t in 0..5_000 {
-            refused += u64::from(!r.push(&sample(t)));
+            refused += u64::from(!r.push(&sample(t), &[]));
         }
         assert!(refused > 0, "the disk never filled");
         let (result, sink) = r.finish_into_sink();
@@ -430,7 +529,7 @@ mod tests {
     }
 
     impl TickSink for Failing {
-        fn push(&mut self, _: &Sample) -> Result<(), RecordError> {
+        fn push(&mut self, _: &Sample, _: &[RunEvent]) -> Result<(), RecordError> {
             self.seen += 1;
             if self.seen > self.ok {
                 Err(RecordError::Write {
@@ -457,7 +556,7 @@ mod tests {
     fn gaps_are_counted_and_the_first_error_is_kept() {
         let mut r = Recording::new(Failing { ok: 3, seen: 0 });
         for t in [0, 1, 3, 4, 5] {
-            r.push(&sample(t));
+            r.push(&sample(t), &[]);
         }
         assert_eq!(r.summary(), RecordingSummary { ticks: 3, gaps: 1 });
         let (e, kept) = r.finish().unwrap_err();
@@ -469,12 +568,12 @@ mod tests {
     fn a_csv_row_per_tick_under_the_header() {
         let mut sink = CsvSink::new(Vec::new(), Path::new("mem.csv")).unwrap();
         for t in 0..3 {
-            sink.push(&sample(t)).unwrap();
+            sink.push(&sample(t), &[]).unwrap();
         }
         let text = String::from_utf8(sink.into_inner()).unwrap();
         let lines: Vec<_> = text.lines().collect();
         assert_eq!(lines.len(), 4);
-        assert!(lines[0].starts_with("time_s [s],phase_code [1],q1_rad [rad]"));
+        assert!(lines[0].starts_with("time_s [s],phase_code [1],stop_code [1],q1_rad [rad]"));
         assert_eq!(lines[1].split(',').count(), SIGNALS.len());
     }
 

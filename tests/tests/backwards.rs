@@ -25,7 +25,7 @@ fn the_contour_tracked_backwards_from_its_far_end() {
     let out = s.run(
         200.0,
         || false,
-        |x| {
+        |x, _| {
             if x.tel.phase == Phase::Tracking && x.tel.estimator_updating && x.truth.contacts == 1 {
                 let e = (x.tel.theta_n_rad - x.truth.normal_rad()).to_degrees();
                 worst_deg = worst_deg.max(e.abs());

@@ -25,8 +25,8 @@ fn the_reaction_never_starts_on_the_thesis_runs() {
             assert!(on.params.recovery.enabled, "on by default");
             let off = on.with_params(with_recovery(on.params, false));
             let (m_on, m_off) = (
-                on.run(150.0, || false, |_| {}).metrics,
-                off.run(150.0, || false, |_| {}).metrics,
+                on.run(150.0, || false, |_, _| {}).metrics,
+                off.run(150.0, || false, |_, _| {}).metrics,
             );
             if m_on.search_time_s != 0.0 || format!("{m_on:?}") != format!("{m_off:?}") {
                 differ.push(format!(
@@ -79,7 +79,7 @@ fn the_search_softens_the_return_after_a_rounded_corner_at_20_mm_s() {
                 .run(
                     60.0,
                     || false,
-                    |s| {
+                    |s, _| {
                         if s.tel.phase == Phase::Tracking {
                             peaks[k] = peaks[k].max(s.truth.contact_force_n.norm());
                         }
@@ -143,7 +143,7 @@ fn take_away(seed: u64, recovery: bool) -> Gone {
             assert_eq!(rig.phase(), Phase::Tracking, "tracking when the part goes");
             rig.plant_mut().set_workpiece_present(false);
         }
-        let s: Sample = rig.step();
+        let s: Sample = rig.step().sample;
         if tick < removal_tick {
             continue;
         }

@@ -24,8 +24,7 @@ fn conventional_pi_stalls_then_overshoots_into_the_velocity_limit() {
             per_seed(&pi, |m| m.motion_start_s),
             per_seed(&pdob, |m| m.motion_start_s)
         );
-        let stop = c.safety_stop.clone().unwrap_or_default();
-        if stop.starts_with("velocity limit") {
+        if c.stop_kind == Some(control::StopKind::VelocityLimit) {
             stops += 1;
         }
         assert!(!c.end_reached);

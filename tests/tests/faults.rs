@@ -4,7 +4,7 @@
 //! run keeps finite drive commands at every tick, gives every tick to its sink, and goes on
 //! after its stop until the arm is at rest.
 
-use control::{Phase, StopReason};
+use control::{Phase, Sensor, StopReason};
 use sim::{Fault, FaultKind, FaultPlan, RunSetup, Sample};
 
 /// The moments of the default run (seed 1) at which faults are injected, s after the start.
@@ -14,7 +14,7 @@ fn moments() -> [(&'static str, f64); 4] {
     setup.run(
         150.0,
         || false,
-        |s| {
+        |s, _| {
             let t = s.tel.time_s;
             if s.tel.phase == Phase::MoveToStart && moving.is_none() {
                 moving = Some(t + 0.5);
@@ -87,7 +87,7 @@ fn run(faults: &[Fault]) -> Outcome {
     let outcome = setup.run(
         150.0,
         || false,
-        |s| {
+        |s, _| {
             let t = &s.tel;
             o.commands_ok &= t.command.u.iter().all(|u| u.is_finite() && u.abs() <= 0.85)
                 && t.tau1_nm.is_finite()
@@ -154,7 +154,7 @@ fn every_fault_at_every_moment_gets_its_reaction() {
                     matches!(
                         o.stop,
                         Some(StopReason::SensorStale {
-                            sensor: "force sensor",
+                            sensor: Sensor::Force,
                             ..
                         })
                     ) && detected_after_ms <= 6.0
@@ -178,7 +178,7 @@ fn every_fault_at_every_moment_gets_its_reaction() {
                     matches!(
                         o.stop,
                         Some(StopReason::SensorStale {
-                            sensor: "encoder 1",
+                            sensor: Sensor::Encoder(1),
                             ..
                         })
                     ) && detected_after_ms <= 6.0
@@ -271,7 +271,7 @@ fn faulted_runs_are_deterministic() {
         setup.run(
             150.0,
             || false,
-            |s| {
+            |s, _| {
                 for v in [
                     s.tel.tau1_nm,
                     s.tel.tau2_nm,

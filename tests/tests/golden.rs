@@ -91,7 +91,7 @@ fn fingerprint(run: &GoldenRun) -> String {
     let out = run.setup.run(
         run.duration_s,
         || false,
-        |s| csv.push(s).expect("memory takes every row"),
+        |s, events| csv.push(s, events).expect("memory takes every row"),
     );
     csv.finish().expect("memory takes every row");
     let text = String::from_utf8(csv.into_inner()).expect("CSV is UTF-8");
@@ -173,7 +173,11 @@ fn golden_numbers_are_unchanged() {
         if changed.is_empty() {
             eprintln!("golden: all {} runs unchanged", printed.len());
         } else {
-            eprintln!("golden: re-blessed {} of {} runs:", changed.len(), printed.len());
+            eprintln!(
+                "golden: re-blessed {} of {} runs:",
+                changed.len(),
+                printed.len()
+            );
             for c in &changed {
                 eprintln!("  {c}");
             }

@@ -53,7 +53,7 @@ fn a_sweep_is_deterministic_and_its_runs_are_plain_runs() {
     for r in &a.runs {
         let mut alone = setup("table-3.2-p-dob", r.seed);
         alone.params.velocity.k_v = r.params["velocity.k_v"];
-        let m = alone.run(40.0, || false, |_| {}).metrics;
+        let m = alone.run(40.0, || false, |_, _| {}).metrics;
         assert!(m.tracking_start_s.is_some(), "the run never tracked");
         assert_eq!(m, r.metrics, "run {} differs from the run alone", r.index);
     }

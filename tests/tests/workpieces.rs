@@ -47,7 +47,7 @@ fn every_shipped_workpiece_is_tracked_to_its_end() {
     for (name, wp) in &pieces {
         for seed in contourlab_tests::SEEDS {
             let setup = RunSetup::new(params, rig, Arc::new(wp.clone()), seed);
-            let m = setup.run(DURATION_S, || false, |_| {}).metrics;
+            let m = setup.run(DURATION_S, || false, |_, _| {}).metrics;
             let ok = m.end_reached
                 && m.safety_stop.is_none()
                 && (m.mean_normal_force_n - 10.0).abs() < 1.0
@@ -117,7 +117,7 @@ fn an_svg_and_the_toml_of_the_same_contour_give_the_same_run() {
         }
     }
     let run = |w: &Workpiece| {
-        RunSetup::new(params, rig, Arc::new(w.clone()), 1).run(DURATION_S, || false, |_| {})
+        RunSetup::new(params, rig, Arc::new(w.clone()), 1).run(DURATION_S, || false, |_, _| {})
     };
     let (rt, rs) = (run(&toml), run(&svg));
     assert!(rt.metrics.end_reached && rs.metrics.end_reached);
@@ -178,7 +178,7 @@ fn sharp_outside_corners_of_30_to_150_degrees_are_tracked_to_the_end() {
                 .run(
                     DURATION_S,
                     || false,
-                    |s| {
+                    |s, _| {
                         peak_force_n = peak_force_n.max(s.truth.contact_force_n.norm());
                     },
                 )

@@ -69,7 +69,7 @@ pub(crate) fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
             Some(dir) => {
                 let id = format!("{}-{}-seed-{}", exp.id, v.preset, a.sim.seed);
                 let path = dir.join(format!("{}.rrd", v.preset));
-                Some(RrdSink::create(&path, &id, &wp, &plant, 50.0)?.with_params(&v.config.params))
+                Some(RrdSink::create(&path, &id, &wp, &plant, 50.0)?)
             }
             None => None,
         };

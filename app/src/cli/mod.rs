@@ -119,6 +119,16 @@ enum Command {
         /// Press Start at launch.
         #[arg(long)]
         start: bool,
+        /// Noise seed (as `run --seed`).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// When the run ends, write its metrics as the window has them (the keys of `run
+        /// --json`'s `metrics`, with `stop_kind`) to this JSON file.
+        #[arg(long, value_name = "FILE.json")]
+        summary: Option<PathBuf>,
+        /// Close the window when the run ends (after `--summary` is written).
+        #[arg(long)]
+        exit_at_end: bool,
     },
 }
 
@@ -250,6 +260,9 @@ pub(crate) fn main() -> Result<()> {
             workpiece: None,
             start: false,
             faults: sim::FaultPlan::default(),
+            seed: 1,
+            summary: None,
+            exit_at_end: false,
         }),
         Some(Command::Gui {
             report,
@@ -259,6 +272,9 @@ pub(crate) fn main() -> Result<()> {
             no_viewer,
             setup,
             start,
+            seed,
+            summary,
+            exit_at_end,
         }) => {
             if !(0.1..=20.0).contains(&time_scale) {
                 bail!("--time-scale {time_scale}: must be in [0.1, 20]");
@@ -269,6 +285,9 @@ pub(crate) fn main() -> Result<()> {
                 (None, false) => default_viewer(),
             };
             // Bad files are refused here, before a window opens, with the same errors as `run`.
+            if let Some(p) = &summary {
+                sim::sink::check_new_file(p)?;
+            }
             let loaded = setup.config()?;
             let plant = PlantParams::shipped()?;
             let workpiece = setup.workpiece(&plant)?;
@@ -281,6 +300,9 @@ pub(crate) fn main() -> Result<()> {
                 loaded: Some(loaded),
                 workpiece: Some(workpiece),
                 start,
+                seed,
+                summary,
+                exit_at_end,
             })
         }
         Some(Command::StreamCheck(a)) => checks::stream_check_cmd(a),

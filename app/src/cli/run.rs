@@ -1,10 +1,11 @@
-//! `contourlab run`: one headless run, its metrics, and optionally every tick to CSV and `.rrd`.
+//! `contourlab run`: one headless run, its metrics, and optionally every tick to CSV and `.rrd`
+//! and every event to JSON Lines.
 
 use super::{SetupArgs, SimArgs, out};
 use anyhow::{Result, bail};
 use contourlab::rerun_log::RrdSink;
 use serde_json::json;
-use sim::{CsvSink, Metrics, Recording, RunSetup, Tee};
+use sim::{CsvSink, EventsSink, Metrics, Recording, RunSetup, Tee};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -19,6 +20,10 @@ pub(crate) struct RunArgs {
     /// Write a Rerun recording (.rrd) of every tick to this file (must not exist).
     #[arg(long)]
     save: Option<PathBuf>,
+    /// Write every event of the run (started, phase, params, fault, end_of_contour, stopped,
+    /// reset, bookmark) to this file, one JSON object per line (must not exist).
+    #[arg(long, value_name = "FILE.jsonl")]
+    events: Option<PathBuf>,
     /// Geometry rate of the recording, Hz (time series are always at 1 kHz).
     #[arg(long, default_value_t = 50.0)]
     geometry_hz: f64,
@@ -33,32 +38,37 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
     let wp = a.setup.workpiece(&plant)?;
     let setup =
         RunSetup::new(cfg.params, plant, wp.clone(), a.sim.seed).with_faults(a.setup.fault_plan()?);
-    // Both files are created (and checked) before anything runs.
+    // Every file is created (and checked) before anything runs.
     let csv = a.csv.as_deref().map(CsvSink::create).transpose()?;
+    let events = a.events.as_deref().map(EventsSink::create).transpose()?;
     let rrd = match &a.save {
-        Some(path) => Some(
-            RrdSink::create(
-                path,
-                &format!("run-seed-{}", a.sim.seed),
-                &wp,
-                &plant,
-                a.geometry_hz,
-            )?
-            .with_params(&cfg.params),
-        ),
+        Some(path) => Some(RrdSink::create(
+            path,
+            &format!("run-seed-{}", a.sim.seed),
+            &wp,
+            &plant,
+            a.geometry_hz,
+        )?),
         None => None,
     };
-    let recording = (csv.is_some() || rrd.is_some()).then(|| Recording::new(Tee(csv, rrd)));
-    let mut recording = recording;
-    let out = setup.run(a.sim.duration, contourlab::interrupted, |s| {
+    let any = csv.is_some() || rrd.is_some() || events.is_some();
+    let mut recording = any.then(|| Recording::new(Tee(Tee(csv, events), rrd)));
+    let out = setup.run(a.sim.duration, contourlab::interrupted, |s, e| {
         if let Some(r) = recording.as_mut() {
-            r.push(s);
+            r.push(s, e);
         }
     });
+    if let Some(r) = recording.as_mut() {
+        r.metrics(out.stop_time_s.unwrap_or(out.end_time_s), &out.metrics);
+    }
     let rrd_parts = recording
         .as_ref()
         .and_then(|r| r.sink().1.as_ref())
         .map_or(1, RrdSink::part_count);
+    let events_written = recording
+        .as_ref()
+        .and_then(|r| r.sink().0.1.as_ref())
+        .map_or(0, EventsSink::written);
     if let Some(r) = recording
         && let Err((e, kept)) = r.finish()
     {
@@ -107,6 +117,9 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
     if let Some(p) = &a.csv {
         out!("wrote {} samples to {}", out.ticks, p.display())?;
     }
+    if let Some(p) = &a.events {
+        out!("wrote {events_written} events to {}", p.display())?;
+    }
     if let Some(p) = &a.save {
         out!(
             "wrote a Rerun recording of {} ticks to {}",
@@ -123,17 +136,10 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
     Ok(())
 }
 
-/// One line per metric: key and value (3 decimals).
+/// One line per metric of the table: key, value (3 decimals) and unit.
 pub(crate) fn print_metrics(m: &Metrics) -> Result<()> {
-    let v = serde_json::to_value(m)?;
-    if let Some(obj) = v.as_object() {
-        for (k, v) in obj {
-            let s = match v.as_f64() {
-                Some(x) => format!("{x:.3}"),
-                None => v.to_string(),
-            };
-            out!("  {k:32} {s}")?;
-        }
+    for (spec, v) in m.values() {
+        out!("  {:34} {v} {}", spec.key, spec.unit)?;
     }
     Ok(())
 }

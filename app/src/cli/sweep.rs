@@ -92,8 +92,8 @@ fn parse_shard(s: &str) -> Result<Shard, String> {
 }
 
 fn parse_metric(s: &str) -> Result<String, String> {
-    let names = sim::sweep::numeric_metric_names();
-    if names.iter().any(|n| n == s) {
+    let names: Vec<&str> = sim::metrics::numeric_metric_keys().collect();
+    if names.contains(&s) {
         Ok(s.to_string())
     } else {
         Err(format!(

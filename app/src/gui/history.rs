@@ -1,23 +1,87 @@
 //! The recorded signals behind the plots, with min/max decimation for drawing.
 
 use sim::Sample;
+use sim::metrics::TickTerms;
 use sim::signals::{PLOTTED_LEN, plotted_row};
 use std::collections::VecDeque;
 
-/// One tick's plotted signals (f32 to keep a 120 s history small), in `signals::plotted`
-/// order and the plots' units.
+/// What a tracking tick brings to the windowed metrics, as the history keeps it: the values
+/// as f32 (so that 300 s at 1 kHz stay small), the flags as they are.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct StoredTerms {
+    tangent_velocity_m_s: f32,
+    velocity_error_m_s: f32,
+    force_normal_n: f32,
+    f_ref_n: f32,
+    force_tangent_n: f32,
+    tangent_disturbance_n: f32,
+    /// `t·ẋ - v_c` once the ramp is done; NaN while it ramps.
+    steady_error_m_s: f32,
+    /// Bits: 1 steady, 2 in contact, 4 separated, 8 recovering, 16 travelling backwards.
+    flags: u8,
+}
+
+impl StoredTerms {
+    fn of(t: &TickTerms) -> Self {
+        let flag = |b: bool, bit: u8| if b { bit } else { 0 };
+        Self {
+            tangent_velocity_m_s: t.tangent_velocity_m_s as f32,
+            velocity_error_m_s: t.velocity_error_m_s as f32,
+            force_normal_n: t.force_normal_n as f32,
+            f_ref_n: t.f_ref_n as f32,
+            force_tangent_n: t.force_tangent_n as f32,
+            tangent_disturbance_n: t.tangent_disturbance_n as f32,
+            steady_error_m_s: t.steady_error_m_s.map_or(f32::NAN, |e| e as f32),
+            flags: flag(t.steady_error_m_s.is_some(), 1)
+                | flag(t.in_contact, 2)
+                | flag(t.separated, 4)
+                | flag(t.recovering, 8)
+                | flag(t.direction < 0.0, 16),
+        }
+    }
+
+    fn terms(&self) -> TickTerms {
+        let f = |x: f32| f64::from(x);
+        TickTerms {
+            tangent_velocity_m_s: f(self.tangent_velocity_m_s),
+            velocity_error_m_s: f(self.velocity_error_m_s),
+            force_normal_n: f(self.force_normal_n),
+            f_ref_n: f(self.f_ref_n),
+            force_tangent_n: f(self.force_tangent_n),
+            tangent_disturbance_n: f(self.tangent_disturbance_n),
+            steady_error_m_s: (self.flags & 1 != 0).then(|| f(self.steady_error_m_s)),
+            direction: if self.flags & 16 != 0 { -1.0 } else { 1.0 },
+            in_contact: self.flags & 2 != 0,
+            separated: self.flags & 4 != 0,
+            recovering: self.flags & 8 != 0,
+        }
+    }
+}
+
+/// A tick's terms as the history gives them back (through its f32 storage): what the window's
+/// metrics are summed from.
+#[cfg(test)]
+pub fn as_stored(t: &TickTerms) -> TickTerms {
+    StoredTerms::of(t).terms()
+}
+
+/// One tick's plotted signals (f32 to keep a 300 s history small), in `signals::plotted`
+/// order and the plots' units, and what it brings to the windowed metrics.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Row {
     /// Simulated time, s.
     pub t: f64,
     /// The plotted values.
     pub values: [f32; PLOTTED_LEN],
-    /// Whether the tick was in the tracking phase.
-    pub tracking: bool,
-    /// Norm of the velocity error e_v (2.37), m/s (not plotted; for the window's RMS e_v).
-    pub velocity_error_m_s: f32,
-    /// Whether the measured force said contact (not plotted; for the window's contact loss).
-    pub in_contact: bool,
+    /// The tick's terms of the windowed metrics (`None` outside tracking).
+    terms: Option<StoredTerms>,
+}
+
+impl Row {
+    /// What the tick brings to the windowed metrics (`None` unless it was a tracking tick).
+    pub fn terms(&self) -> Option<TickTerms> {
+        self.terms.as_ref().map(StoredTerms::terms)
+    }
 }
 
 /// A bounded history of [`Row`]s.
@@ -47,9 +111,7 @@ impl History {
         self.rows.push_back(Row {
             t: s.tel.time_s,
             values,
-            tracking: s.tel.phase == control::Phase::Tracking,
-            velocity_error_m_s: s.tel.velocity_error_m_s as f32,
-            in_contact: s.tel.in_contact,
+            terms: TickTerms::of(s).as_ref().map(StoredTerms::of),
         });
     }
 

@@ -25,18 +25,23 @@ mod window;
 mod workspace;
 
 pub use history::History;
-pub use metrics::{LiveMetrics, PreviousRun, WindowMetrics};
+pub use metrics::{MetricsPanel, PreviousRun, RunMetrics, window_metrics};
 pub use streams::{BROWSER_GRPC_PORT, BROWSER_WEB_PORT};
 pub use window::{WindowOptions, WorkbenchApp, run_window};
 
 use crate::rt::{self, Command, LoopStats, RtConfig, RtHandle};
 use crate::telemetry::{
-    self, NoticeLevel, TelemetryCommand, TelemetryHandle, TelemetryStatus, ViewerTarget,
+    self, MetricsReport, NoticeLevel, TelemetryHandle, TelemetryStatus, ViewerTarget, WindowMsg,
 };
-use control::{ControllerParams, PARAMS, ParamError, Phase};
+use control::{ControllerParams, PARAMS, ParamError};
 use panel::FieldState;
+use sim::events::Severity;
 use sim::signals::PlotGroup;
-use sim::{ConfigError, PRESETS, PathTrace, PlantParams, RunConfig, RunSetup, Sample, Workpiece};
+use sim::{
+    ConfigError, EventKind, PRESETS, PathTrace, PlantParams, RunConfig, RunEvent, RunSetup, Sample,
+    Workpiece,
+};
+use std::path::PathBuf;
 use std::sync::Arc;
 
 /// One line of the event log.
@@ -191,22 +196,29 @@ pub struct Workbench {
     pub path: PathTrace,
     /// The workpiece's edge, mm (computed once).
     outline_mm: Vec<[f64; 2]>,
-    last_phase: Option<Phase>,
     frame_times: std::collections::VecDeque<f64>,
     /// Frames per second over the last second, as measured by the window.
     pub fps: f64,
     /// Whether the loop thread died (it should not).
     pub loop_fault: Option<String>,
-    /// The run's metrics, live over its tracking phase.
-    pub live: LiveMetrics,
+    /// The metrics panel: the run's metrics as the telemetry thread's observer has them.
+    pub metrics: MetricsPanel,
     /// The run before the last Reset (faded in the plots, a column of the metrics).
     pub previous: Option<PreviousRun>,
     /// Whether the plots draw the previous run.
     pub show_previous: bool,
-    /// When the run on the rig was started (its first tick out of Idle since Reset), s.
+    /// When the run on the rig was started (its started event), s.
     pub run_start_s: Option<f64>,
     /// The Sweep panel.
     pub sweep: sweep::SweepPanel,
+    /// Where to write the run's summary when it ends (`gui --summary`).
+    pub summary_path: Option<PathBuf>,
+    /// Close the window when the run ends (`gui --exit-at-end`).
+    pub exit_at_end: bool,
+    /// Whether the window should close (the run ended under `exit_at_end`).
+    pub exit_requested: bool,
+    /// Seed of the sensor noise (kept for a restart on another workpiece).
+    seed: u64,
 }
 
 /// Seconds of history kept (the longest plot window): a whole 150 s thesis run with its
@@ -236,9 +248,22 @@ impl Workbench {
         realtime: bool,
         viewer: ViewerTarget,
     ) -> std::io::Result<Self> {
+        Self::with_seed(loaded, plant, workpiece, realtime, viewer, 1)
+    }
+
+    /// As [`Workbench::with_viewer`], the sensor noise from `seed` (`gui --seed`; 1 by
+    /// default, as `contourlab run`).
+    pub fn with_seed(
+        loaded: RunConfig,
+        plant: PlantParams,
+        workpiece: Arc<Workpiece>,
+        realtime: bool,
+        viewer: ViewerTarget,
+        seed: u64,
+    ) -> std::io::Result<Self> {
         let params = loaded.params;
         let geometry_hz = 50.0;
-        let setup = RunSetup::new(params, plant, workpiece.clone(), 1);
+        let setup = RunSetup::new(params, plant, workpiece.clone(), seed);
         let (rt, telemetry) = spawn_threads(setup, realtime, viewer.clone(), geometry_hz)?;
         let viewer_url = match &viewer {
             ViewerTarget::Connect(u) => u.clone(),
@@ -284,21 +309,26 @@ impl Workbench {
             events: Vec::new(),
             path: PathTrace::new(),
             outline_mm,
-            last_phase: None,
             frame_times: std::collections::VecDeque::new(),
             fps: 0.0,
             loop_fault: None,
-            live: LiveMetrics::default(),
+            metrics: MetricsPanel::default(),
             previous: None,
             show_previous: true,
             run_start_s: None,
             sweep: sweep::SweepPanel::new(&params),
+            summary_path: None,
+            exit_at_end: false,
+            exit_requested: false,
+            seed,
         })
     }
 
-    /// Drains the loop's rings (never blocks). Call once per frame.
+    /// Drains the loop's rings (never blocks), the events and metrics of each tick before its
+    /// sample. Call once per frame.
     pub fn poll(&mut self) {
         while let Ok(s) = self.telemetry.window.pop() {
+            self.take_msgs(s.tick);
             self.take(s);
         }
         for n in self.telemetry.take_notices() {
@@ -315,57 +345,95 @@ impl Workbench {
         }
     }
 
-    fn take(&mut self, s: Sample) {
-        if self.last.is_some_and(|l| s.tel.time_s < l.tel.time_s) {
-            // A Reset took effect: its rig starts again at time 0.
-            self.path.clear();
-            self.keep_as_previous();
-            self.last_phase = None;
-        }
-        if s.params_version != self.applied_version {
-            if s.params_version == self.sent_version {
-                self.applied = self.edited;
+    /// Handles the events and metrics reports up to `tick`.
+    fn take_msgs(&mut self, tick: u64) {
+        while self
+            .telemetry
+            .window_msgs
+            .peek()
+            .is_ok_and(|m| m.tick() <= tick)
+        {
+            match self.telemetry.window_msgs.pop() {
+                Ok(WindowMsg::Event(e)) => self.run_event(&e),
+                Ok(WindowMsg::Metrics(r)) => self.metrics_report(*r),
+                Err(_) => break,
             }
-            self.applied_version = s.params_version;
-            self.log(
-                s.tel.time_s,
-                format!(
-                    "parameter set {} in force from tick {}",
-                    s.params_version, s.tick
+        }
+    }
+
+    /// A run event: the line in the event log, and what it means for the window's run.
+    fn run_event(&mut self, e: &RunEvent) {
+        let level = match e.kind.severity() {
+            Severity::Info => NoticeLevel::Info,
+            Severity::Warning => NoticeLevel::Warning,
+            Severity::Error => NoticeLevel::Error,
+        };
+        self.log_level(e.time_s, level, e.kind.to_string());
+        match e.kind {
+            EventKind::Reset => {
+                // The run on the rig becomes the previous run; its rig starts again at time 0.
+                self.keep_as_previous();
+                self.path.clear();
+            }
+            EventKind::Started { .. } => {
+                // A run starts from the rig's state at Reset: what the history holds is the
+                // idle preview before it.
+                self.history.clear();
+                self.path.clear();
+                self.metrics.clear();
+                self.run_start_s = Some(e.time_s);
+            }
+            EventKind::Params(p) => {
+                self.applied = p.new;
+                self.applied_version = p.version;
+            }
+            _ => {}
+        }
+    }
+
+    /// The telemetry thread's metrics of the run; its summary goes to the event log and to
+    /// `--summary`.
+    fn metrics_report(&mut self, r: MetricsReport) {
+        let (ended, time_s) = (r.ended, r.time_s);
+        if !ended || self.metrics.run.summary().is_none() {
+            self.metrics.run.params = Some(self.applied);
+        }
+        self.metrics.run.report = Some(r);
+        if !ended {
+            return;
+        }
+        let Some(m) = self.metrics.run.summary().cloned() else {
+            return;
+        };
+        let text = format!(
+            "run summary: mean t·v {:.3} mm/s, RMS e_v {:.3} mm/s, RMS force error {:.3} N, \
+             end reached {}, stop {}",
+            m.mean_tangent_velocity_mm_s,
+            m.rms_velocity_error_mm_s,
+            m.rms_force_error_n,
+            m.end_reached,
+            m.stop_kind.map_or("none", |k| k.name())
+        );
+        self.log(time_s, text);
+        if let Some(path) = self.summary_path.clone() {
+            let written = serde_json::to_string_pretty(&m)
+                .map_err(std::io::Error::other)
+                .and_then(|json| std::fs::write(&path, json + "\n"));
+            match written {
+                Ok(()) => self.log(time_s, format!("summary written to {}", path.display())),
+                Err(e) => self.log_level(
+                    time_s,
+                    NoticeLevel::Error,
+                    format!("{}: cannot write the summary: {e}", path.display()),
                 ),
-            );
+            }
         }
-        if self.last_phase != Some(s.tel.phase) {
-            let (level, text) = match s.tel.stop {
-                Some(stop) if s.tel.phase == Phase::Stopped => (
-                    if stop.is_fault() {
-                        NoticeLevel::Error
-                    } else {
-                        NoticeLevel::Info
-                    },
-                    format!("phase: stopped ({stop})"),
-                ),
-                _ => (NoticeLevel::Info, format!("phase: {}", s.tel.phase.label())),
-            };
-            self.log_level(s.tel.time_s, level, text);
-            self.last_phase = Some(s.tel.phase);
+        if self.exit_at_end {
+            self.exit_requested = true;
         }
-        if self.run_start_s.is_none() && s.tel.phase != Phase::Idle {
-            self.run_start_s = Some(s.tel.time_s);
-        }
-        let was_running = self.live.summary.is_none();
-        self.live.push(&s, &self.applied, &self.workpiece.contour);
-        if was_running && let Some(m) = &self.live.summary {
-            let text = format!(
-                "run summary: mean t·v {:.3} mm/s, RMS e_v {:.3} mm/s, RMS force error {:.3} N, \
-                 end reached {}",
-                m.mean_tangent_velocity_mm_s,
-                m.rms_velocity_error_mm_s,
-                m.rms_force_error_n,
-                m.end_reached
-            );
-            self.log(s.tel.time_s, text);
-        }
+    }
+
+    fn take(&mut self, s: Sample) {
         self.path.push(&s);
         self.history.push(&s);
         self.last = Some(s);
@@ -431,58 +499,43 @@ impl Workbench {
         }
     }
 
-    /// Keeps the run on the rig as the previous run (if it has samples) and starts an empty
+    /// Keeps the run on the rig as the previous run (if it started) and starts an empty
     /// history and metrics for the next.
     fn keep_as_previous(&mut self) {
-        if !self.history.is_empty() {
+        if self.run_start_s.is_some() && !self.history.is_empty() {
             let cap = (HISTORY_SECS / sim::CONTROL_DT_SECS) as usize;
             let history = std::mem::replace(&mut self.history, History::new(cap));
             self.previous = Some(PreviousRun {
                 history,
-                metrics: self.live.current().cloned(),
-                params: self.live.params.unwrap_or(self.applied),
+                metrics: self.metrics.run.current().cloned(),
+                params: self.metrics.run.params.unwrap_or(self.applied),
                 start_s: self.run_start_s,
             });
+        } else {
+            self.history.clear();
         }
-        self.live.clear();
+        self.metrics.clear();
         self.run_start_s = None;
     }
 
     /// Validates a whole set and sends it; on error nothing is sent and the reason is
-    /// returned. The edits (old → new) go to the event log now and to Rerun at the tick the
-    /// set takes effect.
+    /// returned. The edits (old → new) go to the event log now as the operator's; the set's
+    /// `params` event says when it took effect, in the log, in Rerun and in recordings.
     pub fn apply(&mut self, candidate: ControllerParams) -> Result<(), ParamError> {
         candidate.validate()?;
         let before = self.edited;
         self.edited = candidate;
         self.sent_version += 1;
         let version = self.sent_version;
-        let mut edits = Vec::new();
         for (spec, st) in PARAMS.iter().zip(self.fields.iter_mut()) {
-            let (old, new) = ((spec.get)(&before), (spec.get)(&candidate));
-            if old != new {
+            if (spec.get)(&before).to_bits() != (spec.get)(&candidate).to_bits() {
                 st.reset(spec, &candidate);
-                edits.push(format!("{}: {old} -> {new} {}", spec.symbol, spec.unit));
             }
         }
-        let (old_c, new_c) = (before.velocity.controller, candidate.velocity.controller);
-        if old_c != new_c {
-            edits.push(format!(
-                "tangent controller: {} -> {}",
-                old_c.label(),
-                new_c.label()
-            ));
-        }
-        for e in &edits {
+        let edits: Vec<String> = before.changes(&candidate).map(|c| c.to_string()).collect();
+        for e in edits {
             self.log(self.now_s(), format!("edit {e}"));
         }
-        // The edits go to the telemetry thread before the set goes to the loop, so that they
-        // are waiting there when the first tick with the new set arrives.
-        self.telemetry.send(TelemetryCommand::ParamEdits {
-            version,
-            params: Box::new(candidate),
-            edits,
-        });
         self.command(Command::Apply {
             version,
             params: candidate,
@@ -532,7 +585,7 @@ pub(crate) fn spawn_threads(
     viewer: ViewerTarget,
     geometry_hz: f64,
 ) -> std::io::Result<(RtHandle, TelemetryHandle)> {
-    let (workpiece, plant, params) = ((*setup.workpiece).clone(), setup.rig, setup.params);
+    let (workpiece, plant) = ((*setup.workpiece).clone(), setup.rig);
     let cfg = RtConfig {
         realtime,
         telemetry_capacity: 1 << 14,
@@ -540,8 +593,8 @@ pub(crate) fn spawn_threads(
         ..RtConfig::new(setup)
     };
     let mut rt = rt::spawn(cfg)?;
-    let samples = rt.take_samples();
-    let telemetry = telemetry::spawn(samples, workpiece, plant, params, viewer, geometry_hz)?;
+    let (samples, events) = rt.take_streams();
+    let telemetry = telemetry::spawn(samples, events, workpiece, plant, viewer, geometry_hz)?;
     Ok((rt, telemetry))
 }
 

@@ -23,14 +23,16 @@ pub(super) fn write_report(out: &mut impl Write, bench: &Workbench, t: f64) -> i
         st.tick_allocations
             .map_or_else(|| "not counted".to_string(), |n| n.to_string())
     )?;
-    // What the run is doing, for scripts: phase="tracking" end_reached=false stop=none.
+    // What the run is doing, for scripts:
+    // phase="tracking" end_reached=false stop_kind=none stop=none.
     let tel = bench.last.as_ref().map(|s| &s.tel);
     let stop = tel.and_then(|t| t.stop);
     writeln!(
         out,
-        "t={t:.0}s phase={:?} end_reached={} stop={}",
+        "t={t:.0}s phase={:?} end_reached={} stop_kind={} stop={}",
         tel.map_or("idle", |t| t.phase.label()),
-        stop == Some(control::StopReason::EndOfContour),
+        stop.is_some_and(|s| s.kind() == control::StopKind::EndOfContour),
+        stop.map_or("none", |s| s.kind().name()),
         stop.map_or_else(|| "none".to_string(), |s| format!("{:?}", s.to_string()))
     )
 }
@@ -65,7 +67,10 @@ mod tests {
         let lines: Vec<_> = text.lines().collect();
         assert_eq!(lines.len(), 2, "{text}");
         assert!(lines[0].starts_with("t=3s fps="), "{text}");
-        assert_eq!(lines[1], "t=3s phase=\"idle\" end_reached=false stop=none");
+        assert_eq!(
+            lines[1],
+            "t=3s phase=\"idle\" end_reached=false stop_kind=none stop=none"
+        );
         let e = write_report(&mut ClosedPipe, &bench, 3.0).unwrap_err();
         assert_eq!(e.kind(), io::ErrorKind::BrokenPipe);
         bench.shutdown();

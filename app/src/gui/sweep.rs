@@ -12,7 +12,8 @@ use control::PARAMS;
 use egui::{Color32, RichText};
 use egui_plot::{Line, Plot, PlotPoints, Points, VLine};
 use sim::RunSetup;
-use sim::sweep::{Axis, Sweep, SweepSpec, numeric_metric_names, spread};
+use sim::metrics::numeric_metric_keys;
+use sim::sweep::{Axis, Sweep, SweepSpec, spread};
 
 /// The panel's fields and the sweep it ran.
 pub struct SweepPanel {
@@ -73,7 +74,7 @@ impl SweepPanel {
             seeds: "1-4".into(),
             duration_s: 150.0,
             metric: "rms_tangent_velocity_error_mm_s".into(),
-            metrics: numeric_metric_names(),
+            metrics: numeric_metric_keys().map(String::from).collect(),
             best_highest: false,
             task: None,
             result: None,

@@ -3,7 +3,7 @@
 use super::{StatusLine, Workbench};
 use crate::rt::Command;
 use crate::telemetry::NoticeLevel;
-use control::{Phase, StopReason};
+use control::{Phase, StopKind};
 use egui::{Color32, RichText};
 
 /// Faults and stops.
@@ -50,7 +50,15 @@ impl Workbench {
                         .show(ui, |ui| self.displays_ui(ui));
                     egui::CollapsingHeader::new("Metrics")
                         .default_open(true)
-                        .show(ui, |ui| self.metrics_ui(ui));
+                        .show(ui, |ui| {
+                            self.metrics.ui(
+                                ui,
+                                &self.history,
+                                self.window_s,
+                                &self.applied,
+                                self.previous.as_ref(),
+                            );
+                        });
                     egui::CollapsingHeader::new("Sweep")
                         .default_open(true)
                         .show(ui, |ui| self.sweep_ui(ui));
@@ -158,10 +166,14 @@ impl Workbench {
         ui.separator();
         match (stop, &self.loop_fault) {
             (_, Some(f)) => ui.label(RichText::new(format!("FAULT: {f}")).color(RED).strong()),
-            (Some(s @ StopReason::EndOfContour), None) => {
+            (Some(s), None) if s.kind() == StopKind::EndOfContour => {
                 ui.label(RichText::new(format!("done: {s}")).color(GREEN).strong())
             }
-            (Some(s), None) => ui.label(RichText::new(format!("STOPPED: {s}")).color(RED).strong()),
+            (Some(s), None) => ui.label(
+                RichText::new(format!("STOPPED ({}): {s}", s.kind().name()))
+                    .color(RED)
+                    .strong(),
+            ),
             (None, None) => ui.label(RichText::new("safety: ok").color(GREEN)),
         };
     }

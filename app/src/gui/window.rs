@@ -23,6 +23,10 @@ impl eframe::App for WorkbenchApp {
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
         }
         self.bench.poll();
+        if self.bench.exit_requested {
+            // `--exit-at-end`: the run ended (its summary written, if asked).
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
         let t = ctx.input(|i| i.time);
         self.bench.frame(t);
         if let Some(every) = self.report_every_s
@@ -73,6 +77,13 @@ pub struct WindowOptions {
     pub start: bool,
     /// Faults planned for the run (`--fault`).
     pub faults: sim::FaultPlan,
+    /// Seed of the sensor noise.
+    pub seed: u64,
+    /// Write the run's metrics (its summary, the keys of `run --json`'s `metrics`) to this file
+    /// when it ends.
+    pub summary: Option<std::path::PathBuf>,
+    /// Close the window when the run ends.
+    pub exit_at_end: bool,
 }
 
 /// Opens the window on the given (default: the default preset's) parameters, the shipped rig
@@ -88,7 +99,9 @@ pub fn run_window(opts: WindowOptions) -> anyhow::Result<()> {
         Some(w) => w,
         None => Arc::new(Workpiece::thesis()?.clone()),
     };
-    let mut bench = Workbench::with_viewer(loaded, plant, workpiece, true, opts.viewer)?;
+    let mut bench = Workbench::with_seed(loaded, plant, workpiece, true, opts.viewer, opts.seed)?;
+    bench.summary_path = opts.summary;
+    bench.exit_at_end = opts.exit_at_end;
     bench.window_s = opts.window_s.clamp(1.0, HISTORY_SECS);
     if opts.time_scale != 1.0 {
         bench.command(Command::SetTimeScale(opts.time_scale));

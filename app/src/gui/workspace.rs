@@ -98,8 +98,8 @@ impl Workbench {
             ViewerTarget::Spawn => ViewerTarget::Connect(self.viewer_url.clone()),
             v => v.clone(),
         };
-        let setup =
-            RunSetup::new(self.applied, self.plant, wp.clone(), 1).with_faults(self.fault_plan);
+        let setup = RunSetup::new(self.applied, self.plant, wp.clone(), self.seed)
+            .with_faults(self.fault_plan);
         let (rt, telemetry) =
             super::spawn_threads(setup, self.realtime, viewer.clone(), self.geometry_hz)
                 .map_err(ActionError::Restart)?;

@@ -13,9 +13,11 @@
 //!   logged as it grows and then left alone;
 //! - `plots/<group>/<leaf>`: every plotted signal of `sim::signals` at 1 kHz, in its plot's
 //!   unit;
-//! - `events`: text for phase changes, parameter edits (old → new) and stops;
-//! - `metrics`: the run's metrics as a Markdown document when it stops (once the logger knows
-//!   the parameter set, [`RerunLogger::set_params`]).
+//! - `events`: the run's events ([`sim::RunEvent`]: start, phases, parameter sets with every
+//!   change old → new, faults, end of contour, stops with their kind, resets, bookmarks), each
+//!   as the line every view shows, at its tick;
+//! - `metrics`: the run's metrics as a Markdown document when it ends
+//!   ([`RerunLogger::log_metrics`], from the one [`sim::MetricsObserver`] of the driver).
 
 mod blueprint;
 mod rrd;
@@ -25,11 +27,11 @@ pub use rrd::{
     FILE_BATCH_TICKS, FILE_BATCHER, ROLL_EVERY_TICKS, RrdSink, file_stream, part_path, parts_label,
 };
 
-use control::Phase;
 use rerun::RecordingStream;
+use sim::events::Severity;
 use sim::scene::{self, Arrow, PathTrace, Scene};
 use sim::signals::{self, PLOTTED_LEN};
-use sim::{Contour, MetricsAccumulator, PlantParams, Sample, Workpiece};
+use sim::{Metrics, PlantParams, RunEvent, Sample, Workpiece};
 use std::path::Path;
 
 /// Application id of every contourlab recording.
@@ -61,15 +63,8 @@ pub struct RerunLogger {
     columns: Vec<Vec<f64>>,
     path: PathTrace,
     path_logged: usize,
-    last_phase: Option<Phase>,
-    stop_logged: bool,
     pushed: u64,
     batch_ticks: usize,
-    contour: Contour,
-    /// The parameter set in force (for the metrics' v_c), if known.
-    params: Option<control::ControllerParams>,
-    /// The run's metrics since its first tracking tick.
-    metrics: Option<MetricsAccumulator>,
 }
 
 /// Ticks between two geometry frames at `hz` (0.1 to 1000 Hz; 50 Hz if not finite).
@@ -116,13 +111,8 @@ impl RerunLogger {
                 .collect(),
             path: PathTrace::new(),
             path_logged: 0,
-            last_phase: None,
-            stop_logged: false,
             pushed: 0,
             batch_ticks: BATCH_TICKS,
-            contour: workpiece.contour.clone(),
-            params: None,
-            metrics: None,
         })
     }
 
@@ -130,13 +120,6 @@ impl RerunLogger {
     pub fn with_batch_ticks(mut self, ticks: usize) -> Self {
         self.batch_ticks = ticks.max(1);
         self
-    }
-
-    /// The parameter set in force from now on: the run's metrics are accumulated with the set
-    /// in force at its first tracking tick (as `run` and the window's metrics panel do) and
-    /// logged as a document at `metrics` when it stops.
-    pub fn set_params(&mut self, params: &control::ControllerParams) {
-        self.params = Some(*params);
     }
 
     /// The underlying stream.
@@ -164,49 +147,18 @@ impl RerunLogger {
         self.geometry_every_ticks = geometry_every_ticks(hz);
     }
 
-    /// Takes one tick. Time series are buffered and sent every [`BATCH_TICKS`].
-    pub fn push(&mut self, s: &Sample) -> Result<(), RerunError> {
+    /// Takes one tick and its events (logged as text at their tick). Time series are buffered
+    /// and sent every [`BATCH_TICKS`].
+    pub fn push(&mut self, s: &Sample, events: &[RunEvent]) -> Result<(), RerunError> {
         let t = &s.tel;
+        for e in events {
+            self.run_event(e)?;
+        }
         self.times.push(t.time_s);
         for (col, v) in self.columns.iter_mut().zip(signals::plotted_row(s)) {
             col.push(v);
         }
         self.pushed += 1;
-        if t.phase == Phase::Idle {
-            self.metrics = None;
-        }
-        if let (None, Phase::Tracking, Some(p)) = (&self.metrics, t.phase, &self.params) {
-            self.metrics = Some(MetricsAccumulator::new(p, &self.contour));
-        }
-        if let Some(m) = &mut self.metrics {
-            m.push(s);
-        }
-        if self.last_phase != Some(t.phase) {
-            self.last_phase = Some(t.phase);
-            let text = format!("phase: {}", t.phase.label());
-            self.event(t.time_s, &text, rerun::TextLogLevel::INFO)?;
-        }
-        if let (Some(stop), false) = (t.stop, self.stop_logged) {
-            self.stop_logged = true;
-            let level = if stop.is_fault() {
-                rerun::TextLogLevel::WARN
-            } else {
-                rerun::TextLogLevel::INFO
-            };
-            self.event(t.time_s, &format!("stop: {stop}"), level)?;
-            if let Some(m) = self.metrics.take() {
-                let doc = metrics_markdown(&m.finish(Some(stop)));
-                self.rec.set_duration_secs("sim_time", t.time_s);
-                self.rec.log(
-                    "metrics",
-                    &rerun::TextDocument::new(doc).with_media_type(rerun::MediaType::markdown()),
-                )?;
-            }
-        }
-        if t.stop.is_none() {
-            // Reset: the next run's stop is logged too.
-            self.stop_logged = false;
-        }
         if s.tick.is_multiple_of(self.geometry_every_ticks) {
             self.geometry(s)?;
         }
@@ -217,6 +169,28 @@ impl RerunLogger {
         if self.times.len() >= self.batch_ticks {
             self.flush()?;
         }
+        Ok(())
+    }
+
+    /// A run event as the line every view shows, at its tick's time, with its severity as the
+    /// level.
+    pub fn run_event(&mut self, e: &RunEvent) -> Result<(), RerunError> {
+        let level = match e.kind.severity() {
+            Severity::Info => rerun::TextLogLevel::INFO,
+            Severity::Warning => rerun::TextLogLevel::WARN,
+            Severity::Error => rerun::TextLogLevel::ERROR,
+        };
+        self.event(e.time_s, &e.kind.to_string(), level)
+    }
+
+    /// The run's metrics (its summary) as a Markdown document at `metrics`, at `time_s`.
+    pub fn log_metrics(&mut self, time_s: f64, m: &Metrics) -> Result<(), RerunError> {
+        self.rec.set_duration_secs("sim_time", time_s);
+        self.rec.log(
+            "metrics",
+            &rerun::TextDocument::new(metrics_markdown(m))
+                .with_media_type(rerun::MediaType::markdown()),
+        )?;
         Ok(())
     }
 
@@ -338,21 +312,16 @@ impl RerunLogger {
     }
 }
 
-/// The metrics as a Markdown table, one row per metric, as `run --json` names them.
-pub fn metrics_markdown(m: &sim::Metrics) -> String {
-    let mut doc = String::from("| metric | value |\n|---|---|\n");
-    if let Ok(serde_json::Value::Object(map)) = serde_json::to_value(m) {
-        for (k, v) in map {
-            let v = match v {
-                serde_json::Value::Number(n) => n
-                    .as_f64()
-                    .map_or_else(|| n.to_string(), |x| format!("{x:.4}")),
-                serde_json::Value::String(s) => s,
-                serde_json::Value::Null => "-".into(),
-                v => v.to_string(),
-            };
-            doc.push_str(&format!("| `{k}` | {v} |\n"));
-        }
+/// The metrics as a Markdown table, one row per metric of [`sim::METRICS`], as `run --json`
+/// names them, with their units.
+pub fn metrics_markdown(m: &Metrics) -> String {
+    let mut doc = String::from("| metric | value | unit |\n|---|---|---|\n");
+    for (spec, v) in m.values() {
+        let v = match v {
+            sim::MetricValue::Number(x) => format!("{x:.4}"),
+            v => v.to_string(),
+        };
+        doc.push_str(&format!("| `{}` | {v} | {} |\n", spec.key, spec.unit));
     }
     doc
 }

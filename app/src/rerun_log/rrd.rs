@@ -3,7 +3,7 @@
 
 use super::{APP_ID, RerunError, RerunLogger};
 use rerun::RecordingStream;
-use sim::{PlantParams, RecordError, Sample, TickSink, Workpiece};
+use sim::{Metrics, PlantParams, RecordError, RunEvent, Sample, TickSink, Workpiece};
 use std::path::{Path, PathBuf};
 
 /// Batch size of `send_columns` in a file recording, ticks (ten seconds at 1 kHz; a file is
@@ -110,13 +110,6 @@ impl RrdSink {
         })
     }
 
-    /// The same sink with the run's parameter set known: the recording gets the run's metrics
-    /// ([`RerunLogger::set_params`]).
-    pub fn with_params(mut self, params: &control::ControllerParams) -> Self {
-        self.logger.set_params(params);
-        self
-    }
-
     /// Starts a new part every `ticks` ticks instead of every [`ROLL_EVERY_TICKS`] (at least
     /// one batch of series, [`FILE_BATCH_TICKS`]).
     pub fn with_roll_every_ticks(mut self, ticks: u64) -> Self {
@@ -139,7 +132,7 @@ impl RrdSink {
         (1..=self.parts).map(|n| part_path(&self.path, n)).collect()
     }
 
-    /// The logger (for events and the geometry rate).
+    /// The logger (for the geometry rate).
     pub fn logger_mut(&mut self) -> &mut RerunLogger {
         &mut self.logger
     }
@@ -166,15 +159,21 @@ impl RrdSink {
 }
 
 impl TickSink for RrdSink {
-    fn push(&mut self, s: &Sample) -> Result<(), RecordError> {
+    fn push(&mut self, s: &Sample, events: &[RunEvent]) -> Result<(), RecordError> {
         // A full part rolls when the next tick comes, so that a recording never ends on an
         // empty part and a tick that could not be written is not counted.
         if self.ticks_in_part >= self.roll_every_ticks {
             self.roll()?;
         }
-        self.logger.push(s).map_err(|e| self.error(e))?;
+        self.logger.push(s, events).map_err(|e| self.error(e))?;
         self.ticks_in_part += 1;
         Ok(())
+    }
+    /// The run's metrics as a document at `metrics`, in the current part.
+    fn metrics(&mut self, time_s: f64, m: &Metrics) -> Result<(), RecordError> {
+        self.logger
+            .log_metrics(time_s, m)
+            .map_err(|e| self.error(e))
     }
     fn finish(&mut self) -> Result<(), RecordError> {
         self.logger.finish().map_err(|e| self.error(e))

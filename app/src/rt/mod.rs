@@ -2,7 +2,9 @@
 //!
 //! The thread owns the [`Rig`]. Commands (whole, validated parameter sets among them) reach it
 //! through a bounded lock-free SPSC ring (`rtrb`) and are applied between ticks; every tick's
-//! [`Sample`] leaves through another ring, and a full ring drops the sample and counts it. A
+//! [`Sample`] leaves through another ring, and a full ring drops the sample and counts it; the
+//! run's events ([`RunEvent`], rare) leave through a ring of their own, so that a dropped
+//! sample never takes an event with it (a full event ring drops and counts too). A
 //! tick takes no lock, does no I/O and allocates nothing (counted by [`crate::alloc_count`]).
 //! The loop measures its own wake-up lateness and tick compute time in fixed-size histograms
 //! and publishes [`LoopStats`] ten times a second.
@@ -17,7 +19,8 @@ use crate::alloc_count;
 use control::ControllerParams;
 use rtrb::{Consumer, Producer, RingBuffer};
 use serde::Serialize;
-use sim::{CONTROL_DT_SECS, Rig, RunSetup, Sample};
+use sim::events::BookmarkLabel;
+use sim::{CONTROL_DT_SECS, Rig, RunEvent, RunSetup, Sample};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -54,6 +57,8 @@ pub enum Command {
     InjectFault(sim::Fault),
     /// Add a fault to the run's plan at its own time (`gui --fault`).
     AddFault(sim::Fault),
+    /// Put a bookmark into the run at the next tick.
+    Bookmark(BookmarkLabel),
 }
 
 /// The loop's measurements of itself. JSON keys are `contourlab rt-check --json`'s.
@@ -87,6 +92,8 @@ pub struct LoopStats {
     pub held_ticks: u64,
     /// Samples dropped because the telemetry ring was full.
     pub telemetry_drops: u64,
+    /// Run events dropped: no room in their tick, or the event ring was full (must stay 0).
+    pub event_drops: u64,
     /// Ticks per wall second over the last report interval.
     pub achieved_rate_hz: f64,
     /// Simulated seconds per real second in force.
@@ -112,6 +119,8 @@ pub struct RtHandle {
     pub commands: Producer<Command>,
     /// Every tick's sample.
     pub samples: Consumer<Sample>,
+    /// The run's events, in tick order.
+    pub events: Consumer<RunEvent>,
     /// Loop statistics, ten per second.
     pub stats: Consumer<LoopStats>,
     stop: Arc<AtomicBool>,
@@ -124,10 +133,15 @@ impl RtHandle {
         self.commands.push(c).is_ok()
     }
 
-    /// Takes the sample ring away (to hand it to the telemetry thread); a ring of one is left.
-    pub fn take_samples(&mut self) -> Consumer<Sample> {
-        let (_, placeholder) = RingBuffer::new(1);
-        std::mem::replace(&mut self.samples, placeholder)
+    /// Takes the sample and event rings away (to hand them to the telemetry thread); rings of
+    /// one are left.
+    pub fn take_streams(&mut self) -> (Consumer<Sample>, Consumer<RunEvent>) {
+        let (_, samples) = RingBuffer::new(1);
+        let (_, events) = RingBuffer::new(1);
+        (
+            std::mem::replace(&mut self.samples, samples),
+            std::mem::replace(&mut self.events, events),
+        )
     }
 
     /// Asks the loop to end and waits for it. Also done on drop.
@@ -260,19 +274,57 @@ fn pin_to(cpu: usize) -> bool {
 pub fn spawn(cfg: RtConfig) -> std::io::Result<RtHandle> {
     let (cmd_tx, cmd_rx) = RingBuffer::<Command>::new(256);
     let (sample_tx, sample_rx) = RingBuffer::<Sample>::new(cfg.telemetry_capacity.max(16));
+    let (event_tx, event_rx) = RingBuffer::<RunEvent>::new(EVENT_RING);
     let (stats_tx, stats_rx) = RingBuffer::<LoopStats>::new(64);
     let stop = Arc::new(AtomicBool::new(false));
     let stop2 = stop.clone();
     let thread = std::thread::Builder::new()
         .name("contourlab-1khz".into())
-        .spawn(move || run_loop(cfg, cmd_rx, sample_tx, stats_tx, &stop2))?;
+        .spawn(move || {
+            let out = Outputs {
+                samples: sample_tx,
+                events: event_tx,
+                stats: stats_tx,
+                event_ring_drops: 0,
+            };
+            run_loop(cfg, cmd_rx, out, &stop2);
+        })?;
     Ok(RtHandle {
         commands: cmd_tx,
         samples: sample_rx,
+        events: event_rx,
         stats: stats_rx,
         stop,
         thread: Some(thread),
     })
+}
+
+/// Capacity of the event ring: events are rare (a handful per run and per edit), and the
+/// telemetry thread drains the ring every 2 ms.
+const EVENT_RING: usize = 4096;
+
+/// The loop's outgoing rings.
+struct Outputs {
+    samples: Producer<Sample>,
+    events: Producer<RunEvent>,
+    stats: Producer<LoopStats>,
+    /// Events the full event ring dropped.
+    event_ring_drops: u64,
+}
+
+impl Outputs {
+    /// Pushes a tick's sample and events; counts what a full ring drops.
+    #[inline]
+    fn push(&mut self, out: sim::TickOutput<'_>, stats: &mut LoopStats) {
+        for e in out.events {
+            if self.events.push(*e).is_err() {
+                self.event_ring_drops += 1;
+            }
+        }
+        if self.samples.push(out.sample).is_err() {
+            stats.telemetry_drops += 1;
+        }
+    }
 }
 
 /// What the loop thread owns besides its rings.
@@ -317,6 +369,7 @@ impl LoopState {
                     self.faults_refused += 1;
                 }
             }
+            Command::Bookmark(label) => self.rig.bookmark(label),
         }
     }
 
@@ -336,13 +389,7 @@ impl LoopState {
     }
 }
 
-fn run_loop(
-    cfg: RtConfig,
-    mut commands: Consumer<Command>,
-    mut samples: Producer<Sample>,
-    mut stats_out: Producer<LoopStats>,
-    stop: &AtomicBool,
-) {
+fn run_loop(cfg: RtConfig, mut commands: Consumer<Command>, mut out: Outputs, stop: &AtomicBool) {
     let scheduler = if cfg.realtime {
         request_realtime()
     } else {
@@ -352,7 +399,7 @@ fn run_loop(
     let cpu = cfg.cpu.filter(|c| pin_to(*c));
     // Held until the loop ends (dropping the file releases the request).
     let dma_latency = cfg.realtime.then(hold_cpu_dma_latency).flatten();
-    let mut rig = Rig::new(&cfg.setup);
+    let mut rig = cfg.setup.idle_rig();
     // An injected loop stall stalls this thread for real (see the tick loop).
     rig.set_live_stalls(true);
     if cfg.autostart {
@@ -407,9 +454,7 @@ fn run_loop(
                     ));
                     alloc_count::set_in_tick(true);
                     for _ in 0..stall {
-                        if samples.push(st.rig.step_held()).is_err() {
-                            stats.telemetry_drops += 1;
-                        }
+                        out.push(st.rig.step_held(), &mut stats);
                     }
                     alloc_count::set_in_tick(false);
                     stats.stalls += 1;
@@ -418,16 +463,14 @@ fn run_loop(
                 }
                 let t0 = Instant::now();
                 alloc_count::set_in_tick(true);
-                let sample = st.rig.step();
-                if samples.push(sample).is_err() {
-                    stats.telemetry_drops += 1;
-                }
+                out.push(st.rig.step(), &mut stats);
                 alloc_count::set_in_tick(false);
                 compute.record(t0.elapsed());
                 stats.ticks += 1;
             }
         }
         stats.faults_refused = st.faults_refused;
+        stats.event_drops = out.event_ring_drops + st.rig.events_dropped();
         let end = pacer.end_wake(clock.now_ns());
         if end.overrun {
             stats.overruns += 1;
@@ -440,12 +483,12 @@ fn run_loop(
             ticks_at_report = stats.ticks;
             last_report = after;
             summarise(&mut stats, &lateness, &compute);
-            let _ = stats_out.push(stats);
+            let _ = out.stats.push(stats);
         }
     }
     // A last report, so the owner sees every tick.
     summarise(&mut stats, &lateness, &compute);
-    let _ = stats_out.push(stats);
+    let _ = out.stats.push(stats);
     drop(dma_latency);
 }
 
@@ -470,6 +513,7 @@ pub fn rt_check(cfg: RtConfig, seconds: f64) -> std::io::Result<LoopStats> {
     let mut last = LoopStats::default();
     while Instant::now() < end {
         while h.samples.pop().is_ok() {}
+        while h.events.pop().is_ok() {}
         while let Ok(s) = h.stats.pop() {
             last = s;
         }

@@ -3,7 +3,7 @@
 //! piling up in the client's memory; nothing here ever waits on the viewer.
 
 use crate::rerun_log::{APP_ID, RerunLogger};
-use sim::{PlantParams, Sample, Workpiece};
+use sim::{Metrics, PlantParams, RunEvent, Sample, Workpiece};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::sync::{Arc, Mutex};
@@ -42,14 +42,12 @@ impl ViewerTarget {
 
 /// What the live thread is asked to do.
 pub(super) enum LiveMsg {
-    /// Samples to send.
-    Batch(Vec<Sample>),
-    /// A text event at a simulated time.
-    Event(f64, String, &'static str),
+    /// Samples to send, and the events of their ticks (in tick order).
+    Batch(Vec<Sample>, Vec<RunEvent>),
     /// A new geometry rate.
     GeometryHz(f64),
-    /// The parameter set in force from now on.
-    Params(Box<control::ControllerParams>),
+    /// The run's metrics at its end, at a simulated time.
+    Metrics(f64, Box<Metrics>),
 }
 
 /// What the live thread tells the telemetry thread.
@@ -76,7 +74,6 @@ impl LiveSender {
         target: &ViewerTarget,
         workpiece: &Workpiece,
         plant: &PlantParams,
-        params: &control::ControllerParams,
         geometry_hz: f64,
     ) -> Result<Option<Self>, String> {
         let stream = match target {
@@ -107,9 +104,8 @@ impl LiveSender {
         let served = matches!(target, ViewerTarget::Serve { .. });
         let name = target.describe();
         let rec = stream.map_err(|e| format!("live viewer ({name}): {e}"))?;
-        let mut logger = RerunLogger::new(rec, workpiece, plant, geometry_hz)
+        let logger = RerunLogger::new(rec, workpiece, plant, geometry_hz)
             .map_err(|e| format!("live viewer ({name}): {e}"))?;
-        logger.set_params(params);
         let (tx, rx) = sync_channel::<LiveMsg>(32);
         let shared = Arc::new(LiveShared::default());
         let s2 = shared.clone();
@@ -125,10 +121,10 @@ impl LiveSender {
         }))
     }
 
-    /// Sends a batch without waiting; a full queue drops it (counted).
-    pub(super) fn send_batch(&mut self, batch: Vec<Sample>) {
+    /// Sends a batch and its events without waiting; a full queue drops them (counted).
+    pub(super) fn send_batch(&mut self, batch: Vec<Sample>, events: Vec<RunEvent>) {
         let n = batch.len() as u64;
-        if !self.try_send(LiveMsg::Batch(batch)) {
+        if !self.try_send(LiveMsg::Batch(batch, events)) {
             self.queue_drops += n;
         }
     }
@@ -198,23 +194,29 @@ fn live_thread(
             }
         }
         match msg {
-            LiveMsg::Batch(b) if connected => {
-                if b.iter().try_for_each(|s| logger.push(s)).is_ok() {
+            LiveMsg::Batch(b, events) if connected => {
+                let mut from = 0;
+                let sent = b.iter().try_for_each(|s| {
+                    let to = from + events[from..].partition_point(|e| e.tick <= s.tick);
+                    let r = logger.push(s, &events[from..to]);
+                    from = to;
+                    r
+                });
+                if sent.is_ok() {
                     shared.sent.fetch_add(b.len() as u64, Ordering::Relaxed);
                 }
             }
-            LiveMsg::Batch(b) => {
+            LiveMsg::Batch(b, _) => {
                 shared
                     .dropped_unconnected
                     .fetch_add(b.len() as u64, Ordering::Relaxed);
             }
-            LiveMsg::Event(t, text, level) => {
+            LiveMsg::GeometryHz(hz) => logger.set_geometry_hz(hz),
+            LiveMsg::Metrics(t, m) => {
                 if connected {
-                    let _ = logger.event(t, &text, level);
+                    let _ = logger.log_metrics(t, &m);
                 }
             }
-            LiveMsg::GeometryHz(hz) => logger.set_geometry_hz(hz),
-            LiveMsg::Params(p) => logger.set_params(&p),
         }
     }
     let _ = logger.flush();

@@ -1,8 +1,10 @@
-//! The telemetry thread: drains the 1 kHz loop's ring and fans every sample out to the window
-//! (a ring of its own, may drop, counted), the live Rerun viewer (batches through a bounded
-//! queue to a sender thread, may drop, counted) and the recorder (`.rrd` plus CSV, never
-//! drops, gap-checked). All Rerun calls happen here or on the sender thread, never on the 1 kHz
-//! thread.
+//! The telemetry thread: drains the 1 kHz loop's sample and event rings, in tick order, and
+//! fans every tick out to the window (samples through a ring of their own that may drop,
+//! counted; events and metrics through another that does not in practice, counted), the live
+//! Rerun viewer (batches through a bounded queue to a sender thread, may drop, counted) and the
+//! recorder (`.rrd`, CSV and events, never drops, gap-checked). The run's metrics are worked
+//! out here, once, by a [`sim::MetricsObserver`], and handed to every view. All Rerun calls
+//! happen here or on the sender thread, never on the 1 kHz thread.
 
 mod live;
 mod recorder;
@@ -15,7 +17,11 @@ pub use stream_check::{StreamCheckError, StreamCheckReport, resident_bytes, stre
 use live::{LiveMsg, LiveSender};
 use recorder::Recorder;
 use rtrb::{Consumer, Producer, RingBuffer};
-use sim::{PlantParams, RecordError, RecordingSummary, Sample, Workpiece};
+use sim::metrics::Observed;
+use sim::{
+    Metrics, MetricsObserver, PlantParams, RecordError, RecordingSummary, RunEvent, Sample,
+    Workpiece,
+};
 use std::collections::VecDeque;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -34,16 +40,40 @@ pub enum TelemetryCommand {
     SetViewer(ViewerTarget),
     /// Geometry rate of the live and recorded streams, Hz; applies to running streams.
     SetGeometryHz(f64),
-    /// The edits (`"K_v: 10 -> 13.5 1/s"`) of a parameter set just sent to the loop: logged as
-    /// text events, live and recorded, at the first tick that runs with `version`.
-    ParamEdits {
-        /// The version the set was sent with.
-        version: u64,
-        /// The set itself (the streams' run metrics use the set in force at tracking start).
-        params: Box<control::ControllerParams>,
-        /// One line per changed value, old → new.
-        edits: Vec<String>,
-    },
+}
+
+/// The run's metrics as the telemetry thread's [`MetricsObserver`] has them, for the window.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MetricsReport {
+    /// The tick it was taken at.
+    pub tick: u64,
+    /// Simulated time of that tick, s.
+    pub time_s: f64,
+    /// Which run (1 for the first started).
+    pub run: u64,
+    /// Whether the run ended (stop or Reset) and these are its summary; else the live figures.
+    pub ended: bool,
+    /// The metrics.
+    pub metrics: Metrics,
+}
+
+/// What the window receives besides the samples, in tick order with them.
+#[derive(Clone, Debug, PartialEq)]
+pub enum WindowMsg {
+    /// A run event (boxed: the ring's slots stay small, events are rare).
+    Event(Box<RunEvent>),
+    /// The run's metrics.
+    Metrics(Box<MetricsReport>),
+}
+
+impl WindowMsg {
+    /// The tick it belongs to: it is handled before that tick's sample.
+    pub fn tick(&self) -> u64 {
+        match self {
+            Self::Event(e) => e.tick,
+            Self::Metrics(m) => m.tick,
+        }
+    }
 }
 
 /// The state of the window's recording.
@@ -141,6 +171,8 @@ pub struct TelemetryStatus {
     pub live_sent: u64,
     /// Ticks not passed to the window because it lagged.
     pub window_drops: u64,
+    /// Events and metrics not passed to the window because it lagged (must stay 0).
+    pub window_msg_drops: u64,
     /// The recording.
     pub recording: RecordingState,
     /// Fraction of one core the telemetry thread was busy over the last second.
@@ -160,6 +192,8 @@ struct Shared {
 pub struct TelemetryHandle {
     /// Samples for the window.
     pub window: Consumer<Sample>,
+    /// Events and metrics for the window, in tick order with the samples.
+    pub window_msgs: Consumer<WindowMsg>,
     commands: SyncSender<TelemetryCommand>,
     shared: Arc<Mutex<Shared>>,
     stop: Arc<AtomicBool>,
@@ -203,16 +237,24 @@ impl Drop for TelemetryHandle {
     }
 }
 
-/// Starts the telemetry thread on the loop's sample ring.
+/// Capacity of the window's ring of events and metrics.
+const WINDOW_MSGS: usize = 4096;
+
+/// Simulated seconds between two live metrics reports to the window (their percentile copies
+/// the run's velocity excesses).
+const METRICS_EVERY_S: f64 = 0.25;
+
+/// Starts the telemetry thread on the loop's sample and event rings.
 pub fn spawn(
     samples: Consumer<Sample>,
+    events: Consumer<RunEvent>,
     workpiece: Workpiece,
     plant: PlantParams,
-    params: control::ControllerParams,
     viewer: ViewerTarget,
     geometry_hz: f64,
 ) -> std::io::Result<TelemetryHandle> {
     let (window_tx, window_rx) = RingBuffer::<Sample>::new(1 << 15);
+    let (msg_tx, msg_rx) = RingBuffer::<WindowMsg>::new(WINDOW_MSGS);
     let (cmd_tx, cmd_rx) = sync_channel(64);
     let shared = Arc::new(Mutex::new(Shared::default()));
     let stop = Arc::new(AtomicBool::new(false));
@@ -221,21 +263,24 @@ pub fn spawn(
         .name("contourlab-telemetry".into())
         .spawn(move || {
             let mut w = Worker {
+                observer: MetricsObserver::new(&workpiece.contour),
                 samples,
+                events,
                 window: window_tx,
+                window_msgs: msg_tx,
                 commands: cmd_rx,
                 shared: sh,
                 workpiece,
                 plant,
-                params,
                 geometry_hz,
                 live: None,
                 recorder: None,
                 local: TelemetryStatus::default(),
                 notices: Vec::new(),
                 batch: Vec::with_capacity(64),
-                pending_edits: VecDeque::new(),
-                last_version: (0, 0.0),
+                batch_events: Vec::new(),
+                tick_events: Vec::new(),
+                last_report_s: None,
                 busy: Duration::ZERO,
                 busy_since: Instant::now(),
             };
@@ -244,6 +289,7 @@ pub fn spawn(
         })?;
     Ok(TelemetryHandle {
         window: window_rx,
+        window_msgs: msg_rx,
         commands: cmd_tx,
         shared,
         stop,
@@ -253,22 +299,27 @@ pub fn spawn(
 
 struct Worker {
     samples: Consumer<Sample>,
+    events: Consumer<RunEvent>,
     window: Producer<Sample>,
+    window_msgs: Producer<WindowMsg>,
     commands: Receiver<TelemetryCommand>,
     shared: Arc<Mutex<Shared>>,
     workpiece: Workpiece,
     plant: PlantParams,
-    /// The newest parameter set sent (for the streams' run metrics).
-    params: control::ControllerParams,
+    /// The run's metrics, for every view.
+    observer: MetricsObserver,
     geometry_hz: f64,
     live: Option<LiveSender>,
     recorder: Option<Recorder>,
     local: TelemetryStatus,
     notices: Vec<Notice>,
     batch: Vec<Sample>,
-    pending_edits: VecDeque<(u64, Vec<String>)>,
-    /// The newest parameter version seen in a sample, and the simulated time it first ran.
-    last_version: (u64, f64),
+    /// The events of the ticks in `batch`.
+    batch_events: Vec<RunEvent>,
+    /// The events of the tick being handled.
+    tick_events: Vec<RunEvent>,
+    /// When the window last got live metrics, s of simulated time.
+    last_report_s: Option<f64>,
     busy: Duration,
     busy_since: Instant,
 }
@@ -291,13 +342,7 @@ impl Worker {
         self.local.live_sent = 0;
         self.local.live_drops = 0;
         self.local.viewer = target.describe();
-        match LiveSender::open(
-            target,
-            &self.workpiece,
-            &self.plant,
-            &self.params,
-            self.geometry_hz,
-        ) {
+        match LiveSender::open(target, &self.workpiece, &self.plant, self.geometry_hz) {
             Ok(live) => self.live = live,
             Err(e) => {
                 self.local.viewer = format!("{} (failed)", self.local.viewer);
@@ -316,6 +361,14 @@ impl Worker {
             }
             while let Ok(s) = self.samples.pop() {
                 self.take(s);
+            }
+            if stopping {
+                // Events whose sample never came (the loop ended): the recording keeps them.
+                self.take_events(u64::MAX);
+                if !self.tick_events.is_empty() {
+                    let events = std::mem::take(&mut self.tick_events);
+                    self.fan_out_events(&events);
+                }
             }
             self.flush_live();
             self.busy += t0.elapsed();
@@ -381,27 +434,6 @@ impl Worker {
                     l.try_send(LiveMsg::GeometryHz(hz));
                 }
             }
-            TelemetryCommand::ParamEdits {
-                version,
-                params,
-                edits,
-            } => {
-                self.params = *params;
-                if let Some(r) = &mut self.recorder {
-                    r.rrd().logger_mut().set_params(&params);
-                }
-                if let Some(l) = &self.live {
-                    l.try_send(LiveMsg::Params(params));
-                }
-                let (seen, since_s) = self.last_version;
-                if version <= seen {
-                    // Already in force: the loop's samples overtook this command. Logged at
-                    // the time the newest version took effect (exact when it is this one).
-                    self.log_edits(since_s, &edits);
-                } else {
-                    self.pending_edits.push_back((version, edits));
-                }
-            }
         }
     }
 
@@ -411,8 +443,7 @@ impl Worker {
             return;
         }
         match Recorder::start(dir, &self.workpiece, &self.plant, self.geometry_hz) {
-            Ok(mut r) => {
-                r.rrd().logger_mut().set_params(&self.params);
+            Ok(r) => {
                 let text = format!("recording to {}", r.paths.rrd.display());
                 self.local.recording = RecordingState::Recording {
                     paths: r.paths.clone(),
@@ -441,10 +472,11 @@ impl Worker {
         match r.finish() {
             Ok(summary) => {
                 let text = format!(
-                    "recorded {} ticks to {} and {}",
+                    "recorded {} ticks to {}, {} and {}",
                     summary.ticks,
                     paths.rrd_label(),
-                    paths.csv.display()
+                    paths.csv.display(),
+                    paths.events.display()
                 );
                 self.local.recording = RecordingState::Done { paths, summary };
                 self.notice(NoticeLevel::Info, text);
@@ -465,45 +497,96 @@ impl Worker {
         }
     }
 
-    fn log_edits(&mut self, time_s: f64, edits: &[String]) {
-        for e in edits {
-            let text = format!("edit {e}");
-            if let Some(r) = &mut self.recorder {
-                let _ = r
-                    .rrd()
-                    .logger_mut()
-                    .event(time_s, &text, rerun::TextLogLevel::INFO);
+    /// Moves the events up to `tick` from the loop's ring into `tick_events`.
+    fn take_events(&mut self, tick: u64) {
+        while let Ok(e) = self.events.peek() {
+            if e.tick > tick {
+                break;
             }
-            if let Some(l) = &self.live {
-                l.try_send(LiveMsg::Event(time_s, text, rerun::TextLogLevel::INFO));
+            if let Ok(e) = self.events.pop() {
+                self.tick_events.push(e);
             }
         }
     }
 
-    fn take(&mut self, s: Sample) {
-        if s.params_version != self.last_version.0 {
-            self.last_version = (s.params_version, s.tel.time_s);
-            while self
-                .pending_edits
-                .front()
-                .is_some_and(|(v, _)| *v <= s.params_version)
+    /// The tick's events to the window's ring (counted where it is full).
+    fn fan_out_events(&mut self, events: &[RunEvent]) {
+        for e in events {
+            if self
+                .window_msgs
+                .push(WindowMsg::Event(Box::new(*e)))
+                .is_err()
             {
-                if let Some((_, edits)) = self.pending_edits.pop_front() {
-                    self.log_edits(s.tel.time_s, &edits);
-                }
+                self.local.window_msg_drops += 1;
             }
         }
+    }
+
+    /// One tick: its events (those of ticks whose samples the loop's ring dropped come with
+    /// it), the metrics, then the fan-out.
+    fn take(&mut self, s: Sample) {
+        self.take_events(s.tick);
+        let events = std::mem::take(&mut self.tick_events);
+        self.fan_out_events(&events);
+        let observed = self.observer.observe(&events, &s);
         if self.window.push(s).is_err() {
             self.local.window_drops += 1;
         }
         if let Some(r) = &mut self.recorder
-            && r.push(&s).is_err()
+            && r.push(&s, &events).is_err()
         {
             // A failed write (full disk): stop writing, keep what was written, say why.
             self.stop_recording();
         }
         if self.live.is_some() {
             self.batch.push(s);
+            self.batch_events.extend_from_slice(&events);
+        }
+        match observed {
+            Observed::Finished => {
+                if let Some(m) = self.observer.summary().cloned() {
+                    if let Some(r) = &mut self.recorder {
+                        r.metrics(s.tel.time_s, &m);
+                    }
+                    if self.live.is_some() {
+                        // After the batch with the run's last tick.
+                        self.flush_live();
+                        if let Some(l) = &self.live {
+                            l.try_send(LiveMsg::Metrics(s.tel.time_s, Box::new(m.clone())));
+                        }
+                    }
+                    self.report(&s, true, m);
+                }
+                self.last_report_s = None;
+            }
+            Observed::Running if self.observer.running() => {
+                let due = self
+                    .last_report_s
+                    .is_none_or(|t| (s.tel.time_s - t).abs() >= METRICS_EVERY_S);
+                if due && let Some(m) = self.observer.live() {
+                    self.last_report_s = Some(s.tel.time_s);
+                    self.report(&s, false, m);
+                }
+            }
+            Observed::Running => {}
+        }
+        // The vector's room is kept for the next tick.
+        let mut events = events;
+        events.clear();
+        self.tick_events = events;
+    }
+
+    /// The run's metrics to the window.
+    fn report(&mut self, s: &Sample, ended: bool, metrics: Metrics) {
+        let msg = WindowMsg::Metrics(Box::new(MetricsReport {
+            tick: s.tick,
+            time_s: s.tel.time_s,
+            run: self.observer.runs(),
+            ended,
+            metrics,
+        }));
+        if self.window_msgs.push(msg).is_err() {
+            self.local.window_msg_drops += 1;
         }
     }
 
@@ -512,8 +595,9 @@ impl Worker {
             return;
         }
         let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(64));
+        let events = std::mem::take(&mut self.batch_events);
         if let Some(l) = &mut self.live {
-            l.send_batch(batch);
+            l.send_batch(batch, events);
         }
     }
 }

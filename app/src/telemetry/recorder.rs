@@ -1,7 +1,11 @@
-//! The window's recorder: numbered `.rrd` and CSV files in a folder, every tick, gap-checked.
+//! The window's recorder: numbered `.rrd`, CSV and events files in a folder, every tick,
+//! gap-checked.
 
 use crate::rerun_log::RrdSink;
-use sim::{CsvSink, PlantParams, RecordError, Recording, RecordingSummary, Sample, Tee, Workpiece};
+use sim::{
+    CsvSink, EventsSink, Metrics, PlantParams, RecordError, Recording, RecordingSummary, RunEvent,
+    Sample, Tee, Workpiece,
+};
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
@@ -12,6 +16,8 @@ pub struct RecordingPaths {
     pub rrd: PathBuf,
     /// Every signal at 1 kHz as CSV.
     pub csv: PathBuf,
+    /// The run's events, one JSON object per line (as `run --events` writes them).
+    pub events: PathBuf,
     /// Parts of the Rerun recording so far: `rrd`, then `STEM.2.rrd`, ... (a new part every
     /// 10 minutes of ticks; see [`RrdSink`]).
     pub rrd_parts: u32,
@@ -24,15 +30,18 @@ impl RecordingPaths {
     }
 }
 
-/// An open recording: `.rrd` and CSV side by side.
+/// The sinks of a recording: `.rrd`, then CSV and events.
+type Sinks = Tee<RrdSink, Tee<CsvSink<File>, EventsSink<File>>>;
+
+/// An open recording: `.rrd`, CSV and events side by side.
 pub(super) struct Recorder {
-    recording: Recording<Tee<RrdSink, CsvSink<File>>>,
+    recording: Recording<Sinks>,
     pub(super) paths: RecordingPaths,
 }
 
 impl Recorder {
-    /// Opens `contourlab-NNN.rrd` and `.csv` in `dir`, NNN the first number whose files do
-    /// not exist yet.
+    /// Opens `contourlab-NNN.rrd`, `.csv` and `.events.jsonl` in `dir`, NNN the first number
+    /// whose files do not exist yet.
     pub(super) fn start(
         dir: &Path,
         workpiece: &Workpiece,
@@ -46,14 +55,23 @@ impl Recorder {
             let p = RecordingPaths {
                 rrd: dir.join(format!("{stem}.rrd")),
                 csv: dir.join(format!("{stem}.csv")),
+                events: dir.join(format!("{stem}.events.jsonl")),
                 rrd_parts: 1,
             };
-            if !p.rrd.exists() && !p.csv.exists() {
+            if !p.rrd.exists() && !p.csv.exists() && !p.events.exists() {
                 break p;
             }
             n += 1;
         };
         let csv = CsvSink::create(&paths.csv)?;
+        let events = match EventsSink::create(&paths.events) {
+            Ok(e) => e,
+            Err(e) => {
+                drop(csv);
+                let _ = std::fs::remove_file(&paths.csv);
+                return Err(e);
+            }
+        };
         let rrd = match RrdSink::create(
             &paths.rrd,
             &format!("recording-{n:03}"),
@@ -63,21 +81,22 @@ impl Recorder {
         ) {
             Ok(r) => r,
             Err(e) => {
-                // Nothing was recorded: take the empty CSV away again.
-                drop(csv);
+                // Nothing was recorded: take the empty CSV and events files away again.
+                drop((csv, events));
                 let _ = std::fs::remove_file(&paths.csv);
+                let _ = std::fs::remove_file(&paths.events);
                 return Err(e);
             }
         };
         Ok(Self {
-            recording: Recording::new(Tee(rrd, csv)),
+            recording: Recording::new(Tee(rrd, Tee(csv, events))),
             paths,
         })
     }
 
-    /// Takes one tick; the first error stops the writing and is returned once.
-    pub(super) fn push(&mut self, s: &Sample) -> Result<(), ()> {
-        if self.recording.push(s) || self.recording.error().is_none() {
+    /// Takes one tick and its events; the first error stops the writing and is returned once.
+    pub(super) fn push(&mut self, s: &Sample, events: &[RunEvent]) -> Result<(), ()> {
+        if self.recording.push(s, events) || self.recording.error().is_none() {
             Ok(())
         } else {
             Err(())
@@ -89,9 +108,14 @@ impl Recorder {
         self.recording.summary()
     }
 
-    /// The `.rrd` logger, for events and the geometry rate.
+    /// The `.rrd` sink, for the geometry rate.
     pub(super) fn rrd(&mut self) -> &mut RrdSink {
         &mut self.recording.sink_mut().0
+    }
+
+    /// Gives the recording the run's metrics when it ended (the `.rrd`'s document).
+    pub(super) fn metrics(&mut self, time_s: f64, m: &Metrics) {
+        self.recording.metrics(time_s, m);
     }
 
     /// The files so far (with the number of `.rrd` parts written).
@@ -102,7 +126,7 @@ impl Recorder {
         }
     }
 
-    /// Completes both files.
+    /// Completes the files.
     pub(super) fn finish(self) -> Result<RecordingSummary, (RecordError, RecordingSummary)> {
         self.recording.finish()
     }

@@ -70,17 +70,13 @@ pub fn stream_check(
     every_s: f64,
     mut report: impl FnMut(&StreamCheckReport),
 ) -> Result<(StreamCheckReport, TelemetryStatus), StreamCheckError> {
-    let (wp, plant, params) = (
-        (*cfg.setup.workpiece).clone(),
-        cfg.setup.rig,
-        cfg.setup.params,
-    );
+    let (wp, plant) = ((*cfg.setup.workpiece).clone(), cfg.setup.rig);
     if let Some(d) = &record_dir {
         sim::sink::check_folder(d)?;
     }
     let mut rt = crate::rt::spawn(cfg)?;
-    let samples = rt.take_samples();
-    let mut tel = spawn(samples, wp, plant, params, viewer, geometry_hz)?;
+    let (samples, events) = rt.take_streams();
+    let mut tel = spawn(samples, events, wp, plant, viewer, geometry_hz)?;
     if let Some(d) = record_dir {
         tel.send(TelemetryCommand::StartRecording(d));
     }
@@ -104,6 +100,7 @@ pub fn stream_check(
     // Ctrl+C ends the check early, as it ends a run: the recording is completed below.
     while start.elapsed().as_secs_f64() < seconds && !crate::interrupted() {
         while tel.window.pop().is_ok() {}
+        while tel.window_msgs.pop().is_ok() {}
         while let Ok(s) = rt.stats.pop() {
             loop_stats = s;
         }

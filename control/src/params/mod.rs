@@ -32,6 +32,15 @@ impl TangentController {
     /// Every law, in the order of Table 3.2.
     pub const ALL: [Self; 3] = [Self::PDob, Self::DynamicsPi, Self::ConventionalPi];
 
+    /// Machine-readable name, as parameter files write it (`p_dob`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::PDob => "p_dob",
+            Self::DynamicsPi => "dynamics_pi",
+            Self::ConventionalPi => "conventional_pi",
+        }
+    }
+
     /// Short label used in tables and files.
     pub fn label(self) -> &'static str {
         match self {
@@ -348,12 +357,100 @@ pub struct ControllerParams {
     pub monitor: MonitorParams,
 }
 
+/// One value that differs between two parameter sets ([`ControllerParams::changes`]).
+#[derive(Clone, Copy, Debug)]
+pub enum ParamChange {
+    /// A numeric parameter of [`PARAMS`].
+    Number {
+        /// Its table entry.
+        spec: &'static ParamSpec,
+        /// The value before.
+        old: f64,
+        /// The value after.
+        new: f64,
+    },
+    /// The tangent law (`velocity.controller`).
+    Controller {
+        /// The law before.
+        old: TangentController,
+        /// The law after.
+        new: TangentController,
+    },
+    /// A yes/no parameter (`estimation.holdoff_every_tick`, `recovery.enabled`).
+    Flag {
+        /// Its dotted path.
+        path: &'static str,
+        /// The value before.
+        old: bool,
+        /// The value after.
+        new: bool,
+    },
+}
+
+impl ParamChange {
+    /// The dotted path, as in parameter files (`velocity.k_v`).
+    pub fn path(&self) -> &'static str {
+        match self {
+            Self::Number { spec, .. } => spec.path,
+            Self::Controller { .. } => "velocity.controller",
+            Self::Flag { path, .. } => path,
+        }
+    }
+}
+
+impl core::fmt::Display for ParamChange {
+    /// `K_v: 10 -> 13.5 1/s`, `tangent controller: P+DOB -> conventional PI`.
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Number { spec, old, new } => {
+                write!(f, "{}: {old} -> {new} {}", spec.symbol, spec.unit)
+            }
+            Self::Controller { old, new } => {
+                write!(f, "tangent controller: {} -> {}", old.label(), new.label())
+            }
+            Self::Flag { path, old, new } => write!(f, "{path}: {old} -> {new}"),
+        }
+    }
+}
+
 /// The table entry of a dotted path (`velocity.k_v`), if it names a numeric parameter.
 pub fn param(path: &str) -> Option<&'static ParamSpec> {
     PARAMS.iter().find(|p| p.path == path)
 }
 
 impl ControllerParams {
+    /// Every value that differs from `self` in `new`, in file order: the numeric parameters of
+    /// [`PARAMS`], then the tangent law and the yes/no parameters.
+    pub fn changes<'a>(&'a self, new: &'a Self) -> impl Iterator<Item = ParamChange> + 'a {
+        let numbers = PARAMS.iter().filter_map(move |spec| {
+            let (old, new) = ((spec.get)(self), (spec.get)(new));
+            // Bitwise, so that a NaN or a -0.0 typed over 0.0 still counts as a change.
+            (old.to_bits() != new.to_bits()).then_some(ParamChange::Number { spec, old, new })
+        });
+        let controller = (self.velocity.controller != new.velocity.controller).then_some(
+            ParamChange::Controller {
+                old: self.velocity.controller,
+                new: new.velocity.controller,
+            },
+        );
+        let flags = [
+            (
+                "estimation.holdoff_every_tick",
+                self.estimation.holdoff_every_tick,
+                new.estimation.holdoff_every_tick,
+            ),
+            (
+                "recovery.enabled",
+                self.recovery.enabled,
+                new.recovery.enabled,
+            ),
+        ]
+        .into_iter()
+        .filter(|(_, old, new)| old != new)
+        .map(|(path, old, new)| ParamChange::Flag { path, old, new });
+        numbers.chain(controller).chain(flags)
+    }
+
     /// Checks every value against the table; the first refused one is returned with its field
     /// path, the accepted range and why.
     pub fn validate(&self) -> Result<(), ParamError> {
@@ -430,6 +527,37 @@ mod tests {
             let parsed: ControllerParams = toml::from_str(&toml).unwrap();
             assert_eq!((a.get)(&parsed), a.max, "{} is not the field {key}", a.path);
         }
+    }
+
+    #[test]
+    fn changes_list_every_differing_value_in_file_order() {
+        let old = ControllerParams::default();
+        assert_eq!(old.changes(&old).count(), 0);
+        let mut new = old;
+        new.velocity.k_v = 13.5;
+        new.force.f_c_n = 20.0;
+        new.velocity.controller = TangentController::ConventionalPi;
+        new.recovery.enabled = false;
+        let lines: Vec<String> = old.changes(&new).map(|c| c.to_string()).collect();
+        assert_eq!(
+            lines,
+            [
+                "f_c: 10 -> 20 N",
+                "K_v: 10 -> 13.5 1/s",
+                "tangent controller: P+DOB -> conventional PI",
+                "recovery.enabled: true -> false",
+            ]
+        );
+        let paths: Vec<&str> = old.changes(&new).map(|c| c.path()).collect();
+        assert_eq!(
+            paths,
+            [
+                "force.f_c_n",
+                "velocity.k_v",
+                "velocity.controller",
+                "recovery.enabled"
+            ]
+        );
     }
 
     #[test]

@@ -307,6 +307,7 @@ impl Supervisor {
             force_x_n: m.force.x,
             force_y_n: m.force.y,
             f_ref_n: self.si.f_ref_n,
+            v_c_target_m_s: self.si.v_c_m_s,
             theta_n_rad: self.normal.theta_n_rad(),
             force_rejected: m.force_rejected,
             missed_ticks: m.missed_ticks,

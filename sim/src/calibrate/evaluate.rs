@@ -1,8 +1,8 @@
 //! Scoring a rig against targets: every preset a target names runs on every seed, in parallel;
 //! each target is checked per seed, and the score adds up the weighted shortfalls.
 
-use super::targets::{Condition, MetricValue, Target, TargetWorkpieces, Targets, metric};
-use crate::metrics::Metrics;
+use super::targets::{Condition, Target, TargetWorkpieces, Targets};
+use crate::metrics::{MetricValue, Metrics};
 use crate::presets::RunConfig;
 use crate::rig_params::PlantParams;
 use crate::setup::RunSetup;
@@ -92,14 +92,14 @@ pub fn evaluate(
             let cfg = RunConfig::preset(preset).ok()?;
             let workpiece = pieces.get((*piece)?)?.clone();
             let setup = RunSetup::new(cfg.params, *rig, workpiece, seed);
-            Some(setup.run(*duration, cancelled, |_| {}).metrics)
+            Some(setup.run(*duration, cancelled, |_, _| {}).metrics)
         })
         .collect();
-    let lookup = |j: usize, seed_index: usize| -> MetricValue {
-        metrics[run_of[j] * seeds.len() + seed_index]
-            .as_ref()
-            .and_then(|m| metric(m, &targets.targets[j].metric))
-            .unwrap_or(MetricValue::Absent)
+    let lookup = |j: usize, seed_index: usize| {
+        value_of(
+            &metrics[run_of[j] * seeds.len() + seed_index],
+            &targets.targets[j].metric,
+        )
     };
     let mut results = Vec::with_capacity(targets.targets.len());
     for (ti, t) in targets.targets.iter().enumerate() {
@@ -109,7 +109,7 @@ pub fn evaluate(
         for i in 0..seeds.len() {
             let x = lookup(ti, i);
             let (held, short) = check(t, &x, |j| lookup(j, i));
-            values.push(x.to_string());
+            values.push(shown(&x));
             held_per_seed.push(held);
             shortfall += t.weight * short;
         }
@@ -134,9 +134,31 @@ pub fn evaluate(
     }
 }
 
+/// A value as the calibration's table and JSON show it: numbers with 3 decimals, yes/no as
+/// `true`/`false`, texts quoted, absent values as `none`.
+fn shown(x: &MetricValue) -> String {
+    match x {
+        MetricValue::Number(v) => format!("{v:.3}"),
+        MetricValue::Flag(b) => b.to_string(),
+        MetricValue::Text(t) => format!("{t:?}"),
+        MetricValue::Absent => "none".into(),
+    }
+}
+
+/// The metric `key` of a run, absent when the run did not happen.
+fn value_of<'a>(m: &'a Option<Metrics>, key: &str) -> MetricValue<'a> {
+    m.as_ref()
+        .and_then(|m| m.get(key))
+        .unwrap_or(MetricValue::Absent)
+}
+
 /// Whether the condition holds for `x`, and the shortfall (0 when it holds), scaled by the
 /// target's scale (by default the bound's size, or 1 for a bound of 0).
-fn check(t: &Target, x: &MetricValue, other: impl Fn(usize) -> MetricValue) -> (bool, f64) {
+fn check<'a>(
+    t: &Target,
+    x: &MetricValue<'a>,
+    other: impl Fn(usize) -> MetricValue<'a>,
+) -> (bool, f64) {
     let scale = |bound: f64| {
         t.scale
             .unwrap_or(if bound == 0.0 { 1.0 } else { bound.abs() })
@@ -146,7 +168,7 @@ fn check(t: &Target, x: &MetricValue, other: impl Fn(usize) -> MetricValue) -> (
     match &t.condition {
         Condition::Is(b) => flag(num.is_some_and(|v| (v != 0.0) == *b)),
         Condition::None(b) => flag((*x == MetricValue::Absent) == *b),
-        Condition::StartsWith(p) => flag(matches!(x, MetricValue::Text(s) if s.starts_with(p))),
+        Condition::Equals(p) => flag(matches!(x, MetricValue::Text(s) if s == p)),
         _ if num.is_none() => (false, 1.0),
         Condition::Near { value, tolerance } => {
             let v = num.unwrap_or(f64::NAN);
@@ -223,6 +245,6 @@ fn describe(t: &Target, all: &Targets) -> String {
         Condition::Is(b) => format!("is {b}"),
         Condition::None(true) => "none".into(),
         Condition::None(false) => "present".into(),
-        Condition::StartsWith(p) => format!("starts with {p:?}"),
+        Condition::Equals(p) => format!("is {p:?}"),
     }
 }

@@ -14,8 +14,7 @@ mod targets;
 pub use evaluate::{Evaluation, TargetResult, evaluate};
 pub use space::{Dimension, SPACE_TOML, Space};
 pub use targets::{
-    Condition, MetricValue, SECTION_3_3_TOML, Target, TargetWorkpieces, Targets,
-    is_shipped_workpiece, metric, metric_names, numeric_metric_names,
+    Condition, SECTION_3_3_TOML, Target, TargetWorkpieces, Targets, is_shipped_workpiece,
 };
 
 use crate::rig_params::PlantParams;
@@ -347,7 +346,7 @@ none = true
         let (max, min) = rig.workpiece_reach_m();
         let wedge = Arc::new(Workpiece::shipped("wedge-30", max, min).unwrap().unwrap());
         let cfg = crate::presets::RunConfig::preset("table-3.2-p-dob").unwrap();
-        let direct = crate::RunSetup::new(cfg.params, rig, wedge, 1).run(20.0, || false, |_| {});
+        let direct = crate::RunSetup::new(cfg.params, rig, wedge, 1).run(20.0, || false, |_, _| {});
         let want = format!("{:.3}", direct.metrics.mean_normal_force_n);
         assert_eq!(e.targets[0].values[0], want);
         // Handed only the default, a target on another piece is not silently run on it.

@@ -2,7 +2,7 @@
 //! the runs of shipped presets (`assets/calibration/section-3.3.toml`).
 
 use crate::error::{FileError, invalid, parse, read};
-use crate::metrics::Metrics;
+use crate::metrics::{MetricType, metric_keys, metric_spec};
 use crate::rig_params::PlantParams;
 use crate::workpiece::Workpiece;
 use serde::Deserialize;
@@ -36,7 +36,7 @@ struct TargetFile {
     ratio_to: Option<String>,
     is: Option<bool>,
     none: Option<bool>,
-    starts_with: Option<String>,
+    equals: Option<String>,
 }
 
 fn default_duration() -> f64 {
@@ -89,8 +89,8 @@ pub enum Condition {
     Is(bool),
     /// An optional metric is absent (`true`) or present (`false`).
     None(bool),
-    /// A text metric starts with this.
-    StartsWith(String),
+    /// A text metric is this (a stop's kind: `stop_kind = "velocity_limit"`).
+    Equals(String),
 }
 
 /// One target: a condition on a metric of a preset's run.
@@ -129,88 +129,6 @@ pub struct Targets {
     pub targets: Vec<Target>,
 }
 
-/// A metric's value, as a target reads it.
-#[derive(Clone, Debug, PartialEq)]
-pub enum MetricValue {
-    /// A number (a yes/no reads as 1/0).
-    Number(f64),
-    /// A yes/no.
-    Flag(bool),
-    /// A text.
-    Text(String),
-    /// An optional value that is absent.
-    Absent,
-}
-
-impl MetricValue {
-    /// The number, for numeric conditions (`None` for text or absent values).
-    pub fn number(&self) -> Option<f64> {
-        match self {
-            Self::Number(x) => Some(*x),
-            Self::Flag(b) => Some(f64::from(u8::from(*b))),
-            Self::Text(_) | Self::Absent => None,
-        }
-    }
-}
-
-impl std::fmt::Display for MetricValue {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::Number(x) => write!(f, "{x:.3}"),
-            Self::Flag(b) => write!(f, "{b}"),
-            Self::Text(t) => write!(f, "{t:?}"),
-            Self::Absent => write!(f, "none"),
-        }
-    }
-}
-
-/// The metric `key` of `m` (`None` if there is no such metric).
-pub fn metric(m: &Metrics, key: &str) -> Option<MetricValue> {
-    let value = toml::Value::try_from(m).ok()?;
-    let table = value.as_table()?;
-    if !metric_names().iter().any(|k| k == key) {
-        return None;
-    }
-    Some(match table.get(key) {
-        None => MetricValue::Absent,
-        Some(toml::Value::Float(x)) => MetricValue::Number(*x),
-        Some(toml::Value::Integer(i)) => MetricValue::Number(*i as f64),
-        Some(toml::Value::Boolean(b)) => MetricValue::Flag(*b),
-        Some(toml::Value::String(s)) => MetricValue::Text(s.clone()),
-        Some(_) => return None,
-    })
-}
-
-/// A value of [`Metrics`] whose optional fields are all set, so that its serialisation has
-/// every key with a value of its type.
-fn probe() -> Metrics {
-    Metrics {
-        safety_stop: Some(String::new()),
-        stop: Some(String::new()),
-        motion_start_s: Some(0.0),
-        last_junction_min_tangent_force_n: Some(0.0),
-        tracking_start_s: Some(0.0),
-        ..Metrics::default()
-    }
-}
-
-/// Every metric key (the fields of [`Metrics`]).
-pub fn metric_names() -> Vec<String> {
-    toml::Value::try_from(probe())
-        .ok()
-        .and_then(|v| v.as_table().map(|t| t.keys().cloned().collect()))
-        .unwrap_or_default()
-}
-
-/// The metric keys that have a number (yes/no as 1/0): what a sweep can plot and average.
-pub fn numeric_metric_names() -> Vec<String> {
-    let p = probe();
-    metric_names()
-        .into_iter()
-        .filter(|k| metric(&p, k).is_some_and(|v| v.number().is_some()))
-        .collect()
-}
-
 impl Targets {
     /// The shipped targets.
     pub fn shipped() -> Result<Self, FileError> {
@@ -239,7 +157,6 @@ impl Targets {
     pub fn from_toml(file: &str, text: &str) -> Result<Self, FileError> {
         let f: TargetsFile = parse(file, text)?;
         let names: Vec<&str> = f.target.iter().map(|t| t.name.as_str()).collect();
-        let known = metric_names();
         let index_of = |field: &str, i: usize, other: &str| {
             names.iter().position(|n| *n == other).ok_or_else(|| {
                 invalid(
@@ -264,14 +181,17 @@ impl Targets {
                     "not a shipped preset (see `contourlab presets`)",
                 ));
             }
-            if !known.contains(&t.metric) {
+            let Some(spec) = metric_spec(&t.metric) else {
                 return Err(invalid(
                     file,
                     at("metric"),
                     &t.metric,
-                    format!("not a metric; the metrics are: {}", known.join(", ")),
+                    format!(
+                        "not a metric; the metrics are: {}",
+                        metric_keys().collect::<Vec<_>>().join(", ")
+                    ),
                 ));
-            }
+            };
             if !(t.duration_s.is_finite() && t.duration_s > 0.0 && t.duration_s <= 3600.0) {
                 return Err(invalid(
                     file,
@@ -292,7 +212,7 @@ impl Targets {
                 (t.value, t.tolerance),
                 (t.at_least, t.at_most),
                 (&t.greater_than, &t.smaller_than, &t.ratio_to),
-                (t.is, t.none, &t.starts_with),
+                (t.is, t.none, &t.equals),
             ) {
                 ((Some(value), tol), (None, None), (None, None, None), (None, None, None)) => {
                     Condition::Near {
@@ -331,7 +251,31 @@ impl Targets {
                     Condition::None(b)
                 }
                 ((None, None), (None, None), (None, None, None), (None, None, Some(p))) => {
-                    Condition::StartsWith(p.clone())
+                    if spec.kind != MetricType::Text {
+                        return Err(invalid(
+                            file,
+                            at("equals"),
+                            p,
+                            "equals is for text metrics (stop_kind); give numbers a value, \
+                             at_least or at_most",
+                        ));
+                    }
+                    if spec.key == "stop_kind" && control::StopKind::from_name(p).is_none() {
+                        return Err(invalid(
+                            file,
+                            at("equals"),
+                            p,
+                            format!(
+                                "not a stop kind; the kinds are: {}",
+                                control::StopKind::ALL
+                                    .iter()
+                                    .map(|k| k.name())
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            ),
+                        ));
+                    }
+                    Condition::Equals(p.clone())
                 }
                 _ => {
                     return Err(invalid(
@@ -340,7 +284,7 @@ impl Targets {
                         "its conditions",
                         "give one condition: value (and tolerance), at_least and/or at_most, \
                          greater_than, smaller_than, ratio_to (with at_least and/or at_most), \
-                         is, none or starts_with",
+                         is, none or equals",
                     ));
                 }
             };

@@ -85,7 +85,8 @@ pub struct Plant {
     rng: Xoshiro256PlusPlus,
     q: Vec2,
     qd: Vec2,
-    dt_secs: f64,
+    /// The length of one substep, s (the control period over `substeps_per_tick`).
+    substep_secs: f64,
     truth: PlantTruth,
     /// Arc length (m) and outward normal of the first segment touched at the last evaluation
     /// kept (the midpoint step's or the last substep's).
@@ -101,8 +102,9 @@ pub struct Plant {
     near: NearSegments,
     /// What the last evaluation kept computed.
     last: SubstepResult,
-    /// D, C, J, J̇ and the tip at the current (q, q̇): computed once at the end of each
-    /// substep and used by the tick's truth and by the next substep (one `terms` per substep).
+    /// D, C, J, J̇ and the tip at the current (q, q̇): computed once at the end of each tick
+    /// with the default [`ContactGeometry::PerTick`], at the end of each substep with the
+    /// per-substep geometry; read by the tick's truth and the next tick's (or substep's) frame.
     terms: ArmTerms,
     /// sin and cos of the joint angles `q`, for `terms`.
     trig: JointTrig,
@@ -166,7 +168,7 @@ struct SubstepResult {
 
 impl Plant {
     /// A plant at rest at its home pose; `seed` fixes the sensor noise.
-    pub fn new(params: PlantParams, contour: Contour, control_dt_secs: f64, seed: u64) -> Self {
+    pub fn new(params: PlantParams, contour: Contour, tick_secs: f64, seed: u64) -> Self {
         let model = params.arm.with_tip_mass(params.contact.tool_mass_kg);
         let q = Vec2::new(
             params.home_deg[0].to_radians(),
@@ -186,12 +188,12 @@ impl Plant {
             rng: Xoshiro256PlusPlus::seed_from_u64(seed),
             q,
             qd: Vec2::zeros(),
-            dt_secs: control_dt_secs / f64::from(params.substeps_per_tick),
+            substep_secs: tick_secs / f64::from(params.substeps_per_tick),
             truth: PlantTruth::default(),
             first_contact: (0.0, Vec2::zeros()),
             candidates: [Contact::default(); MAX_CANDIDATES],
             n_candidates: 0,
-            tick_secs: control_dt_secs,
+            tick_secs,
             last: SubstepResult::default(),
             frame: TickFrame::at(&model, &trig, &terms, q),
             terms,
@@ -426,17 +428,13 @@ impl Plant {
         let mut first_contact = self.first_contact;
         let mut f_on_tool = Vec2::zeros();
         for (idx, k) in self.candidates[..self.n_candidates].iter().enumerate() {
-            // To second order in the displacement: the normal turns by the angle
-            // `normal_rate · disp`, and the penetration bends with it.
-            let across = Vec2::new(-k.normal_out.y, k.normal_out.x);
-            let turn = k.normal_rate.dot(&disp);
-            let penetration_m =
-                k.penetration_m - k.normal_out.dot(&disp) - 0.5 * turn * across.dot(&disp);
+            let c = k.carried(disp);
+            let penetration_m = c.penetration_m;
             if penetration_m <= 0.0 || contacts == MAX_CONTACTS {
                 continue;
             }
             touching |= 1 << idx;
-            let n = k.normal_out + across * turn;
+            let n = c.normal_out;
             if contacts == 0 {
                 first_contact = (k.s_m, n);
             }
@@ -526,16 +524,14 @@ impl Plant {
         let d1 = j * (q1 - self.frame.q);
         let (v0, v1) = (j * qd0, j * qd1);
         for (idx, k) in self.candidates[..self.n_candidates].iter().enumerate() {
-            let across = Vec2::new(-k.normal_out.y, k.normal_out.x);
-            let turn = k.normal_rate.dot(&d1);
-            let pen1 = k.penetration_m - k.normal_out.dot(&d1) - 0.5 * turn * across.dot(&d1);
+            let c = k.carried(d1);
             let mid = touching & (1 << idx) != 0;
-            if (k.penetration_m > 0.0) != mid || (pen1 > 0.0) != mid {
+            if (k.penetration_m > 0.0) != mid || (c.penetration_m > 0.0) != mid {
                 return true;
             }
             if mid {
-                let n1 = k.normal_out + across * turn;
-                let slip0 = v0.dot(&across);
+                let n1 = c.normal_out;
+                let slip0 = v0.dot(&c.across);
                 let slip1 = v1.x * -n1.y + v1.y * n1.x;
                 if sgn(slip0) != sgn(slip1) {
                     return true;
@@ -549,7 +545,7 @@ impl Plant {
     /// frame; returns the joint accelerations.
     fn substep(&mut self, tau: &Vec2) -> Vec2 {
         let e = self.evaluate(tau, self.q, self.qd);
-        let mut qd_new = self.qd + e.qdd * self.dt_secs;
+        let mut qd_new = self.qd + e.qdd * self.substep_secs;
         for i in 0..2 {
             if e.stuck[i] {
                 qd_new[i] = 0.0;
@@ -559,7 +555,7 @@ impl Plant {
             }
         }
         self.qd = qd_new;
-        self.q += self.qd * self.dt_secs;
+        self.q += self.qd * self.substep_secs;
         self.first_contact = e.first_contact;
         self.last = SubstepResult {
             contact_force: e.contact_force,

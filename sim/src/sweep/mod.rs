@@ -8,8 +8,6 @@
 //! would have made. A run inside a sweep is [`RunSetup::run`] with the point's values set: the
 //! same metrics, bit for bit, as `contourlab run` with those values in a parameter file.
 
-use crate::calibrate::metric;
-pub use crate::calibrate::numeric_metric_names;
 use crate::metrics::Metrics;
 use crate::setup::RunSetup;
 use control::{ControllerParams, ParamError, ParamSpec, param};
@@ -378,7 +376,7 @@ impl Sweep {
     pub fn run_job(&self, job: Job, cancelled: &(dyn Fn() -> bool + Sync)) -> Option<SweepRun> {
         let mut setup = self.base.with_params(self.params_at(job.point));
         setup.seed = job.seed;
-        let out = setup.run(self.spec.duration_s, cancelled, |_| {});
+        let out = setup.run(self.spec.duration_s, cancelled, |_, _| {});
         if cancelled() {
             return None;
         }
@@ -454,9 +452,9 @@ pub fn spread(runs: &[SweepRun], params: &BTreeMap<String, f64>, metric: &str) -
 }
 
 /// A metric by key (a key of [`Metrics`]), as a number (booleans 0 or 1; `None` if absent or
-/// not numeric). The keys a sweep can use: [`numeric_metric_names`].
+/// not numeric). The keys a sweep can use: [`crate::metrics::numeric_metric_keys`].
 pub fn metric_value(m: &Metrics, key: &str) -> Option<f64> {
-    metric(m, key)?.number()
+    m.number(key)
 }
 
 /// What a sweep was, as its report states it: enough to tell whether two shards belong to the

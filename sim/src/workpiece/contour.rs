@@ -23,6 +23,36 @@ pub struct Contact {
     pub normal_rate: Vec2,
 }
 
+/// A contact carried to a tool displaced from where it was found ([`Contact::carried`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CarriedContact {
+    /// Penetration there, m (> 0 in contact).
+    pub penetration_m: f64,
+    /// The outward normal there (turned, not renormalised: unit to second order).
+    pub normal_out: Vec2,
+    /// The tangent where the contact was found, `(-n.y, n.x)` of its `normal_out`.
+    pub across: Vec2,
+}
+
+impl Contact {
+    /// The contact to second order in the displacement `disp` of the tool centre from where
+    /// it was found: the normal turns by the angle `normal_rate · disp`, and the penetration
+    /// bends with it. The plant's one penetration: its contact forces and its check that the
+    /// contacts stay the same over a midpoint step both use this.
+    #[inline]
+    pub fn carried(&self, disp: Vec2) -> CarriedContact {
+        let across = Vec2::new(-self.normal_out.y, self.normal_out.x);
+        let turn = self.normal_rate.dot(&disp);
+        CarriedContact {
+            penetration_m: self.penetration_m
+                - self.normal_out.dot(&disp)
+                - 0.5 * turn * across.dot(&disp),
+            normal_out: self.normal_out + across * turn,
+            across,
+        }
+    }
+}
+
 /// Per-segment values precomputed at load so a contact query needs no trigonometry.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct SegCache {
