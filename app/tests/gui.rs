@@ -48,48 +48,52 @@ fn type_into(h: &mut Harness<'static, Workbench>, label: &str, text: &str) {
 #[test]
 fn k_v_typed_in_the_panel_reaches_the_controller_whole() {
     let mut h = harness(bench());
-    step_until(&mut h, "first samples", |b| b.last.is_some());
+    step_until(&mut h, "first samples", |b| b.run.last.is_some());
     type_into(&mut h, "K_v", "13.5");
-    assert_eq!(h.state().edited.velocity.k_v, 13.5);
-    assert!(h.state().sent_version >= 1);
-    step_until(&mut h, "the set in force", |b| !b.pending());
+    assert_eq!(h.state().params.edited.velocity.k_v, 13.5);
+    assert!(h.state().params.sent_version >= 1);
+    step_until(&mut h, "the set in force", |b| !b.params.pending());
     let b = h.state();
-    assert_eq!(b.applied.velocity.k_v, 13.5);
-    assert_eq!(b.applied_version, b.sent_version);
+    assert_eq!(b.params.applied.velocity.k_v, 13.5);
+    assert_eq!(b.params.applied_version, b.params.sent_version);
     // The rest of the set is the one that was on the panel, whole.
-    assert_eq!(b.applied, b.edited);
-    assert!(b.last.is_some_and(|s| s.params_version == b.sent_version));
+    assert_eq!(b.params.applied, b.params.edited);
+    assert!(
+        b.run
+            .last
+            .is_some_and(|s| s.params_version == b.params.sent_version)
+    );
     // The other fields, through the same path.
     for (label, text, get) in [
         (
             "f_c",
             "12",
-            (|b: &Workbench| b.applied.force.f_c_n) as fn(&Workbench) -> f64,
+            (|b: &Workbench| b.params.applied.force.f_c_n) as fn(&Workbench) -> f64,
         ),
-        ("g_DOB", "150", |b| b.applied.velocity.g_dob_rad_s),
-        ("K_theta", "0.01", |b| b.applied.estimation.k_theta),
-        ("v_c", "5", |b| b.applied.velocity.v_c_mm_s),
+        ("g_DOB", "150", |b| b.params.applied.velocity.g_dob_rad_s),
+        ("K_theta", "0.01", |b| b.params.applied.estimation.k_theta),
+        ("v_c", "5", |b| b.params.applied.velocity.v_c_mm_s),
     ] {
         type_into(&mut h, label, text);
-        step_until(&mut h, label, |b| !b.pending());
+        step_until(&mut h, label, |b| !b.params.pending());
         assert_eq!(get(h.state()), text.parse::<f64>().unwrap(), "{label}");
     }
     assert!(
-        h.state().differences().len() >= 5,
+        h.state().params.differences().len() >= 5,
         "{:?}",
-        h.state().differences()
+        h.state().params.differences()
     );
 }
 
 #[test]
 fn a_refused_value_says_why_and_changes_nothing() {
     let mut h = harness(bench());
-    step_until(&mut h, "first samples", |b| b.last.is_some());
-    let before = (h.state().edited, h.state().sent_version);
+    step_until(&mut h, "first samples", |b| b.run.last.is_some());
+    let before = (h.state().params.edited, h.state().params.sent_version);
     for bad in ["NaN", "ten", "-4", "1e9"] {
         type_into(&mut h, "K_v", bad);
         assert_eq!(
-            (h.state().edited, h.state().sent_version),
+            (h.state().params.edited, h.state().params.sent_version),
             before,
             "{bad} was applied"
         );
@@ -108,15 +112,15 @@ fn a_refused_value_says_why_and_changes_nothing() {
 fn start_stop_and_reset_buttons_drive_the_run() {
     let mut h = harness(bench());
     step_until(&mut h, "idle", |b| {
-        b.last.is_some_and(|s| s.tel.phase == Phase::Idle)
+        b.run.last.is_some_and(|s| s.tel.phase == Phase::Idle)
     });
     h.get_by_label("Start").click();
     step_until(&mut h, "the sequence to start", |b| {
-        b.last.is_some_and(|s| s.tel.phase != Phase::Idle)
+        b.run.last.is_some_and(|s| s.tel.phase != Phase::Idle)
     });
     h.get_by_label("Stop").click();
     step_until(&mut h, "stopped", |b| {
-        b.last.is_some_and(|s| s.tel.phase == Phase::Stopped)
+        b.run.last.is_some_and(|s| s.tel.phase == Phase::Stopped)
     });
     assert!(
         h.query_by_label_contains("STOPPED (user_stop): stopped by operator")
@@ -124,16 +128,17 @@ fn start_stop_and_reset_buttons_drive_the_run() {
     );
     h.get_by_label("Reset").click();
     step_until(&mut h, "idle again", |b| {
-        b.last
+        b.run
+            .last
             .is_some_and(|s| s.tel.phase == Phase::Idle && s.tel.stop.is_none())
     });
     h.get_by_label("Start").click();
     step_until(&mut h, "restart", |b| {
-        b.last.is_some_and(|s| s.tel.phase != Phase::Idle)
+        b.run.last.is_some_and(|s| s.tel.phase != Phase::Idle)
     });
     h.get_by_label("EMERGENCY STOP").click();
     step_until(&mut h, "emergency stop", |b| {
-        b.last.is_some_and(|s| {
+        b.run.last.is_some_and(|s| {
             s.tel
                 .stop
                 .is_some_and(|x| x.to_string().contains("emergency"))
@@ -149,19 +154,26 @@ fn a_bad_parameter_file_shows_its_error_and_changes_nothing() {
     let bad = dir.join("foreign.toml");
     std::fs::write(&bad, "[velocity]\nk_v = 10.0\nspeed = 3.0\n").unwrap();
     let mut h = harness(bench());
-    step_until(&mut h, "first samples", |b| b.last.is_some());
+    step_until(&mut h, "first samples", |b| b.run.last.is_some());
     let before = (
-        h.state().edited,
-        h.state().sent_version,
-        h.state().loaded.clone(),
+        h.state().params.edited,
+        h.state().params.sent_version,
+        h.state().params.loaded.clone(),
     );
     type_into(&mut h, "file", bad.to_str().unwrap());
     h.get_by_label("Load").click();
     h.step();
     h.step();
     let b = h.state();
-    assert_eq!((b.edited, b.sent_version, b.loaded.clone()), before);
-    let msg = match &b.file_message {
+    assert_eq!(
+        (
+            b.params.edited,
+            b.params.sent_version,
+            b.params.loaded.clone()
+        ),
+        before
+    );
+    let msg = match &b.params.file_message {
         Some(m) if m.level == NoticeLevel::Error => m.text.clone(),
         other => panic!("no error shown: {other:?}"),
     };
@@ -181,13 +193,14 @@ fn a_bad_parameter_file_shows_its_error_and_changes_nothing() {
     h.step();
     assert!(
         h.state()
+            .params
             .file_message
             .as_ref()
             .is_some_and(|m| m.level == NoticeLevel::Info),
         "{:?}",
-        h.state().file_message
+        h.state().params.file_message
     );
-    assert_eq!(h.state().edited.velocity.k_v, 11.0);
+    assert_eq!(h.state().params.edited.velocity.k_v, 11.0);
 }
 
 #[test]
@@ -198,20 +211,20 @@ fn record_and_stop_recording_write_complete_files() {
     let mut h = harness(bench());
     h.get_by_label("Start").click();
     step_until(&mut h, "running", |b| {
-        b.last.is_some_and(|s| s.tel.phase != Phase::Idle)
+        b.run.last.is_some_and(|s| s.tel.phase != Phase::Idle)
     });
     type_into(&mut h, "record to folder", dir.to_str().unwrap());
     h.get_by_label("Record").click();
     step_until(&mut h, "recording", |b| {
-        b.streaming.recording.active().is_some()
+        b.link.streaming.recording.active().is_some()
     });
     std::thread::sleep(Duration::from_millis(500));
     h.get_by_label("Stop recording").click();
     step_until(&mut h, "stopped recording", |b| {
-        b.streaming.recording.active().is_none() && b.streaming.recording.ticks() > 100
+        b.link.streaming.recording.active().is_none() && b.link.streaming.recording.ticks() > 100
     });
-    let ticks = h.state().streaming.recording.ticks();
-    assert_eq!(h.state().streaming.recording.gaps(), 0);
+    let ticks = h.state().link.streaming.recording.ticks();
+    assert_eq!(h.state().link.streaming.recording.gaps(), 0);
     assert!(h.query_all_by_label_contains("recorded ").next().is_some());
     let csv = std::fs::read_to_string(dir.join("contourlab-001.csv")).unwrap();
     assert_eq!(
@@ -223,7 +236,8 @@ fn record_and_stop_recording_write_complete_files() {
     // A second recording goes to a new file, never over the first.
     h.get_by_label("Record").click();
     step_until(&mut h, "second recording", |b| {
-        b.streaming
+        b.link
+            .streaming
             .recording
             .active()
             .is_some_and(|p| p.rrd.ends_with("contourlab-002.rrd"))
@@ -244,23 +258,29 @@ fn a_loaded_value_beyond_the_slider_range_reaches_the_loop_unchanged() {
     )
     .unwrap();
     let mut h = harness(bench());
-    step_until(&mut h, "first samples", |b| b.last.is_some());
+    step_until(&mut h, "first samples", |b| b.run.last.is_some());
     type_into(&mut h, "file", file.to_str().unwrap());
     h.get_by_label("Load").click();
     h.step();
-    step_until(&mut h, "the loaded set in force", |b| !b.pending());
-    let loaded_version = h.state().sent_version;
+    step_until(&mut h, "the loaded set in force", |b| !b.params.pending());
+    let loaded_version = h.state().params.sent_version;
     for _ in 0..30 {
         h.step();
     }
     let b = h.state();
-    assert_eq!(b.sent_version, loaded_version, "a frame sent another set");
-    assert_eq!(b.edited.velocity.k_v, 1000.0, "the panel changed K_v");
-    assert_eq!(b.applied.velocity.k_v, 1000.0);
-    assert_eq!(b.applied.velocity.k_i, 5000.0);
-    assert!(!b.pending(), "a frame sent another set");
-    let version = b.sent_version;
-    assert!(b.last.is_some_and(|s| s.params_version == version));
+    assert_eq!(
+        b.params.sent_version, loaded_version,
+        "a frame sent another set"
+    );
+    assert_eq!(
+        b.params.edited.velocity.k_v, 1000.0,
+        "the panel changed K_v"
+    );
+    assert_eq!(b.params.applied.velocity.k_v, 1000.0);
+    assert_eq!(b.params.applied.velocity.k_i, 5000.0);
+    assert!(!b.params.pending(), "a frame sent another set");
+    let version = b.params.sent_version;
+    assert!(b.run.last.is_some_and(|s| s.params_version == version));
 }
 
 /// Steps the UI until `done` holds, at most `secs` seconds.
@@ -280,8 +300,8 @@ fn step_until_for(
     }
     panic!(
         "timed out waiting for {what}; streaming {:?}; events {:?}",
-        h.state().streaming,
-        h.state().events.iter().rev().take(5).collect::<Vec<_>>()
+        h.state().link.streaming,
+        h.state().log.iter().rev().take(5).collect::<Vec<_>>()
     );
 }
 
@@ -310,7 +330,7 @@ fn click(h: &mut Harness<'static, Workbench>, label: &str) {
 #[test]
 fn the_sweep_panel_runs_shows_progress_and_applies_the_best_value() {
     let mut h = harness(bench());
-    step_until(&mut h, "first samples", |b| b.last.is_some());
+    step_until(&mut h, "first samples", |b| b.run.last.is_some());
     set_number(&mut h, "sweep from", 4.0);
     set_number(&mut h, "sweep to", 40.0);
     set_number(&mut h, "sweep values", 4.0);
@@ -356,13 +376,13 @@ fn the_sweep_panel_runs_shows_progress_and_applies_the_best_value() {
     assert_eq!(values, [4.0, 16.0, 28.0, 40.0]);
     assert!(h.query_by_label("Run sweep").is_some());
     click(&mut h, "Apply");
-    assert_eq!(h.state().edited.velocity.k_v, chosen);
+    assert_eq!(h.state().params.edited.velocity.k_v, chosen);
     step_until(&mut h, "the swept value in force", |b| {
-        !b.pending() && b.applied.velocity.k_v == chosen
+        !b.params.pending() && b.params.applied.velocity.k_v == chosen
     });
     assert!(
         h.state()
-            .events
+            .log
             .iter()
             .any(|e| e.text.contains(&format!("sweep: applied K_v = {chosen}"))),
         "no event for the applied value"
@@ -378,7 +398,7 @@ fn metrics_go_live_summarise_the_run_and_stay_as_the_previous_run() {
     b.command(contourlab::rt::Command::SetTimeScale(20.0));
     let mut h = harness(b);
     step_until(&mut h, "idle", |b| {
-        b.last.is_some_and(|s| s.tel.phase == Phase::Idle)
+        b.run.last.is_some_and(|s| s.tel.phase == Phase::Idle)
     });
     assert!(h.query_by_label("no run yet").is_some());
     h.get_by_label("Start").click();
@@ -393,16 +413,21 @@ fn metrics_go_live_summarise_the_run_and_stay_as_the_previous_run() {
     assert!(summary.end_reached, "{summary:?}");
     let headless = {
         let b = h.state();
-        RunSetup::new(b.loaded.params, b.plant, b.workpiece.clone(), 1)
-            .run(150.0, || false, |_, _| {})
-            .metrics
+        RunSetup::new(
+            b.params.loaded.params,
+            b.workspace.plant,
+            b.workspace.workpiece.clone(),
+            1,
+        )
+        .run(150.0, || false, |_, _| {})
+        .metrics
     };
     assert_eq!(
         summary, headless,
         "the window's summary is `run`'s, bit for bit"
     );
     // The mean tangent velocity is near v_c.
-    let v_c = h.state().applied.velocity.v_c_mm_s;
+    let v_c = h.state().params.applied.velocity.v_c_mm_s;
     assert!(
         (summary.mean_tangent_velocity_mm_s - v_c).abs() < 0.2 * v_c,
         "{summary:?}"
@@ -414,24 +439,26 @@ fn metrics_go_live_summarise_the_run_and_stay_as_the_previous_run() {
     );
     assert!(
         h.state()
-            .events
+            .log
             .iter()
             .any(|e| e.text.starts_with("run summary:"))
     );
     // An edit made after the run ended is not the previous run's.
     type_into(&mut h, "K_v", "20");
     step_until(&mut h, "K_v 20 in force", |b| {
-        !b.pending() && b.applied.velocity.k_v == 20.0
+        !b.params.pending() && b.params.applied.velocity.k_v == 20.0
     });
     h.get_by_label("Reset").click();
-    step_until(&mut h, "the reset in the stream", |b| b.previous.is_some());
+    step_until(&mut h, "the reset in the stream", |b| {
+        b.run.previous.is_some()
+    });
     let b = h.state();
-    let prev = b.previous.as_ref().expect("previous run kept");
+    let prev = b.run.previous.as_ref().expect("previous run kept");
     assert_eq!(prev.params.velocity.k_v, 10.0);
-    assert!(prev.start_s.is_some() && b.run_start_s.is_none());
+    assert!(prev.start_s.is_some() && b.run.run_start_s.is_none());
     assert_eq!(prev.metrics.as_ref(), Some(&summary));
     assert!(!prev.history.is_empty());
-    assert!(b.metrics.run.current().is_none() && b.history.len() < 10_000);
+    assert!(b.metrics.run.current().is_none() && b.run.history.len() < 10_000);
     h.step();
     assert!(
         h.query_by_label("previous run").is_some(),
@@ -446,9 +473,9 @@ fn metrics_go_live_summarise_the_run_and_stay_as_the_previous_run() {
 #[test]
 fn the_workpiece_selector_loads_shipped_pieces_and_refuses_bad_files() {
     let mut h = harness(bench());
-    step_until(&mut h, "first samples", |b| b.last.is_some());
-    let thesis = h.state().workpiece.name.clone();
-    assert_eq!(h.state().workpiece_choice, "thesis");
+    step_until(&mut h, "first samples", |b| b.run.last.is_some());
+    let thesis = h.state().workspace.workpiece.name.clone();
+    assert_eq!(h.state().workspace.workpiece_choice, "thesis");
     // A shipped piece from the list: the rig restarts on it, idle, and draws its outline.
     h.get_by_role_and_label(Role::ComboBox, "workpiece").click();
     h.step();
@@ -457,25 +484,27 @@ fn the_workpiece_selector_loads_shipped_pieces_and_refuses_bad_files() {
     h.get_by_label("wavy").click();
     h.step();
     let wavy = Workpiece::shipped("wavy", 1.0, 0.0).unwrap().unwrap();
-    assert_eq!(h.state().workpiece.name, wavy.name);
-    assert_eq!(h.state().workpiece_choice, "wavy");
+    assert_eq!(h.state().workspace.workpiece.name, wavy.name);
+    assert_eq!(h.state().workspace.workpiece_choice, "wavy");
     assert!(
         h.state()
+            .workspace
             .workpiece_message
             .as_ref()
             .is_some_and(|m| m.level == NoticeLevel::Info),
         "{:?}",
-        h.state().workpiece_message
+        h.state().workspace.workpiece_message
     );
     step_until(&mut h, "samples from the new rig", |b| {
-        b.last
+        b.run
+            .last
             .is_some_and(|s| s.tick > 100 && s.tel.phase == Phase::Idle)
     });
     // Start runs on the new piece: the move to start heads for its fixture.
     h.get_by_label("Start").click();
     h.step();
     step_until(&mut h, "the run leaves idle", |b| {
-        b.last.is_some_and(|s| s.tel.phase != Phase::Idle)
+        b.run.last.is_some_and(|s| s.tel.phase != Phase::Idle)
     });
     // A bad file: the command line's error in the box, the piece unchanged.
     let dir = std::env::temp_dir().join(format!("contourlab-gui-wp-{}", std::process::id()));
@@ -493,8 +522,8 @@ fn the_workpiece_selector_loads_shipped_pieces_and_refuses_bad_files() {
     h.get_by_label("Load file").click();
     h.step();
     let b = h.state();
-    assert_eq!(b.workpiece.name, wavy.name);
-    let msg = match &b.workpiece_message {
+    assert_eq!(b.workspace.workpiece.name, wavy.name);
+    let msg = match &b.workspace.workpiece_message {
         Some(m) if m.level == NoticeLevel::Error => m.text.clone(),
         other => panic!("no error shown: {other:?}"),
     };
@@ -502,7 +531,7 @@ fn the_workpiece_selector_loads_shipped_pieces_and_refuses_bad_files() {
         msg.contains("gap.toml") && msg.contains("segment 4") && msg.contains("join"),
         "{msg}"
     );
-    assert_ne!(b.workpiece.name, thesis);
+    assert_ne!(b.workspace.workpiece.name, thesis);
 }
 
 /// "Open in browser" hosts the web viewer and streams to it: the URL shows in the Rerun box,
@@ -511,19 +540,24 @@ fn the_workpiece_selector_loads_shipped_pieces_and_refuses_bad_files() {
 #[test]
 fn open_in_browser_hosts_the_web_viewer_and_streams_to_it() {
     let mut b = bench();
-    b.browser_opens = false;
+    b.rerun.browser_opens = false;
     let mut h = harness(b);
     h.get_by_label("Start").click();
     click(&mut h, "Open in browser");
-    assert_eq!(h.state().web_viewer_error, None);
-    let url = h.state().web_viewer_url().expect("hosted").to_string();
+    assert_eq!(h.state().rerun.web_viewer_error, None);
+    let url = h
+        .state()
+        .rerun
+        .web_viewer_url()
+        .expect("hosted")
+        .to_string();
     let web = contourlab::gui::BROWSER_WEB_PORT;
     let grpc = contourlab::gui::BROWSER_GRPC_PORT;
     assert_eq!(url, contourlab::web::viewer_url(web, grpc));
     step_until(&mut h, "streaming to the served viewer", |b| {
-        b.streaming.viewer.contains("served on")
-            && b.streaming.connected
-            && b.streaming.live_sent > 0
+        b.link.streaming.viewer.contains("served on")
+            && b.link.streaming.connected
+            && b.link.streaming.live_sent > 0
     });
     assert!(
         h.query_all_by_label_contains(&url).next().is_some(),
@@ -549,10 +583,10 @@ fn open_in_browser_hosts_the_web_viewer_and_streams_to_it() {
         .load_shipped_workpiece("straight")
         .expect("shipped piece");
     step_until(&mut h, "served again after the workpiece change", |b| {
-        b.streaming.viewer.contains("served on")
-            && !b.streaming.viewer.contains("failed")
-            && b.streaming.connected
-            && b.streaming.live_sent > 0
+        b.link.streaming.viewer.contains("served on")
+            && !b.link.streaming.viewer.contains("failed")
+            && b.link.streaming.connected
+            && b.link.streaming.live_sent > 0
     });
 }
 
@@ -561,10 +595,12 @@ fn open_in_browser_hosts_the_web_viewer_and_streams_to_it() {
 #[test]
 fn the_faults_panel_injects_into_the_live_run() {
     let mut h = harness(bench());
-    step_until(&mut h, "first samples", |b| b.last.is_some());
+    step_until(&mut h, "first samples", |b| b.run.last.is_some());
     h.get_by_label("Start").click();
     step_until(&mut h, "the move to the start", |b| {
-        b.last.is_some_and(|s| s.tel.phase == Phase::MoveToStart)
+        b.run
+            .last
+            .is_some_and(|s| s.tel.phase == Phase::MoveToStart)
     });
     scroll_to(&mut h, "Faults");
     h.get_by_label("Faults").click();
@@ -579,19 +615,22 @@ fn the_faults_panel_injects_into_the_live_run() {
     h.step();
     h.get_by_label("Inject now").click();
     step_until(&mut h, "the drive fault's stop", |b| {
-        b.last
+        b.run
+            .last
             .is_some_and(|s| s.tel.stop == Some(control::StopReason::DriveFault { joint: 1 }))
     });
-    assert!(h.state().last.is_some_and(|s| s.faults != 0));
+    assert!(h.state().run.last.is_some_and(|s| s.faults != 0));
     h.get_by_label("Reset").click();
     step_until(&mut h, "the reset", |b| {
-        b.last
+        b.run
+            .last
             .is_some_and(|s| s.tel.phase == Phase::Idle && s.faults == 0)
     });
     h.get_by_label("Start").click();
     step_until(&mut h, "a clean move to the start", |b| {
-        b.last
+        b.run
+            .last
             .is_some_and(|s| s.tel.phase == Phase::MoveToStart && s.tel.time_s > 1.0)
     });
-    assert_eq!(h.state().last.and_then(|s| s.tel.stop), None);
+    assert_eq!(h.state().run.last.and_then(|s| s.tel.stop), None);
 }

@@ -1,22 +1,23 @@
 //! The Faults panel: inject a fault into the live run, as an operator practising would (the
-//! same kinds as `--fault`; README, "Faults").
+//! same kinds as `--fault`; docs/faults.md).
 
-use super::Workbench;
+use super::link::Link;
+use super::log::EventLog;
 use super::top_bar::{AMBER, RED};
 use crate::rt::Command;
 use egui::RichText;
-use sim::{Fault, FaultKind};
+use sim::{Fault, FaultKind, Sample};
 
-/// What the operator has chosen so far (kept in egui's memory, per window).
+/// The Faults panel: what the operator has chosen so far.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct FaultForm {
+pub struct FaultsPanel {
     kind: FaultKind,
     joint: u8,
     /// Duration, ms; 0: the kind's default.
     duration_ms: f64,
 }
 
-impl Default for FaultForm {
+impl Default for FaultsPanel {
     fn default() -> Self {
         Self {
             kind: FaultKind::ForceSpike,
@@ -26,11 +27,16 @@ impl Default for FaultForm {
     }
 }
 
-impl Workbench {
+impl FaultsPanel {
     /// The Faults panel: kind, joint, duration, "Inject now", and what acts at the last tick.
-    pub(super) fn faults_ui(&mut self, ui: &mut egui::Ui) {
-        let id = egui::Id::unique("contourlab fault form");
-        let mut form: FaultForm = ui.data(|d| d.get_temp(id)).unwrap_or_default();
+    pub fn ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        link: &mut Link,
+        log: &mut EventLog,
+        last: Option<&Sample>,
+    ) {
+        let form = self;
         ui.horizontal(|ui| {
             egui::ComboBox::new("fault kind", "kind")
                 .selected_text(form.kind.name())
@@ -62,11 +68,11 @@ impl Workbench {
                 if form.duration_ms > 0.0 {
                     fault.duration_s = form.duration_ms * 1e-3;
                 }
-                self.command(Command::InjectFault(fault));
+                let now_s = last.map_or(0.0, |s| s.tel.time_s);
+                link.command(Command::InjectFault(fault), log, now_s);
             }
         });
-        ui.data_mut(|d| d.insert_temp(id, form));
-        let acting = self.last.map_or(0, |s| s.faults);
+        let acting = last.map_or(0, |s| s.faults);
         let names: Vec<&str> = FaultKind::ALL
             .into_iter()
             .filter(|k| acting & k.bit() != 0)
@@ -78,7 +84,7 @@ impl Workbench {
             ui.label(RichText::new(format!("acting: {}", names.join(", "))).color(AMBER));
         }
         ui.label(
-            "What the controller's monitor detects and does for each kind: README, \"Faults\". \
+            "What the controller's monitor detects and does for each kind: docs/faults.md. \
              Reset drops the faults injected here and re-arms the --fault plan.",
         );
     }

@@ -1,59 +1,54 @@
 //! The live workbench: a ControlDesk-style window over the 1 kHz loop.
 //!
-//! [`Workbench`] holds everything the window shows and does; it never waits on the loop: it
-//! drains the loop's rings each frame and sends commands and whole parameter sets through the
-//! command ring. [`WorkbenchApp`] wraps it for eframe (`window`, with the `--report` lines
-//! of `report`). What it does besides the loop is split by concern: `files` (presets and
-//! parameter files), `streams` (recording, the live viewer, "Open in browser"), [`sweep`]
-//! and the workpiece loading in `workspace`. The drawing is split by area: [`panel`]
-//! (instrument panel and parameter sets, generated from `control::PARAMS`), `plots`,
-//! `workspace`, `top_bar`, `rerun_box` and `displays`.
+//! [`Workbench`] holds the panels, each owning its state and drawing itself with `ui`, as
+//! egui's demo does, and the [`Link`] to the loop and telemetry threads. It never waits on the
+//! loop: each frame it drains the telemetry thread's rings (samples, then the run's events and
+//! metrics in tick order) and hands them to the panels; operator actions go back through the
+//! link as commands and whole validated parameter sets. [`WorkbenchApp`] wraps it for eframe
+//! (`window`, with the `--report` lines of `report`).
+//!
+//! The panels: [`ParamsPanel`] (instrument panel and parameter sets, generated from
+//! `control::PARAMS`), [`PlotsPanel`], [`WorkspacePanel`] (the workspace view and the workpiece
+//! on the rig), [`MetricsPanel`], [`RerunPanel`], [`SweepPanel`], [`FaultsPanel`], the top bar
+//! and the displays; [`RunView`] is the run as the window has it and [`EventLog`] its log.
 
 mod displays;
 mod faults;
-mod files;
 mod history;
+mod link;
+mod log;
 mod metrics;
-pub mod panel;
+mod params;
 mod plots;
 mod report;
 pub mod rerun_box;
-mod streams;
+mod run;
 pub mod sweep;
 mod top_bar;
 mod window;
 mod workspace;
 
+pub use faults::FaultsPanel;
 pub use history::History;
+pub use link::Link;
+pub use log::{Event, EventLog};
 pub use metrics::{MetricsPanel, PreviousRun, RunMetrics, window_metrics};
-pub use streams::{BROWSER_GRPC_PORT, BROWSER_WEB_PORT};
+pub use params::{EntryError, FieldState, ParamsPanel, parse_entry};
+pub use plots::PlotsPanel;
+pub use rerun_box::{BROWSER_GRPC_PORT, BROWSER_WEB_PORT, RerunPanel};
+pub use run::RunView;
+pub use sweep::SweepPanel;
+pub use top_bar::TopBar;
 pub use window::{WindowOptions, WorkbenchApp, run_window};
+pub use workspace::{WorkpieceRequest, WorkspacePanel};
 
-use crate::rt::{self, Command, LoopStats, RtConfig, RtHandle};
-use crate::telemetry::{
-    self, MetricsReport, NoticeLevel, TelemetryHandle, TelemetryStatus, ViewerTarget, WindowMsg,
-};
-use control::{ControllerParams, PARAMS, ParamError};
-use panel::FieldState;
+use crate::rt::Command;
+use crate::telemetry::{MetricsReport, NoticeLevel, ViewerTarget, WindowMsg};
+use control::ParamError;
 use sim::events::Severity;
-use sim::signals::PlotGroup;
-use sim::{
-    ConfigError, EventKind, PRESETS, PathTrace, PlantParams, RunConfig, RunEvent, RunSetup, Sample,
-    Workpiece,
-};
+use sim::{ConfigError, EventKind, PlantParams, RunConfig, RunEvent, RunSetup, Sample, Workpiece};
 use std::path::PathBuf;
 use std::sync::Arc;
-
-/// One line of the event log.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Event {
-    /// Simulated time, s.
-    pub time_s: f64,
-    /// How much it matters (its colour).
-    pub level: NoticeLevel,
-    /// What happened.
-    pub text: String,
-}
 
 /// A one-line result shown under a box (loaded, saved, refused).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -124,110 +119,42 @@ pub enum ActionError {
     },
 }
 
-/// The workbench's state: the loop's handle, the parameter sets, the recorded history.
+/// The workbench: the panels, the run as the window has it, and the link to the loop.
 pub struct Workbench {
-    rt: RtHandle,
-    /// Faults planned from the command line (`gui --fault`), kept for a restarted loop.
-    fault_plan: sim::FaultPlan,
-    telemetry: TelemetryHandle,
-    /// Streaming and recording status, refreshed every frame.
-    pub streaming: TelemetryStatus,
-    /// The viewer URL field.
-    pub viewer_url: String,
-    /// The live target the telemetry thread streams to.
-    viewer: ViewerTarget,
-    /// The web viewer hosted for "Open in browser", once opened (it serves until the window
-    /// closes).
-    web_viewer: Option<crate::web::WebViewer>,
-    /// Why the web viewer could not be hosted, if it could not.
-    pub web_viewer_error: Option<String>,
-    /// Whether "Open in browser" opens the system's browser (tests turn it off).
-    pub browser_opens: bool,
-    /// Whether the loop asked for SCHED_FIFO (kept for a restart on another workpiece).
-    realtime: bool,
-    /// The workpiece selector's choice: a shipped name or the file loaded.
-    pub workpiece_choice: String,
-    /// Path field of the workpiece box.
-    pub workpiece_path: String,
-    /// Result of the last workpiece load.
-    pub workpiece_message: Option<StatusLine>,
-    /// The recording folder field.
-    pub record_dir: String,
-    /// Geometry rate of the Rerun streams, Hz.
-    pub geometry_hz: f64,
-    /// The workpiece on the rig.
-    pub workpiece: Arc<Workpiece>,
-    /// The rig's parameters.
-    pub plant: PlantParams,
-    /// The set loaded from a preset or file (what "differs" compares against).
-    pub loaded: RunConfig,
-    /// The set on the panel (validated; sent to the loop as a whole).
-    pub edited: ControllerParams,
-    /// The set the loop reports in force.
-    pub applied: ControllerParams,
-    /// Version of the last set sent.
-    pub sent_version: u64,
-    /// Version the loop reports in force.
-    pub applied_version: u64,
-    fields: Vec<FieldState>,
-    /// Recorded samples for the plots.
-    pub history: History,
-    /// The latest sample.
-    pub last: Option<Sample>,
-    /// The latest loop statistics.
-    pub stats: LoopStats,
-    /// Paused by the operator.
-    pub paused: bool,
-    /// Simulated seconds per real second.
-    pub time_scale: f64,
-    /// Plot window, s.
-    pub window_s: f64,
-    /// Plots frozen (data still recorded).
-    pub frozen: bool,
-    /// Which plots are shown, in [`PlotGroup::ALL`] order.
-    pub shown_plots: [bool; PlotGroup::ALL.len()],
-    /// Path field of the parameter-file box.
-    pub file_path: String,
-    /// Result of the last load/save or refused panel action.
-    pub file_message: Option<StatusLine>,
-    /// Event log (phase changes, stops, edits, file and recording operations).
-    pub events: Vec<Event>,
-    /// Traversed tip path.
-    pub path: PathTrace,
-    /// The workpiece's edge, mm (computed once).
-    outline_mm: Vec<[f64; 2]>,
-    frame_times: std::collections::VecDeque<f64>,
-    /// Frames per second over the last second, as measured by the window.
-    pub fps: f64,
-    /// Whether the loop thread died (it should not).
-    pub loop_fault: Option<String>,
-    /// The metrics panel: the run's metrics as the telemetry thread's observer has them.
+    /// The loop and telemetry threads, and what they report.
+    pub link: Link,
+    /// The run as the window has it (latest sample, history, path, previous run).
+    pub run: RunView,
+    /// The event log.
+    pub log: EventLog,
+    /// The parameter sets and the instrument panel.
+    pub params: ParamsPanel,
+    /// The plotters.
+    pub plots: PlotsPanel,
+    /// The workspace view and the workpiece on the rig.
+    pub workspace: WorkspacePanel,
+    /// The run's metrics as the telemetry thread's observer has them.
     pub metrics: MetricsPanel,
-    /// The run before the last Reset (faded in the plots, a column of the metrics).
-    pub previous: Option<PreviousRun>,
-    /// Whether the plots draw the previous run.
-    pub show_previous: bool,
-    /// When the run on the rig was started (its started event), s.
-    pub run_start_s: Option<f64>,
+    /// The Rerun box.
+    pub rerun: RerunPanel,
     /// The Sweep panel.
-    pub sweep: sweep::SweepPanel,
+    pub sweep: SweepPanel,
+    /// The Faults panel.
+    pub faults: FaultsPanel,
+    /// The top bar.
+    pub top: TopBar,
     /// Where to write the run's summary when it ends (`gui --summary`).
     pub summary_path: Option<PathBuf>,
     /// Close the window when the run ends (`gui --exit-at-end`).
     pub exit_at_end: bool,
     /// Whether the window should close (the run ended under `exit_at_end`).
     pub exit_requested: bool,
-    /// Seed of the sensor noise (kept for a restart on another workpiece).
-    seed: u64,
 }
 
 /// Seconds of history kept (the longest plot window): a whole 150 s thesis run with its
 /// sequence and some rest, so that the previous run's overlay covers the run being compared
-/// with it from its start (24 MB per history at 1 kHz).
+/// with it from its start (about 30 MB per history at 1 kHz).
 pub const HISTORY_SECS: f64 = 300.0;
-
-/// Lines kept in the event log.
-const MAX_EVENTS: usize = 500;
 
 impl Workbench {
     /// Starts the loop with the given set, rig and workpiece; `realtime` asks for SCHED_FIFO.
@@ -262,98 +189,48 @@ impl Workbench {
         seed: u64,
     ) -> std::io::Result<Self> {
         let params = loaded.params;
-        let geometry_hz = 50.0;
         let setup = RunSetup::new(params, plant, workpiece.clone(), seed);
-        let (rt, telemetry) = spawn_threads(setup, realtime, viewer.clone(), geometry_hz)?;
-        let viewer_url = match &viewer {
-            ViewerTarget::Connect(u) => u.clone(),
-            _ => "rerun+http://127.0.0.1:9876/proxy".to_string(),
-        };
-        let workpiece_choice = shipped_name(&workpiece);
-        let shown_plots = PlotGroup::ALL.map(PlotGroup::shown_by_default);
-        let outline_mm = sim::scene::outline_mm(&workpiece.contour);
+        let link = Link::start(setup, realtime, viewer.clone(), 50.0)?;
         Ok(Self {
-            rt,
-            fault_plan: sim::FaultPlan::default(),
-            telemetry,
-            streaming: TelemetryStatus::default(),
-            viewer_url,
-            viewer,
-            web_viewer: None,
-            web_viewer_error: None,
-            browser_opens: true,
-            realtime,
-            workpiece_choice,
-            workpiece_path: String::from("piece.toml"),
-            workpiece_message: None,
-            record_dir: ".".to_string(),
-            geometry_hz,
-            workpiece,
-            plant,
-            loaded,
-            edited: params,
-            applied: params,
-            sent_version: 0,
-            applied_version: 0,
-            fields: PARAMS.iter().map(|f| FieldState::new(f, &params)).collect(),
-            history: History::new((HISTORY_SECS / sim::CONTROL_DT_SECS) as usize),
-            last: None,
-            stats: LoopStats::default(),
-            paused: false,
-            time_scale: 1.0,
-            window_s: 30.0,
-            frozen: false,
-            shown_plots,
-            file_path: String::from("params.toml"),
-            file_message: None,
-            events: Vec::new(),
-            path: PathTrace::new(),
-            outline_mm,
-            frame_times: std::collections::VecDeque::new(),
-            fps: 0.0,
-            loop_fault: None,
+            link,
+            run: RunView::default(),
+            log: EventLog::default(),
+            params: ParamsPanel::new(loaded),
+            plots: PlotsPanel::default(),
+            workspace: WorkspacePanel::new(workpiece, plant),
             metrics: MetricsPanel::default(),
-            previous: None,
-            show_previous: true,
-            run_start_s: None,
-            sweep: sweep::SweepPanel::new(&params),
+            rerun: RerunPanel::new(&viewer),
+            sweep: SweepPanel::new(&params),
+            faults: FaultsPanel::default(),
+            top: TopBar::default(),
             summary_path: None,
             exit_at_end: false,
             exit_requested: false,
-            seed,
         })
     }
 
-    /// Drains the loop's rings (never blocks), the events and metrics of each tick before its
-    /// sample. Call once per frame.
+    /// Drains the telemetry thread's rings (never blocks), the events and metrics of each tick
+    /// before its sample. Call once per frame.
     pub fn poll(&mut self) {
-        while let Ok(s) = self.telemetry.window.pop() {
+        while let Ok(s) = self.link.telemetry.window.pop() {
             self.take_msgs(s.tick);
-            self.take(s);
+            self.run.take(s);
         }
-        for n in self.telemetry.take_notices() {
-            self.log_level(self.now_s(), n.level, n.text);
-        }
-        self.streaming = self.telemetry.status();
-        self.poll_sweep();
-        while let Ok(st) = self.rt.stats.pop() {
-            self.stats = st;
-        }
-        if self.loop_fault.is_none() && !self.rt.is_running() {
-            self.loop_fault =
-                Some("the 1 kHz thread has ended; Reset restarts nothing: restart the app".into());
-        }
+        let now_s = self.run.now_s();
+        self.link.refresh(&mut self.log, now_s);
+        self.sweep.poll(&mut self.log, now_s);
     }
 
     /// Handles the events and metrics reports up to `tick`.
     fn take_msgs(&mut self, tick: u64) {
         while self
+            .link
             .telemetry
             .window_msgs
             .peek()
             .is_ok_and(|m| m.tick() <= tick)
         {
-            match self.telemetry.window_msgs.pop() {
+            match self.link.telemetry.window_msgs.pop() {
                 Ok(WindowMsg::Event(e)) => self.run_event(&e),
                 Ok(WindowMsg::Metrics(r)) => self.metrics_report(*r),
                 Err(_) => break,
@@ -368,25 +245,19 @@ impl Workbench {
             Severity::Warning => NoticeLevel::Warning,
             Severity::Error => NoticeLevel::Error,
         };
-        self.log_level(e.time_s, level, e.kind.to_string());
+        self.log.push(e.time_s, level, e.kind.to_string());
         match e.kind {
             EventKind::Reset => {
                 // The run on the rig becomes the previous run; its rig starts again at time 0.
-                self.keep_as_previous();
-                self.path.clear();
+                let params = self.metrics.run.params.unwrap_or(self.params.applied);
+                self.run.reset(self.metrics.run.current().cloned(), params);
+                self.metrics.clear();
             }
             EventKind::Started { .. } => {
-                // A run starts from the rig's state at Reset: what the history holds is the
-                // idle preview before it.
-                self.history.clear();
-                self.path.clear();
+                self.run.started(e.time_s);
                 self.metrics.clear();
-                self.run_start_s = Some(e.time_s);
             }
-            EventKind::Params(p) => {
-                self.applied = p.new;
-                self.applied_version = p.version;
-            }
+            EventKind::Params(p) => self.params.in_force(p.version, &p.new),
             _ => {}
         }
     }
@@ -395,8 +266,9 @@ impl Workbench {
     /// `--summary`.
     fn metrics_report(&mut self, r: MetricsReport) {
         let (ended, time_s) = (r.ended, r.time_s);
-        if !ended || self.metrics.run.summary().is_none() {
-            self.metrics.run.params = Some(self.applied);
+        if self.metrics.run.summary().is_none() {
+            // The set in force at the run's last tracking tick.
+            self.metrics.run.params = Some(self.params.applied);
         }
         self.metrics.run.report = Some(r);
         if !ended {
@@ -414,14 +286,16 @@ impl Workbench {
             m.end_reached,
             m.stop_kind.map_or("none", |k| k.name())
         );
-        self.log(time_s, text);
+        self.log.info(time_s, text);
         if let Some(path) = self.summary_path.clone() {
             let written = serde_json::to_string_pretty(&m)
                 .map_err(std::io::Error::other)
                 .and_then(|json| std::fs::write(&path, json + "\n"));
             match written {
-                Ok(()) => self.log(time_s, format!("summary written to {}", path.display())),
-                Err(e) => self.log_level(
+                Ok(()) => self
+                    .log
+                    .info(time_s, format!("summary written to {}", path.display())),
+                Err(e) => self.log.push(
                     time_s,
                     NoticeLevel::Error,
                     format!("{}: cannot write the summary: {e}", path.display()),
@@ -433,179 +307,180 @@ impl Workbench {
         }
     }
 
-    fn take(&mut self, s: Sample) {
-        self.path.push(&s);
-        self.history.push(&s);
-        self.last = Some(s);
+    /// The latest sample.
+    pub fn last(&self) -> Option<&Sample> {
+        self.run.last.as_ref()
     }
 
-    fn log(&mut self, time_s: f64, text: String) {
-        self.log_level(time_s, NoticeLevel::Info, text);
+    /// Sends a command to the loop (noted in the event log).
+    pub fn command(&mut self, c: Command) {
+        let now_s = self.run.now_s();
+        self.link.command(c, &mut self.log, now_s);
     }
 
-    fn log_level(&mut self, time_s: f64, level: NoticeLevel, text: String) {
-        self.events.push(Event {
-            time_s,
-            level,
-            text,
-        });
-        if self.events.len() > MAX_EVENTS {
-            self.events.remove(0);
-        }
+    /// Validates a whole set and sends it ([`ParamsPanel::apply`]).
+    pub fn apply(&mut self, candidate: control::ControllerParams) -> Result<(), ParamError> {
+        let now_s = self.run.now_s();
+        self.params
+            .apply(candidate, &mut self.link, &mut self.log, now_s)
     }
 
-    fn now_s(&self) -> f64 {
-        self.last.map_or(0.0, |s| s.tel.time_s)
+    /// Loads a shipped preset and sends it ([`ParamsPanel::load_preset`]).
+    pub fn load_preset(&mut self, name: &str) -> Result<(), ActionError> {
+        let now_s = self.run.now_s();
+        self.params
+            .load_preset(name, &mut self.link, &mut self.log, now_s)
     }
 
     /// Plans faults for the run (`gui --fault`): sent to the loop now, and given again to a
     /// loop restarted on another workpiece.
     pub fn set_fault_plan(&mut self, plan: sim::FaultPlan) {
-        self.fault_plan = plan;
+        self.link.fault_plan = plan;
         for f in plan.iter() {
             self.command(Command::AddFault(*f));
         }
     }
 
-    /// Sends a command to the loop; logs if the ring is full.
-    pub fn command(&mut self, c: Command) {
-        if !self.rt.send(c) {
-            self.log_level(
-                self.now_s(),
-                NoticeLevel::Error,
-                "command ring full: the loop is not taking commands".into(),
-            );
-        }
-        match c {
-            Command::Pause => self.paused = true,
-            Command::Resume => self.paused = false,
-            // The run's history, path and metrics roll over when the stream shows the reset
-            // (time starts again), not now: samples still in flight belong to the old run.
-            Command::Reset => self.paused = false,
-            Command::SetTimeScale(s) => self.time_scale = s,
-            _ => {}
-        }
-        match c {
-            Command::Apply { .. } => {}
-            Command::InjectFault(f) => {
-                let text = match f.duration_s.is_finite() {
-                    true => format!("operator: inject {} for {} s", f.kind.name(), f.duration_s),
-                    false => format!("operator: inject {}", f.kind.name()),
-                };
-                self.log(self.now_s(), text);
-            }
-            Command::AddFault(f) => self.log(self.now_s(), format!("fault planned: {f}")),
-            _ => self.log(self.now_s(), format!("operator: {c:?}")),
-        }
+    /// Puts a shipped workpiece (by name) on the rig; see [`Workbench::set_workpiece`].
+    pub fn load_shipped_workpiece(&mut self, name: &str) -> Result<(), ActionError> {
+        let wp = self.workspace.shipped(name)?;
+        self.set_workpiece(wp, name.to_string())
     }
 
-    /// Keeps the run on the rig as the previous run (if it started) and starts an empty
-    /// history and metrics for the next.
-    fn keep_as_previous(&mut self) {
-        if self.run_start_s.is_some() && !self.history.is_empty() {
-            let cap = (HISTORY_SECS / sim::CONTROL_DT_SECS) as usize;
-            let history = std::mem::replace(&mut self.history, History::new(cap));
-            self.previous = Some(PreviousRun {
-                history,
-                metrics: self.metrics.run.current().cloned(),
-                params: self.metrics.run.params.unwrap_or(self.applied),
-                start_s: self.run_start_s,
-            });
-        } else {
-            self.history.clear();
-        }
+    /// Puts the workpiece of a file on the rig; see [`Workbench::set_workpiece`].
+    pub fn load_workpiece_file(&mut self, path: &str) -> Result<(), ActionError> {
+        let wp = self.workspace.from_file(path)?;
+        self.set_workpiece(wp, path.to_string())
+    }
+
+    /// Puts another workpiece on the rig: the loop and the telemetry thread are restarted on it
+    /// (a recording in progress is completed first), idle at the home pose with the parameter
+    /// set in force and the time scale kept. The run so far becomes the previous run.
+    pub fn set_workpiece(&mut self, wp: Arc<Workpiece>, choice: String) -> Result<(), ActionError> {
+        // A viewer spawned at launch is still there: connect to it instead of spawning another.
+        let viewer = match &self.link.viewer {
+            ViewerTarget::Spawn => ViewerTarget::Connect(self.rerun.viewer_url.clone()),
+            v => v.clone(),
+        };
+        let setup = RunSetup::new(
+            self.params.applied,
+            self.workspace.plant,
+            wp.clone(),
+            self.link.seed,
+        )
+        .with_faults(self.link.fault_plan);
+        let now_s = self.run.now_s();
+        self.link
+            .restart(setup, viewer)
+            .map_err(ActionError::Restart)?;
+        let params = self.metrics.run.params.unwrap_or(self.params.applied);
+        self.run
+            .restarted(self.metrics.run.current().cloned(), params);
         self.metrics.clear();
-        self.run_start_s = None;
-    }
-
-    /// Validates a whole set and sends it; on error nothing is sent and the reason is
-    /// returned. The edits (old → new) go to the event log now as the operator's; the set's
-    /// `params` event says when it took effect, in the log, in Rerun and in recordings.
-    pub fn apply(&mut self, candidate: ControllerParams) -> Result<(), ParamError> {
-        candidate.validate()?;
-        let before = self.edited;
-        self.edited = candidate;
-        self.sent_version += 1;
-        let version = self.sent_version;
-        for (spec, st) in PARAMS.iter().zip(self.fields.iter_mut()) {
-            if (spec.get)(&before).to_bits() != (spec.get)(&candidate).to_bits() {
-                st.reset(spec, &candidate);
-            }
-        }
-        let edits: Vec<String> = before.changes(&candidate).map(|c| c.to_string()).collect();
-        for e in edits {
-            self.log(self.now_s(), format!("edit {e}"));
-        }
-        self.command(Command::Apply {
-            version,
-            params: candidate,
-        });
+        self.params.restarted();
+        self.workspace.put(wp, choice);
+        let text = format!("workpiece: {}", self.workspace.workpiece.name);
+        self.log.info(now_s, text);
         Ok(())
     }
 
-    /// Whether a sent set is not yet reported in force.
-    pub fn pending(&self) -> bool {
-        self.sent_version != self.applied_version
+    /// A workpiece the operator asked for in the workspace box: loaded, or why not.
+    fn workpiece_request(&mut self, r: WorkpieceRequest) {
+        let (what, result) = match &r {
+            WorkpieceRequest::Shipped(name) => {
+                (name.to_string(), self.load_shipped_workpiece(name))
+            }
+            WorkpieceRequest::File(path) => (path.clone(), self.load_workpiece_file(path)),
+        };
+        self.workspace.workpiece_message = Some(match result {
+            Ok(()) => StatusLine::ok(format!("workpiece {what} loaded: press Start")),
+            Err(e) => StatusLine::error(&e),
+        });
     }
 
     /// Notes one frame's time for the frame-rate display.
     pub fn frame(&mut self, time_s: f64) {
-        self.frame_times.push_back(time_s);
-        while self.frame_times.front().is_some_and(|t| time_s - t > 1.0) {
-            self.frame_times.pop_front();
-        }
-        self.fps = self.frame_times.len() as f64;
+        self.top.frame(time_s);
     }
 
     /// Ends the loop, then the telemetry thread, which completes an open recording with every
     /// tick the loop produced (also on drop).
     pub fn shutdown(&mut self) {
-        self.rt.shutdown();
-        self.telemetry.shutdown();
+        self.link.shutdown();
     }
 
-    /// Names of the shipped presets.
-    pub fn preset_names() -> impl Iterator<Item = &'static str> {
-        PRESETS.iter().map(|(n, _)| *n)
+    /// The whole window.
+    pub fn ui(&mut self, ui: &mut egui::Ui) {
+        let now_s = self.run.now_s();
+        egui::Panel::top("buttons").show(ui, |ui| {
+            self.top
+                .ui(ui, &mut self.link, &mut self.log, &self.run, &self.rerun);
+        });
+        egui::Panel::left("instruments")
+            .default_size(350.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| {
+                    self.params
+                        .instruments_ui(ui, &mut self.link, &mut self.log, now_s);
+                    ui.separator();
+                    self.params
+                        .sets_ui(ui, &mut self.link, &mut self.log, now_s);
+                    ui.separator();
+                    self.rerun.ui(ui, &mut self.link, &mut self.log, now_s);
+                    ui.separator();
+                    self.params.differences_ui(ui);
+                });
+            });
+        let mut request = None;
+        egui::Panel::right("workspace")
+            .default_size(440.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| {
+                    request = self.workspace.ui(ui, &self.run);
+                    egui::CollapsingHeader::new("Displays")
+                        .default_open(true)
+                        .show(ui, |ui| {
+                            displays::displays_ui(ui, self.run.last.as_ref(), &self.link.stats);
+                            self.log.ui(ui);
+                        });
+                    egui::CollapsingHeader::new("Metrics")
+                        .default_open(true)
+                        .show(ui, |ui| {
+                            self.metrics.ui(
+                                ui,
+                                &self.run.history,
+                                self.plots.window_s,
+                                &self.params.applied,
+                                self.run.previous.as_ref(),
+                            );
+                        });
+                    egui::CollapsingHeader::new("Sweep")
+                        .default_open(true)
+                        .show(ui, |ui| {
+                            self.sweep.ui(
+                                ui,
+                                &mut self.params,
+                                &self.workspace,
+                                &mut self.link,
+                                &mut self.log,
+                                now_s,
+                            );
+                        });
+                    egui::CollapsingHeader::new("Faults")
+                        .default_open(false)
+                        .show(ui, |ui| {
+                            self.faults.ui(
+                                ui,
+                                &mut self.link,
+                                &mut self.log,
+                                self.run.last.as_ref(),
+                            );
+                        });
+                });
+            });
+        egui::CentralPanel::default().show(ui, |ui| self.plots.ui(ui, &self.run));
+        if let Some(r) = request {
+            self.workpiece_request(r);
+        }
     }
-
-    /// The panel's state of the parameter at `index` of [`PARAMS`].
-    pub(crate) fn field_mut(&mut self, index: usize) -> &mut FieldState {
-        &mut self.fields[index]
-    }
-}
-
-/// Starts the 1 kHz loop on `setup` and the telemetry thread that drains it, as the window
-/// runs them (the process's memory is not locked: locking the whole window process, Mesa,
-/// fonts and Rerun included, made it 372 MB resident instead of about 150 MB; the headless
-/// loops, rt-check and stream-check, lock).
-pub(crate) fn spawn_threads(
-    setup: RunSetup,
-    realtime: bool,
-    viewer: ViewerTarget,
-    geometry_hz: f64,
-) -> std::io::Result<(RtHandle, TelemetryHandle)> {
-    let (workpiece, plant) = ((*setup.workpiece).clone(), setup.rig);
-    let cfg = RtConfig {
-        realtime,
-        telemetry_capacity: 1 << 14,
-        lock_memory: false,
-        ..RtConfig::new(setup)
-    };
-    let mut rt = rt::spawn(cfg)?;
-    let (samples, events) = rt.take_streams();
-    let telemetry = telemetry::spawn(samples, events, workpiece, plant, viewer, geometry_hz)?;
-    Ok((rt, telemetry))
-}
-
-/// The name in the shipped library of a workpiece, else its own name (a file's).
-fn shipped_name(workpiece: &Workpiece) -> String {
-    sim::WORKPIECES
-        .iter()
-        .find(|(name, _)| {
-            Workpiece::shipped(name, f64::INFINITY, 0.0)
-                .and_then(Result::ok)
-                .is_some_and(|w| w == *workpiece)
-        })
-        .map_or_else(|| workpiece.name.clone(), |(name, _)| (*name).to_string())
 }

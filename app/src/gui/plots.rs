@@ -1,13 +1,38 @@
 //! The plotters: one plot per plot group of the signal table, over a moving window of the
 //! history, decimated to the plot's pixel width with minimum and maximum kept.
 
-use super::{HISTORY_SECS, Workbench};
+use super::HISTORY_SECS;
+use super::run::RunView;
 use egui::Color32;
 use egui_plot::{Legend, Line, Plot};
 use sim::signals::{self, PlotGroup};
 
-impl Workbench {
-    pub(super) fn plots_ui(&mut self, ui: &mut egui::Ui) {
+/// The plotters' settings.
+pub struct PlotsPanel {
+    /// Plot window, s.
+    pub window_s: f64,
+    /// Plots frozen (data still recorded).
+    pub frozen: bool,
+    /// Which plots are shown, in [`PlotGroup::ALL`] order.
+    pub shown_plots: [bool; PlotGroup::ALL.len()],
+    /// Whether the plots draw the previous run.
+    pub show_previous: bool,
+}
+
+impl Default for PlotsPanel {
+    fn default() -> Self {
+        Self {
+            window_s: 30.0,
+            frozen: false,
+            shown_plots: PlotGroup::ALL.map(PlotGroup::shown_by_default),
+            show_previous: true,
+        }
+    }
+}
+
+impl PlotsPanel {
+    /// The plots of the run's history, the previous run faded behind them.
+    pub fn ui(&mut self, ui: &mut egui::Ui, run: &RunView) {
         ui.horizontal_wrapped(|ui| {
             let wl = ui.label("window");
             ui.add(
@@ -17,19 +42,19 @@ impl Workbench {
             )
             .labelled_by(wl.id);
             ui.checkbox(&mut self.frozen, "freeze");
-            if self.previous.is_some() {
+            if run.previous.is_some() {
                 ui.checkbox(&mut self.show_previous, "previous run")
                     .on_hover_text(
                         "the run before the last Reset, faded, its Start lined up with this run's",
                     );
             }
-            ui.label(format!("{} samples", self.history.len()));
+            ui.label(format!("{} samples", run.history.len()));
             ui.separator();
             for (g, shown) in PlotGroup::ALL.iter().zip(self.shown_plots.iter_mut()) {
                 ui.checkbox(shown, g.name()).on_hover_text(g.title());
             }
         });
-        let t1 = self.history.latest_t().unwrap_or(0.0);
+        let t1 = run.history.latest_t().unwrap_or(0.0);
         let t0 = t1 - self.window_s;
         let buckets = (ui.available_width() as usize).clamp(100, 2000);
         let shown = self.shown_plots.iter().filter(|s| **s).count().max(1);
@@ -43,11 +68,11 @@ impl Workbench {
         {
             // The previous run, shifted so that its start lines up with this run's (drawn once
             // this run has started).
-            let previous = self
+            let previous = run
                 .previous
                 .as_ref()
                 .filter(|_| self.show_previous)
-                .and_then(|p| Some((&p.history, self.run_start_s? - p.start_s?)));
+                .and_then(|p| Some((&p.history, run.run_start_s? - p.start_s?)));
             let mut data: Vec<(String, Color32, Vec<[f64; 2]>)> = Vec::new();
             for (i, (_, p)) in signals::plotted()
                 .enumerate()
@@ -69,7 +94,7 @@ impl Workbench {
                 data.push((
                     p.label.to_string(),
                     colour,
-                    self.history.decimated(t0, t1, buckets, i),
+                    run.history.decimated(t0, t1, buckets, i),
                 ));
             }
             Plot::new(g.name())

@@ -7,13 +7,13 @@ use std::io::{self, Write};
 
 /// Writes the report's two lines for window time `t` (s) to `out`.
 pub(super) fn write_report(out: &mut impl Write, bench: &Workbench, t: f64) -> io::Result<()> {
-    let st = &bench.stats;
+    let st = &bench.link.stats;
     writeln!(
         out,
         "t={t:.0}s fps={:.0} history={} window={:.0}s ticks={} tick_compute_p99_us={:.0} tick_compute_max_us={:.0} wake_lateness_p99_us={:.0} missed_ticks={} telemetry_drops={} tick_allocations={}",
-        bench.fps,
-        bench.history.len(),
-        bench.window_s,
+        bench.top.fps,
+        bench.run.history.len(),
+        bench.plots.window_s,
         st.ticks,
         st.tick_compute_p99_us,
         st.tick_compute_max_us,
@@ -25,7 +25,7 @@ pub(super) fn write_report(out: &mut impl Write, bench: &Workbench, t: f64) -> i
     )?;
     // What the run is doing, for scripts:
     // phase="tracking" end_reached=false stop_kind=none stop=none.
-    let tel = bench.last.as_ref().map(|s| &s.tel);
+    let tel = bench.run.last.as_ref().map(|s| &s.tel);
     let stop = tel.and_then(|t| t.stop);
     writeln!(
         out,

@@ -1,14 +1,110 @@
-//! The Rerun box: live target, streaming counters, geometry rate, recording folder and state.
+//! The Rerun box: live target, streaming counters, geometry rate, recording folder and state;
+//! where the telemetry thread's streams go (recording into a folder, the live Rerun target,
+//! the web viewer that "Open in browser" hosts).
 
-use super::Workbench;
+use super::link::Link;
+use super::log::EventLog;
 use super::top_bar::{AMBER, GREEN, RED};
-use crate::telemetry::{RecordingState, ViewerTarget};
+use crate::telemetry::{RecordingState, TelemetryCommand, ViewerTarget};
+use crate::web::{WebError, WebViewer};
 use egui::{Color32, RichText};
+use std::path::PathBuf;
 
-impl Workbench {
-    pub(super) fn rerun_ui(&mut self, ui: &mut egui::Ui) {
+/// Port of the web viewer that "Open in browser" hosts (HTTP, 127.0.0.1).
+pub const BROWSER_WEB_PORT: u16 = crate::web::DEFAULT_WEB_PORT;
+
+/// Port of the stream "Open in browser" serves (gRPC, 127.0.0.1): one above the native
+/// viewer's 9876, so that a spawned `rerun` and the browser can watch side by side.
+pub const BROWSER_GRPC_PORT: u16 = crate::web::DEFAULT_GRPC_PORT + 1;
+
+/// The Rerun box's fields and the web viewer it hosts.
+pub struct RerunPanel {
+    /// The viewer URL field.
+    pub viewer_url: String,
+    /// The recording folder field.
+    pub record_dir: String,
+    /// The web viewer hosted for "Open in browser", once opened (it serves until the window
+    /// closes).
+    web_viewer: Option<WebViewer>,
+    /// Why the web viewer could not be hosted, if it could not.
+    pub web_viewer_error: Option<String>,
+    /// Whether "Open in browser" opens the system's browser (tests turn it off).
+    pub browser_opens: bool,
+}
+
+impl RerunPanel {
+    /// The box for a loop streaming to `viewer`.
+    pub fn new(viewer: &ViewerTarget) -> Self {
+        Self {
+            viewer_url: match viewer {
+                ViewerTarget::Connect(u) => u.clone(),
+                _ => "rerun+http://127.0.0.1:9876/proxy".to_string(),
+            },
+            record_dir: ".".to_string(),
+            web_viewer: None,
+            web_viewer_error: None,
+            browser_opens: true,
+        }
+    }
+
+    /// Starts recording into the folder field's folder.
+    pub fn start_recording(&self, link: &Link) {
+        let dir = PathBuf::from(self.record_dir.trim());
+        link.telemetry_command(TelemetryCommand::StartRecording(dir));
+    }
+
+    /// Stops the recording (files complete on the telemetry thread's next pass).
+    pub fn stop_recording(&self, link: &Link) {
+        link.telemetry_command(TelemetryCommand::StopRecording);
+    }
+
+    /// "Open in browser": hosts the web viewer (once) on [`BROWSER_WEB_PORT`], streams to it
+    /// over gRPC on [`BROWSER_GRPC_PORT`] (the stream from the start of the current run up to
+    /// the server's memory bound), and opens the system's browser on it where there is one.
+    /// Returns the URL; an error (a port in use) is kept in `web_viewer_error` too, as its
+    /// message.
+    pub fn open_in_browser(
+        &mut self,
+        link: &mut Link,
+        log: &mut EventLog,
+        now_s: f64,
+    ) -> Result<String, WebError> {
+        let serve = ViewerTarget::Serve {
+            grpc_port: BROWSER_GRPC_PORT,
+        };
+        if let Some(w) = &self.web_viewer {
+            let url = w.url().to_string();
+            set_viewer(link, serve);
+            return Ok(url);
+        }
+        let hosted = crate::web::check_port("gRPC", BROWSER_GRPC_PORT).and_then(|()| {
+            WebViewer::host(BROWSER_WEB_PORT, BROWSER_GRPC_PORT, self.browser_opens)
+        });
+        match hosted {
+            Ok(w) => {
+                let url = w.url().to_string();
+                self.web_viewer = Some(w);
+                self.web_viewer_error = None;
+                set_viewer(link, serve);
+                log.info(now_s, format!("web viewer: {url}"));
+                Ok(url)
+            }
+            Err(e) => {
+                self.web_viewer_error = Some(e.to_string());
+                Err(e)
+            }
+        }
+    }
+
+    /// The URL of the hosted web viewer, once "Open in browser" was pressed.
+    pub fn web_viewer_url(&self) -> Option<&str> {
+        self.web_viewer.as_ref().map(WebViewer::url)
+    }
+
+    /// The Rerun box.
+    pub fn ui(&mut self, ui: &mut egui::Ui, link: &mut Link, log: &mut EventLog, now_s: f64) {
         ui.heading("Rerun");
-        let st = self.streaming.clone();
+        let st = link.streaming.clone();
         let rerun_on_path = rerun_on_path();
         ui.horizontal(|ui| {
             let open = egui::Button::new(if rerun_on_path {
@@ -24,17 +120,17 @@ impl Workbench {
                 .clicked()
             {
                 // An error is shown below.
-                let _ = self.open_in_browser();
+                let _ = self.open_in_browser(link, log, now_s);
             }
             if ui.button("No viewer").clicked() {
-                self.set_viewer(ViewerTarget::None);
+                set_viewer(link, ViewerTarget::None);
             }
             if ui
                 .button("Spawn viewer")
                 .on_hover_text("starts `rerun` from PATH (pip install rerun-sdk==0.36.3)")
                 .clicked()
             {
-                self.set_viewer(ViewerTarget::Spawn);
+                set_viewer(link, ViewerTarget::Spawn);
             }
         });
         ui.horizontal(|ui| {
@@ -43,7 +139,7 @@ impl Workbench {
                 .labelled_by(l.id);
             if ui.button("Connect").clicked() {
                 let url = self.viewer_url.trim().to_string();
-                self.set_viewer(ViewerTarget::Connect(url));
+                set_viewer(link, ViewerTarget::Connect(url));
             }
         });
         if let Some(url) = self.web_viewer_url().map(str::to_string) {
@@ -77,7 +173,7 @@ impl Workbench {
         ));
         ui.horizontal(|ui| {
             let l = ui.label("geometry rate");
-            let mut hz = self.geometry_hz;
+            let mut hz = link.geometry_hz;
             if ui
                 .add(
                     egui::Slider::new(&mut hz, 1.0..=1000.0)
@@ -87,9 +183,9 @@ impl Workbench {
                 .labelled_by(l.id)
                 .drag_stopped()
             {
-                self.set_geometry_hz(hz);
+                link.telemetry_command(TelemetryCommand::SetGeometryHz(hz));
             }
-            self.geometry_hz = hz;
+            link.geometry_hz = hz;
         });
         ui.horizontal(|ui| {
             let l = ui.label("record to folder");
@@ -98,6 +194,12 @@ impl Workbench {
         });
         recording_ui(ui, &st.recording);
     }
+}
+
+/// Changes the live viewer target.
+pub fn set_viewer(link: &mut Link, target: ViewerTarget) {
+    link.viewer = target.clone();
+    link.telemetry_command(TelemetryCommand::SetViewer(target));
 }
 
 /// Whether a `rerun` executable is on PATH (the native viewer can be spawned).
@@ -123,10 +225,11 @@ fn recording_ui(ui: &mut egui::Ui, state: &RecordingState) {
         RecordingState::Done { paths, summary } => {
             ui.label(
                 RichText::new(format!(
-                    "recorded {} ticks to {} and {}",
+                    "recorded {} ticks to {}, {} and {}",
                     summary.ticks,
                     paths.rrd_label(),
-                    paths.csv.display()
+                    paths.csv.display(),
+                    paths.events.display()
                 ))
                 .color(GREEN),
             );

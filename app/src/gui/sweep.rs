@@ -5,8 +5,12 @@
 //! A sweep starts from the set on the panel (`edited`), the rig and the workpiece on the rig,
 //! and each of its runs is a whole headless run from Start (the same as `contourlab sweep`).
 
+use super::StatusLine;
+use super::link::Link;
+use super::log::EventLog;
+use super::params::ParamsPanel;
 use super::top_bar::level_colour;
-use super::{StatusLine, Workbench};
+use super::workspace::WorkspacePanel;
 use crate::sweep_task::{SweepResult, SweepTask};
 use control::PARAMS;
 use egui::{Color32, RichText};
@@ -113,18 +117,25 @@ impl SweepPanel {
     }
 }
 
-impl Workbench {
-    /// Starts a sweep of the panel's fields over the set on the panel; a refused field is
-    /// reported under the panel and nothing runs.
-    pub fn start_sweep(&mut self) {
-        let p = &self.sweep;
+impl SweepPanel {
+    /// Starts a sweep of the panel's fields over `edited` (the set on the instrument panel),
+    /// the rig and the workpiece on it; a refused field is reported under the panel and
+    /// nothing runs.
+    pub fn start(
+        &mut self,
+        edited: &control::ControllerParams,
+        rig: &WorkspacePanel,
+        log: &mut EventLog,
+        now_s: f64,
+    ) {
+        let p = &*self;
         let Some(spec) = PARAMS.get(p.param) else {
             return;
         };
         let seeds = match sim::sweep::parse_seeds(&p.seeds) {
             Ok(s) => s,
             Err(e) => {
-                self.sweep.message = Some(StatusLine {
+                self.message = Some(StatusLine {
                     level: crate::telemetry::NoticeLevel::Error,
                     text: format!("seeds {e}"),
                 });
@@ -141,11 +152,11 @@ impl Workbench {
             seeds,
             duration_s: p.duration_s,
         };
-        let base = RunSetup::new(self.edited, self.plant, self.workpiece.clone(), 1);
+        let base = RunSetup::new(*edited, rig.plant, rig.workpiece.clone(), 1);
         let sweep = match Sweep::new(sweep_spec, base) {
             Ok(s) => s,
             Err(e) => {
-                self.sweep.message = Some(StatusLine::error(&e));
+                self.message = Some(StatusLine::error(&e));
                 return;
             }
         };
@@ -161,17 +172,17 @@ impl Workbench {
         );
         match SweepTask::start(sweep, None) {
             Ok(t) => {
-                self.sweep.task = Some(t);
-                self.sweep.message = None;
-                self.log(self.now_s(), what);
+                self.task = Some(t);
+                self.message = None;
+                log.info(now_s, what);
             }
-            Err(e) => self.sweep.message = Some(StatusLine::error(&e)),
+            Err(e) => self.message = Some(StatusLine::error(&e)),
         }
     }
 
-    /// Takes a finished sweep's result (never waits). Called by [`Workbench::poll`].
-    pub(super) fn poll_sweep(&mut self) {
-        let Some(task) = self.sweep.task.as_mut() else {
+    /// Takes a finished sweep's result (never waits). Called by [`super::Workbench::poll`].
+    pub fn poll(&mut self, log: &mut EventLog, now_s: f64) {
+        let Some(task) = self.task.as_mut() else {
             return;
         };
         let Some(result) = task.poll() else {
@@ -179,7 +190,7 @@ impl Workbench {
         };
         let sweep = task.sweep.clone();
         let priority = task.priority.get().copied().unwrap_or("?");
-        self.sweep.task = None;
+        self.task = None;
         let text = format!(
             "sweep: {} of {} runs in {:.1} s ({priority}){}",
             result.runs.len(),
@@ -187,34 +198,50 @@ impl Workbench {
             result.wall_s,
             if result.cancelled { ", cancelled" } else { "" }
         );
-        self.log(self.now_s(), text.clone());
-        self.sweep.message = Some(StatusLine::ok(text));
-        self.sweep.result = Some((sweep, result));
-        self.sweep.chosen = self.sweep.best();
+        log.info(now_s, text.clone());
+        self.message = Some(StatusLine::ok(text));
+        self.result = Some((sweep, result));
+        self.chosen = self.best();
     }
 
     /// Puts the chosen value of the last sweep into the live set (through the same path as a
     /// typed value); `None` if there is nothing to apply.
-    pub fn apply_sweep_choice(&mut self) -> Option<Result<f64, control::ParamError>> {
-        let (sweep, _) = self.sweep.result.as_ref()?;
-        let value = sweep.points().get(self.sweep.chosen?)?[0];
+    pub fn apply_choice(
+        &mut self,
+        params: &mut ParamsPanel,
+        link: &mut Link,
+        log: &mut EventLog,
+        now_s: f64,
+    ) -> Option<Result<f64, control::ParamError>> {
+        let (sweep, _) = self.result.as_ref()?;
+        let value = sweep.points().get(self.chosen?)?[0];
         let spec = control::param(&sweep.spec.axes[0].path)?;
-        let mut candidate = self.edited;
+        let mut candidate = params.edited;
         (spec.set)(&mut candidate, value);
-        Some(self.apply(candidate).map(|()| {
-            self.log(
-                self.now_s(),
+        Some(params.apply(candidate, link, log, now_s).map(|()| {
+            log.info(
+                now_s,
                 format!("sweep: applied {} = {value} {}", spec.symbol, spec.unit),
             );
             value
         }))
     }
 
-    pub(super) fn sweep_ui(&mut self, ui: &mut egui::Ui) {
-        let running = self.sweep.task.is_some();
-        ui.add_enabled_ui(!running, |ui| self.sweep_fields_ui(ui));
+    /// The Sweep panel: the fields, Run/Cancel and progress, the result and Apply.
+    pub fn ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        params: &mut ParamsPanel,
+        rig: &WorkspacePanel,
+        link: &mut Link,
+        log: &mut EventLog,
+        now_s: f64,
+    ) {
+        let running = self.task.is_some();
+        let edited = params.edited;
+        ui.add_enabled_ui(!running, |ui| self.fields_ui(ui, &edited));
         ui.horizontal(|ui| {
-            if let Some(task) = &self.sweep.task {
+            if let Some(task) = &self.task {
                 if ui.button("Cancel sweep").clicked() {
                     task.cancel();
                 }
@@ -230,21 +257,21 @@ impl Workbench {
                 .on_hover_text("runs in the background at the lowest priority")
                 .clicked()
             {
-                self.start_sweep();
+                self.start(&edited, rig, log, now_s);
             }
         });
-        if let Some(m) = &self.sweep.message {
+        if let Some(m) = &self.message {
             ui.label(RichText::new(&m.text).color(level_colour(m.level)));
         }
-        self.sweep_result_ui(ui);
+        self.result_ui(ui, params, link, log, now_s);
     }
 
-    fn sweep_fields_ui(&mut self, ui: &mut egui::Ui) {
+    fn fields_ui(&mut self, ui: &mut egui::Ui, edited: &control::ControllerParams) {
         egui::Grid::new("sweep fields")
             .num_columns(2)
             .show(ui, |ui| {
                 let label = ui.label("sweep parameter");
-                let before = self.sweep.param;
+                let before = self.param;
                 let current = PARAMS.get(before).map_or("?", |s| s.path);
                 egui::ComboBox::from_id_salt("sweep parameter")
                     .selected_text(current)
@@ -252,7 +279,7 @@ impl Workbench {
                     .show_ui(ui, |ui| {
                         for (i, s) in PARAMS.iter().enumerate() {
                             ui.selectable_value(
-                                &mut self.sweep.param,
+                                &mut self.param,
                                 i,
                                 format!("{} ({})", s.path, s.symbol),
                             );
@@ -260,32 +287,32 @@ impl Workbench {
                     })
                     .response
                     .labelled_by(label.id);
-                if self.sweep.param != before
-                    && let Some(s) = PARAMS.get(self.sweep.param)
+                if self.param != before
+                    && let Some(s) = PARAMS.get(self.param)
                 {
-                    (self.sweep.from, self.sweep.to) = default_range(s, &self.edited);
+                    (self.from, self.to) = default_range(s, edited);
                 }
                 ui.end_row();
-                let unit = PARAMS.get(self.sweep.param).map_or("", |s| s.unit);
+                let unit = PARAMS.get(self.param).map_or("", |s| s.unit);
                 let l = ui.label("sweep from");
-                ui.add(egui::DragValue::new(&mut self.sweep.from).suffix(format!(" {unit}")))
+                ui.add(egui::DragValue::new(&mut self.from).suffix(format!(" {unit}")))
                     .labelled_by(l.id);
                 ui.end_row();
                 let l = ui.label("sweep to");
-                ui.add(egui::DragValue::new(&mut self.sweep.to).suffix(format!(" {unit}")))
+                ui.add(egui::DragValue::new(&mut self.to).suffix(format!(" {unit}")))
                     .labelled_by(l.id);
                 ui.end_row();
                 let l = ui.label("sweep values");
-                ui.add(egui::DragValue::new(&mut self.sweep.count).range(1..=200))
+                ui.add(egui::DragValue::new(&mut self.count).range(1..=200))
                     .labelled_by(l.id);
                 ui.end_row();
                 let l = ui.label("sweep seeds");
-                ui.add(egui::TextEdit::singleline(&mut self.sweep.seeds).desired_width(80.0))
+                ui.add(egui::TextEdit::singleline(&mut self.seeds).desired_width(80.0))
                     .labelled_by(l.id);
                 ui.end_row();
                 let l = ui.label("sweep duration");
                 ui.add(
-                    egui::DragValue::new(&mut self.sweep.duration_s)
+                    egui::DragValue::new(&mut self.duration_s)
                         .range(1.0..=3600.0)
                         .suffix(" s"),
                 )
@@ -294,35 +321,41 @@ impl Workbench {
             });
     }
 
-    fn sweep_result_ui(&mut self, ui: &mut egui::Ui) {
+    fn result_ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        params: &mut ParamsPanel,
+        link: &mut Link,
+        log: &mut EventLog,
+        now_s: f64,
+    ) {
         ui.horizontal(|ui| {
             let l = ui.label("metric");
-            let before = (self.sweep.metric.clone(), self.sweep.best_highest);
+            let before = (self.metric.clone(), self.best_highest);
             egui::ComboBox::from_id_salt("sweep metric")
-                .selected_text(self.sweep.metric.as_str())
+                .selected_text(self.metric.as_str())
                 .height(400.0)
                 .show_ui(ui, |ui| {
-                    for m in &self.sweep.metrics {
-                        ui.selectable_value(&mut self.sweep.metric, m.clone(), m);
+                    for m in &self.metrics {
+                        ui.selectable_value(&mut self.metric, m.clone(), m);
                     }
                 })
                 .response
                 .labelled_by(l.id);
-            ui.checkbox(&mut self.sweep.best_highest, "best = highest");
-            if before.0 != self.sweep.metric || before.1 != self.sweep.best_highest {
-                self.sweep.chosen = self.sweep.best();
+            ui.checkbox(&mut self.best_highest, "best = highest");
+            if before.0 != self.metric || before.1 != self.best_highest {
+                self.chosen = self.best();
             }
         });
-        let Some(sweep) = self.sweep.result.as_ref().map(|(s, _)| s.clone()) else {
+        let Some(sweep) = self.result.as_ref().map(|(s, _)| s.clone()) else {
             return;
         };
-        let curve = self.sweep.curve();
+        let curve = self.curve();
         let spec = control::param(&sweep.spec.axes[0].path);
         let symbol = spec.map_or("?", |s| s.symbol);
         let unit = spec.map_or("", |s| s.unit);
-        let live = spec.map(|s| (s.get)(&self.edited));
+        let live = spec.map(|s| (s.get)(&params.edited));
         let chosen = self
-            .sweep
             .chosen
             .and_then(|i| sweep.points().get(i))
             .map(|p| p[0]);
@@ -330,7 +363,7 @@ impl Workbench {
         Plot::new("sweep plot")
             .height(170.0)
             .x_axis_label(format!("{symbol} [{unit}]"))
-            .y_axis_label(self.sweep.metric.as_str())
+            .y_axis_label(self.metric.as_str())
             .show(ui, |p| {
                 for (x, s) in &curve {
                     p.line(
@@ -358,7 +391,7 @@ impl Workbench {
         ui.horizontal(|ui| {
             let l = ui.label("value");
             let text = chosen.map_or("-".to_string(), |c| format!("{symbol} = {c} {unit}"));
-            let mut pick = self.sweep.chosen;
+            let mut pick = self.chosen;
             egui::ComboBox::from_id_salt("sweep value")
                 .selected_text(text)
                 .show_ui(ui, |ui| {
@@ -372,16 +405,16 @@ impl Workbench {
                 })
                 .response
                 .labelled_by(l.id);
-            self.sweep.chosen = pick;
+            self.chosen = pick;
             if ui
                 .add_enabled(chosen.is_some(), egui::Button::new("Apply"))
                 .on_hover_text("put the value into the live set")
                 .clicked()
             {
-                match self.apply_sweep_choice() {
-                    Some(Err(e)) => self.sweep.message = Some(StatusLine::error(&e)),
+                match self.apply_choice(params, link, log, now_s) {
+                    Some(Err(e)) => self.message = Some(StatusLine::error(&e)),
                     Some(Ok(v)) => {
-                        self.sweep.message =
+                        self.message =
                             Some(StatusLine::ok(format!("applied {symbol} = {v} {unit}")));
                     }
                     None => {}

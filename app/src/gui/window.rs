@@ -102,7 +102,7 @@ pub fn run_window(opts: WindowOptions) -> anyhow::Result<()> {
     let mut bench = Workbench::with_seed(loaded, plant, workpiece, true, opts.viewer, opts.seed)?;
     bench.summary_path = opts.summary;
     bench.exit_at_end = opts.exit_at_end;
-    bench.window_s = opts.window_s.clamp(1.0, HISTORY_SECS);
+    bench.plots.window_s = opts.window_s.clamp(1.0, HISTORY_SECS);
     if opts.time_scale != 1.0 {
         bench.command(Command::SetTimeScale(opts.time_scale));
     }

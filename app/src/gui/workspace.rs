@@ -1,25 +1,95 @@
 //! The workspace view: workpiece, arm, tool, contact, normals, velocity vectors, path, drawn
 //! from the same [`Scene`] that Rerun logs.
 
+use super::run::RunView;
 use super::top_bar::{AMBER, GREEN, RED};
-use super::{ActionError, Command, StatusLine, Workbench};
-use crate::telemetry::ViewerTarget;
+use super::{ActionError, StatusLine};
 use egui::Color32;
 use egui_plot::{Arrows, Legend, Line, Plot, Points};
 use sim::scene::{Arrow, Scene};
-use sim::{RunSetup, Workpiece};
+use sim::{PlantParams, Workpiece};
 use std::path::PathBuf;
 use std::sync::Arc;
 
-impl Workbench {
-    pub(super) fn workspace_ui(&mut self, ui: &mut egui::Ui) {
+/// A workpiece the operator asked for.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum WorkpieceRequest {
+    /// A shipped one, by name.
+    Shipped(&'static str),
+    /// A file (TOML or SVG).
+    File(String),
+}
+
+/// The workspace view and the workpiece on the rig.
+pub struct WorkspacePanel {
+    /// The workpiece on the rig.
+    pub workpiece: Arc<Workpiece>,
+    /// The rig's parameters.
+    pub plant: PlantParams,
+    /// The workpiece's edge, mm (computed once).
+    outline_mm: Vec<[f64; 2]>,
+    /// The workpiece selector's choice: a shipped name or the file loaded.
+    pub workpiece_choice: String,
+    /// Path field of the workpiece box.
+    pub workpiece_path: String,
+    /// Result of the last workpiece load.
+    pub workpiece_message: Option<StatusLine>,
+}
+
+impl WorkspacePanel {
+    /// The view of `workpiece` on the rig `plant`.
+    pub fn new(workpiece: Arc<Workpiece>, plant: PlantParams) -> Self {
+        Self {
+            outline_mm: sim::scene::outline_mm(&workpiece.contour),
+            workpiece_choice: shipped_name(&workpiece),
+            workpiece,
+            plant,
+            workpiece_path: String::from("piece.toml"),
+            workpiece_message: None,
+        }
+    }
+
+    /// The workpiece is on the rig now (the loop restarted on it), chosen as `choice`.
+    pub fn put(&mut self, wp: Arc<Workpiece>, choice: String) {
+        self.outline_mm = sim::scene::outline_mm(&wp.contour);
+        self.workpiece = wp;
+        self.workpiece_choice = choice;
+    }
+
+    /// A shipped workpiece by name, checked as the command line checks it.
+    pub fn shipped(&self, name: &str) -> Result<Arc<Workpiece>, ActionError> {
+        let (max, min) = self.plant.workpiece_reach_m();
+        let wp = Workpiece::shipped(name, max, min).ok_or_else(|| {
+            ActionError::Workpiece(sim::FileError::Invalid {
+                file: "workpiece".into(),
+                field: "name".into(),
+                value: name.into(),
+                reason: "no shipped workpiece of that name".into(),
+            })
+        })??;
+        wp.check_start_move(&format!("assets/workpieces/{name}.toml"), &self.plant)?;
+        Ok(Arc::new(wp))
+    }
+
+    /// The workpiece of a file, checked as the command line checks it.
+    pub fn from_file(&self, path: &str) -> Result<Arc<Workpiece>, ActionError> {
+        let (max, min) = self.plant.workpiece_reach_m();
+        let wp = Workpiece::load(&PathBuf::from(path), max, min)?;
+        wp.check_start_move(path, &self.plant)?;
+        Ok(Arc::new(wp))
+    }
+
+    /// The workspace: the workpiece box, then workpiece, arm, tool, contact, normals,
+    /// velocity vectors and path, drawn from the same [`Scene`] that Rerun logs. Returns the
+    /// workpiece the operator asked for, if any (the workbench loads it).
+    pub fn ui(&mut self, ui: &mut egui::Ui, run: &RunView) -> Option<WorkpieceRequest> {
         ui.heading("Workspace");
-        self.workpiece_ui(ui);
-        let scene = self
+        let request = self.workpiece_ui(ui);
+        let scene = run
             .last
             .map(|s| Scene::of(&s, &self.plant.arm, self.plant.contact.tool_radius_m));
         let outline = self.outline_mm.clone();
-        let path = self.path.points().to_vec();
+        let path = run.path.points().to_vec();
         Plot::new("xy")
             .data_aspect(1.0)
             .height(380.0)
@@ -57,72 +127,13 @@ impl Workbench {
                     }
                 }
             });
-    }
-}
-
-impl Workbench {
-    /// Puts a shipped workpiece (by name) on the rig; see [`Workbench::set_workpiece`].
-    pub fn load_shipped_workpiece(&mut self, name: &str) -> Result<(), ActionError> {
-        let (max, min) = self.plant.workpiece_reach_m();
-        let wp = Workpiece::shipped(name, max, min).ok_or_else(|| {
-            ActionError::Workpiece(sim::FileError::Invalid {
-                file: "workpiece".into(),
-                field: "name".into(),
-                value: name.into(),
-                reason: "no shipped workpiece of that name".into(),
-            })
-        })??;
-        wp.check_start_move(&format!("assets/workpieces/{name}.toml"), &self.plant)?;
-        self.set_workpiece(Arc::new(wp), name.to_string())
-    }
-
-    /// Puts the workpiece of a file on the rig; see [`Workbench::set_workpiece`].
-    pub fn load_workpiece_file(&mut self, path: &str) -> Result<(), ActionError> {
-        let (max, min) = self.plant.workpiece_reach_m();
-        let wp = Workpiece::load(&PathBuf::from(path), max, min)?;
-        wp.check_start_move(path, &self.plant)?;
-        self.set_workpiece(Arc::new(wp), path.to_string())
-    }
-
-    /// Puts another workpiece on the rig: the loop and the telemetry thread are restarted on it
-    /// (a recording in progress is completed first), idle at the home pose with the parameter
-    /// set in force and the time scale kept. The run so far becomes the previous run.
-    pub fn set_workpiece(&mut self, wp: Arc<Workpiece>, choice: String) -> Result<(), ActionError> {
-        self.rt.shutdown();
-        self.telemetry.shutdown();
-        for n in self.telemetry.take_notices() {
-            self.log_level(self.now_s(), n.level, n.text);
-        }
-        // A viewer spawned at launch is still there: connect to it instead of spawning another.
-        let viewer = match &self.viewer {
-            ViewerTarget::Spawn => ViewerTarget::Connect(self.viewer_url.clone()),
-            v => v.clone(),
-        };
-        let setup = RunSetup::new(self.applied, self.plant, wp.clone(), self.seed)
-            .with_faults(self.fault_plan);
-        let (rt, telemetry) =
-            super::spawn_threads(setup, self.realtime, viewer.clone(), self.geometry_hz)
-                .map_err(ActionError::Restart)?;
-        self.rt = rt;
-        self.telemetry = telemetry;
-        self.viewer = viewer;
-        self.outline_mm = sim::scene::outline_mm(&wp.contour);
-        self.workpiece = wp;
-        self.workpiece_choice = choice;
-        self.sent_version = 0;
-        self.applied_version = 0;
-        self.paused = false;
-        if self.time_scale != 1.0 {
-            self.command(Command::SetTimeScale(self.time_scale));
-        }
-        let text = format!("workpiece: {}", self.workpiece.name);
-        self.log(self.now_s(), text);
-        Ok(())
+        request
     }
 
     /// The workpiece selector: the shipped library, or a file (TOML). Loading one restarts the
     /// rig on it, idle; bad files get the command line's errors.
-    fn workpiece_ui(&mut self, ui: &mut egui::Ui) {
+    fn workpiece_ui(&mut self, ui: &mut egui::Ui) -> Option<WorkpieceRequest> {
+        let mut request = None;
         let mut chosen: Option<&'static str> = None;
         ui.horizontal(|ui| {
             let l = ui.label("workpiece");
@@ -145,27 +156,35 @@ impl Workbench {
                 .on_hover_text("Loading a workpiece resets the rig to idle on it");
         });
         if let Some(name) = chosen {
-            self.workpiece_message = Some(match self.load_shipped_workpiece(name) {
-                Ok(()) => StatusLine::ok(format!("workpiece {name} loaded: press Start")),
-                Err(e) => StatusLine::error(&e),
-            });
+            request = Some(WorkpieceRequest::Shipped(name));
         }
         ui.horizontal(|ui| {
             let l = ui.label("workpiece file");
             ui.add(egui::TextEdit::singleline(&mut self.workpiece_path).desired_width(180.0))
                 .labelled_by(l.id);
             if ui.button("Load file").clicked() {
-                let path = self.workpiece_path.trim().to_string();
-                self.workpiece_message = Some(match self.load_workpiece_file(&path) {
-                    Ok(()) => StatusLine::ok(format!("workpiece {path} loaded: press Start")),
-                    Err(e) => StatusLine::error(&e),
-                });
+                request = Some(WorkpieceRequest::File(
+                    self.workpiece_path.trim().to_string(),
+                ));
             }
         });
         if let Some(m) = &self.workpiece_message {
             ui.label(super::top_bar::status_text(m));
         }
+        request
     }
+}
+
+/// The name in the shipped library of a workpiece, else its own name (a file's).
+fn shipped_name(workpiece: &Workpiece) -> String {
+    sim::WORKPIECES
+        .iter()
+        .find(|(name, _)| {
+            Workpiece::shipped(name, f64::INFINITY, 0.0)
+                .and_then(Result::ok)
+                .is_some_and(|w| w == *workpiece)
+        })
+        .map_or_else(|| workpiece.name.clone(), |(name, _)| (*name).to_string())
 }
 
 fn arrow(name: &str, a: &Arrow) -> Arrows<'static> {
