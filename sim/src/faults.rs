@@ -50,7 +50,7 @@ pub enum FaultKind {
 }
 
 impl FaultKind {
-    /// Every kind, in the order of the README's table.
+    /// Every kind, in the order of docs/faults.md's table.
     pub const ALL: [Self; 9] = [
         Self::ForceDropout,
         Self::ForceSpike,
@@ -365,9 +365,10 @@ impl FaultInjector {
 
     /// The faults that began (`true`) or ended (`false`) acting at the last tick, in plan order.
     pub fn transitions(&self) -> impl Iterator<Item = (Fault, bool)> + '_ {
+        // Most ticks nothing changed: then the plan is not walked at all.
         let changed = self.changed;
-        self.plan
-            .faults
+        let slots = if changed == 0 { 0 } else { MAX_FAULTS };
+        self.plan.faults[..slots]
             .iter()
             .enumerate()
             .filter(move |(i, _)| changed & (1 << i) != 0)

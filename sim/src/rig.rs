@@ -29,6 +29,13 @@ pub struct TickOutput<'a> {
     pub events: &'a [RunEvent],
 }
 
+/// Hands the events posted between ticks to `add`, in order, and empties the list.
+fn drain_into(pending: &mut ArrayVec<EventKind, EVENTS_PER_TICK>, add: &mut impl FnMut(EventKind)) {
+    for kind in pending.drain(..) {
+        add(kind);
+    }
+}
+
 /// Controller plus plant. One [`Rig::step`] is one control tick: sense, control, actuate, and
 /// the end-of-contour check, so that every driver (headless run, live loop, tests) sees a run
 /// end the same way: [`Phase::Stopped`] with a [`StopReason`], told by a
@@ -239,42 +246,38 @@ impl Rig {
             faults: self.injector.active(),
             held,
         };
-        self.events.clear();
-        let mut kinds: ArrayVec<EventKind, EVENTS_PER_TICK> = ArrayVec::new();
-        kinds.extend(self.pending.drain(..));
+        // Straight into `events`, no list in between: an event list is a few kB, and moving
+        // one every tick would cost more than the tick.
+        let (tick, time_s) = (self.tick, tel.time_s);
+        let events = &mut self.events;
+        events.clear();
         let mut dropped = 0u64;
-        let mut add = |kinds: &mut ArrayVec<EventKind, EVENTS_PER_TICK>, kind| {
-            if kinds.try_push(kind).is_err() {
+        let mut add = |kind| {
+            if events.try_push(RunEvent { tick, time_s, kind }).is_err() {
                 dropped += 1;
             }
         };
+        if !self.pending.is_empty() {
+            drain_into(&mut self.pending, &mut add);
+        }
         for (fault, began) in self.injector.transitions() {
-            add(&mut kinds, EventKind::Fault { fault, began });
+            add(EventKind::Fault { fault, began });
         }
         if tel.phase != self.last_phase {
-            add(
-                &mut kinds,
-                EventKind::Phase {
-                    from: self.last_phase,
-                    to: tel.phase,
-                },
-            );
+            add(EventKind::Phase {
+                from: self.last_phase,
+                to: tel.phase,
+            });
             self.last_phase = tel.phase;
         }
         if let Some(e) = end_of_contour {
-            add(&mut kinds, e);
+            add(e);
         }
         if let (Some(reason), false) = (tel.stop, self.stop_told) {
             self.stop_told = true;
-            add(&mut kinds, EventKind::Stopped { reason });
+            add(EventKind::Stopped { reason });
         }
         self.events_dropped += dropped;
-        let (tick, time_s) = (self.tick, tel.time_s);
-        self.events.extend(
-            kinds
-                .into_iter()
-                .map(|kind| RunEvent { tick, time_s, kind }),
-        );
         self.ticked = true;
         self.tick += 1;
         TickOutput {

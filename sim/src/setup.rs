@@ -120,9 +120,10 @@ impl RunSetup {
         let mut at_rest = 0u32;
         while done < ticks || stop.is_some() {
             let out = rig.step();
-            let s = out.sample;
-            on_tick(&s, out.events);
-            observer.observe(out.events, &s);
+            // By reference: a sample is half a kilobyte, and copies of it per tick add up.
+            let s = &out.sample;
+            on_tick(s, out.events);
+            observer.observe(out.events, s);
             for e in out.events {
                 if let EventKind::Stopped { reason } = e.kind {
                     stop = Some(reason);
