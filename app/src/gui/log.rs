@@ -19,7 +19,10 @@ pub struct Event {
 /// Lines kept in the event log.
 const MAX_EVENTS: usize = 500;
 
-/// The event log: at most [`MAX_EVENTS`] lines, the oldest dropped.
+/// Lines the window shows.
+pub const SHOWN: usize = 8;
+
+/// The event log: at most 500 lines, the oldest dropped.
 #[derive(Clone, Debug, Default)]
 pub struct EventLog {
     entries: std::collections::VecDeque<Event>,
@@ -48,15 +51,27 @@ impl EventLog {
         self.entries.iter()
     }
 
-    /// The newest lines, newest first (the window shows eight).
+    /// The newest eight lines, newest first, in rows of their own: the log always takes the
+    /// same height, so that the panels under it do not move as lines arrive.
     pub fn ui(&self, ui: &mut egui::Ui) {
         ui.heading("Events");
-        for e in self.entries.iter().rev().take(8) {
-            let text = RichText::new(format!("{:8.3} s  {}", e.time_s, e.text)).small();
-            ui.label(match e.level {
-                NoticeLevel::Info => text,
-                level => text.color(level_colour(level)),
-            });
+        let mut shown = self.entries.iter().rev().take(SHOWN);
+        for _ in 0..SHOWN {
+            match shown.next() {
+                Some(e) => {
+                    let text = RichText::new(format!("{:8.3} s  {}", e.time_s, e.text)).small();
+                    ui.add(
+                        egui::Label::new(match e.level {
+                            NoticeLevel::Info => text,
+                            level => text.color(level_colour(level)),
+                        })
+                        .truncate(),
+                    );
+                }
+                None => {
+                    ui.label(RichText::new(" ").small());
+                }
+            }
         }
     }
 }
