@@ -182,6 +182,17 @@ fn register_font() {
     });
 }
 
+/// Writes an RGB image (8 bits a channel) as a PNG file.
+fn write_png(path: &Path, (width, height): (u32, u32), rgb: &[u8]) -> Result<(), String> {
+    let file = std::fs::File::create(path).map_err(|e| e.to_string())?;
+    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), width, height);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
+    writer.write_image_data(rgb).map_err(|e| e.to_string())?;
+    writer.finish().map_err(|e| e.to_string())
+}
+
 /// Writes `<dir>/<stem>.png` and `.svg`; returns the two paths.
 pub fn write(
     dir: &Path,
@@ -201,9 +212,15 @@ pub fn write(
         message: e.to_string(),
     };
     {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
-        draw(&root, title, set, traces, workpiece).map_err(|e| fail(&png, &e))?;
-        root.present().map_err(|e| fail(&png, &e))?;
+        // Drawn into memory and written with the `png` crate (the one Rerun's image stack
+        // already builds), not plotters' own encoder, which would build a second `image`.
+        let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+            draw(&root, title, set, traces, workpiece).map_err(|e| fail(&png, &e))?;
+            root.present().map_err(|e| fail(&png, &e))?;
+        }
+        write_png(&png, size, &rgb).map_err(|e| fail(&png, &e))?;
     }
     {
         let root = SVGBackend::new(&svg, size).into_drawing_area();

@@ -15,7 +15,7 @@ use crate::rt::{Command, LoopStats, RtConfig};
 use crate::telemetry::resident_bytes;
 use crate::telemetry::{RecordingState, TelemetryCommand, ViewerTarget, WindowMsg};
 use control::{PARAMS, Panel};
-use rand_core::{Rng, SeedableRng};
+use rand_core::{RngCore, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
 use sim::{EventKind, Fault, FaultKind, RunSetup};

@@ -78,7 +78,7 @@ pub(crate) fn from_spec(
     seed: u64,
     length_m: f64,
 ) -> Roughness {
-    use rand_core::{Rng, SeedableRng};
+    use rand_core::{RngCore, SeedableRng};
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
     let n = wavelengths_mm.len().max(1) as f64;
     // Each of n sinusoids of amplitude a has RMS a/√2; together RMS a √(n/2).
