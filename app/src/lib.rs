@@ -1,10 +1,16 @@
 //! # contourlab
 //!
 //! The application crate: the 1 kHz loop thread ([`rt`]), the telemetry thread that fans every
-//! tick out to the window, the Rerun viewer and the recorder ([`telemetry`]), Rerun logging and
-//! `.rrd` recordings ([`rerun_log`]), and the workbench window ([`gui`]). The binary
-//! `contourlab` is its command line. Everything headless (plant, rig, metrics, presets,
-//! experiments, CSV) is in `contourlab-sim`.
+//! tick and its events out to the window, the Rerun viewer and the recorder ([`telemetry`]),
+//! Rerun logging and `.rrd` recordings ([`rerun_log`]), the hosted web viewer ([`web`]) and the
+//! workbench window ([`gui`]). The binary `contourlab` is its command line (`docs/cli.md`).
+//! Everything headless (plant, rig, events, metrics, presets, experiments, CSV) is in
+//! `contourlab-sim`.
+//!
+//! Read first: [`rt::spawn`] and [`rt::Command`] (the loop and what it takes), then
+//! [`telemetry::spawn`] (how every tick reaches the views, and where the live loop's one
+//! `sim::MetricsObserver` runs), [`rerun_log::RerunLogger`], and [`gui::Workbench`] with its
+//! panels. The threads, drawn: `ARCHITECTURE.md`.
 
 pub mod alloc_count;
 pub mod figures;
@@ -28,7 +34,7 @@ pub const MALLOC_ARENAS: i32 = 2;
 /// core), and memory freed in one arena is not reused by threads of another: each part of a
 /// long recording is written by a new file-writer thread, and without the bound every few parts
 /// left the process a few MiB larger (at 20× over 96 simulated minutes, 179 → 189 MiB in steps;
-/// with it, flat at 176.4 MiB; README, "Streaming and recording cost"). The 1 kHz thread does not
+/// with it, flat at 176.4 MiB; docs/recordings.md, "Memory"). The 1 kHz thread does not
 /// allocate, so it never waits on an arena. Returns whether the bound was set (elsewhere than
 /// on glibc there is nothing to bound).
 pub fn bound_malloc_arenas() -> bool {

@@ -25,7 +25,7 @@ pub const DEFAULT_GRPC_PORT: u16 = 9876;
 
 /// History the gRPC server keeps for viewers that connect late, bytes (1 GiB, rerun's own
 /// default: the served stream of a run takes about 25 MiB per simulated minute, so the first
-/// ~40 simulated minutes; README "Watching in a browser").
+/// ~40 simulated minutes; docs/web-viewer.md).
 pub const SERVE_MEMORY_LIMIT_BYTES: u64 = 1 << 30;
 
 /// Why the web viewer could not be hosted or a recording not served. Each message names the

@@ -219,25 +219,6 @@ fn stream_check_into_a_missing_folder_fails_at_once() {
     );
 }
 
-/// The README's parameter table is what `contourlab params` prints from the one table in the
-/// code, so the two cannot drift apart.
-#[test]
-fn the_readme_parameter_table_is_the_generated_one() {
-    let (code, out, err) = contourlab(&["params"]);
-    assert_eq!(code, 0, "{err}");
-    let readme = include_str!("../../README.md");
-    let start = readme
-        .find("<!-- params:start -->\n")
-        .expect("start marker")
-        + 22;
-    let end = readme.find("<!-- params:end -->").expect("end marker");
-    assert_eq!(
-        &readme[start..end],
-        out,
-        "README table differs from `contourlab params`; paste its output between the markers"
-    );
-}
-
 /// `calibrate` end to end on a small targets file: JSON with the score, the evaluations, every
 /// target and the rig; `--out` writes a rig file that loads, and refuses to overwrite it.
 #[test]

@@ -187,7 +187,7 @@ impl HybridController {
         // Tangent direction: v_ref = R_c [0 v_c]^T (2.38), e_v = v_ref - ẋ (2.37).
         let v_ref = t * inp.v_c_m_s;
         // Derivative of v_ref: the ramp's rate along t; the rotation term θ̇ t⊥ v_c is left out
-        // because θ̇ from (2.46) carries the force noise (documented in README).
+        // because θ̇ from (2.46) carries the force noise (docs/thesis.md, "What the thesis leaves open, and where each choice is written down").
         let v_ref_dot = t * inp.v_c_dot_m_s2;
         let e_v = v_ref - xd;
         let (f_t_feedback, f_t_disturbance) = match g.mode {

@@ -19,7 +19,11 @@
 //! feature); all transcendental functions go through `libm`, so results are bit-identical with
 //! and without `std`.
 //!
-//! Conventions: SI units and radians inside. `F_m` is the force the tool exerts on the
+//! Read first: [`Supervisor::step`] (one tick, top to bottom: measure, safety, the phase's law,
+//! drive), [`HybridController`] (2.35)-(2.45), [`NormalEstimator`] (2.46)-(2.47), and
+//! [`StopReason`] with its [`StopKind`].
+//!
+//! Conventions (`docs/thesis.md`, "Sign conventions"): SI units and radians inside. `F_m` is the force the tool exerts on the
 //! workpiece; the contact normal `n = (cos θ_n, sin θ_n)` points from the tool into the
 //! workpiece and the tangent is `t = (-sin θ_n, cos θ_n)`; a positive `v_c` moves along `+t`.
 #![cfg_attr(not(feature = "std"), no_std)]

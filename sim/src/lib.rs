@@ -24,6 +24,11 @@
 //! ([`PlantTruth`]) is for telemetry, metrics and tests. Every value the thesis leaves open
 //! lives in [`PlantParams`] (`assets/rig.toml`). Noise is drawn from a seeded xoshiro256++
 //! generator: same setup and seed, same bits.
+//!
+//! Read first: [`RunSetup::run`] (a whole headless run), [`Rig::step`] (one tick and the run's
+//! events, decided there), [`MetricsObserver`] (where a run's metrics start and end) and the
+//! tables every view is generated from: [`METRICS`], [`signals::SIGNALS`] and, in
+//! `contourlab-control`, `PARAMS`.
 
 pub mod bench;
 pub mod calibrate;

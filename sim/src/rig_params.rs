@@ -6,7 +6,7 @@ use control::ArmModel;
 use serde::{Deserialize, Serialize};
 use std::sync::LazyLock;
 
-/// Joint friction: static, Coulomb and viscous, per joint (NOTES.md: large enough that slow
+/// Joint friction: static, Coulomb and viscous, per joint (docs/thesis.md, "The rig": large enough that slow
 /// motion must first break stiction).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -1,4 +1,4 @@
-//! The erratum of (2.46) (NOTES.md, README "Errata"): with the whole update multiplied by
+//! The erratum of (2.46) (docs/thesis.md, "Errata"): with the whole update multiplied by
 //! sgn(v_c), a run with v_c < 0 drives θ_n away from the force direction and the estimate flips
 //! to the wrong side. With the sign on f_bias only, the thesis workpiece tracked backwards from
 //! its far end behaves like the forward run: θ_n follows the true normal and the tool reaches the

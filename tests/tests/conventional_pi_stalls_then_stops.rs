@@ -6,7 +6,7 @@
 //! and never reaches the end; on at least three of the four the run ends in a velocity-limit
 //! stop. Not on all: the first overshoot peaks near 50 mm/s on most seeds but near 35 mm/s on
 //! some, where the tool sticks again and crawls on; a 32-substep reference plant stops on 20
-//! of seeds 1-24, as the shipped plant does (README).
+//! of seeds 1-24, the shipped plant on 22 (docs/fidelity.md).
 
 use contourlab_tests::{metrics_on_seeds, per_seed};
 

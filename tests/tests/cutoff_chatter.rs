@@ -7,7 +7,7 @@ use contourlab_tests::{metrics_on_seeds, per_seed};
 /// Both on the same runs: the joint torques' content above 50 Hz (`torque_chatter_nm`) and the
 /// measured tangent velocity's (`velocity_chatter_mm_s`) are larger with the 6 Hz filter. (The
 /// velocity's content below 10 Hz is smaller: the 3 Hz run stick-slips more, so its RMS velocity
-/// error is the larger one; see README, "What the simulation shows".)
+/// error is the larger one; see docs/fidelity.md.)
 #[test]
 fn six_hz_cutoff_chatters_more_than_three_hz() {
     let slow = metrics_on_seeds("3.3.1-cutoff-3hz", 150.0);

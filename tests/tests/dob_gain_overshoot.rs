@@ -1,7 +1,7 @@
 //! Thesis, Section 3.3.2, Figure 3.6: "Increase in disturbance observer gain improves the
 //! velocity tracking performance ... the overshoot of the tooltip velocity is lessened with the
 //! increase of disturbance observer gain" (g_DOB 150, 200, 225; f_c 10 N, v_c 3 mm/s). Checked
-//! on seeds 1-4 with the 99th-percentile overshoot (README, "Metrics").
+//! on seeds 1-4 with the 99th-percentile overshoot (docs/metrics.md).
 
 use contourlab_tests::{metrics_on_seeds, per_seed};
 

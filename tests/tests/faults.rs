@@ -208,7 +208,7 @@ fn every_fault_at_every_moment_gets_its_reaction() {
                         && detected_after_ms <= 51.0
                 }
             };
-            // The README's table is made from these lines (`-- --nocapture`).
+            // docs/faults.md's table is made from these lines (`-- --nocapture`).
             eprintln!(
                 "{:16} {moment:13} {:>7.1} ms  peak {:>5.0} mm/s  rest {:.2} s  {}",
                 kind.name(),

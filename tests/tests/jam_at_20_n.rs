@@ -6,12 +6,12 @@
 
 use contourlab_tests::{metrics_on_seeds, per_seed};
 
-/// Not reproduced (README, "What the simulation does not show"): at the end corner the estimate
-/// (2.46) rotates to the second wall within about 0.1 s at 20 N, so the tool rolls through; the
+/// Not reproduced (docs/fidelity.md, "What the simulation does not show, and what was
+/// tried"): at the end corner the estimate (2.46) rotates to the second wall within about 0.1 s at 20 N, so the tool rolls through; the
 /// observer's estimate peaks near 20-26 N. Kept, ignored, so that a change that makes the rig
 /// jam shows up (`cargo test -- --ignored`).
 #[test]
-#[ignore = "not reproduced: no 1 s jam at the end corner at 20 N (README: what the simulation does not show)"]
+#[ignore = "not reproduced: no 1 s jam at the end corner at 20 N (docs/fidelity.md: what the simulation does not show)"]
 fn tool_jams_at_the_corner_at_20_n_then_passes_it() {
     let m = metrics_on_seeds("3.3.5-20n", 200.0);
     for x in &m {

@@ -22,12 +22,13 @@ fn larger_learning_rate_gives_smaller_tangent_force() {
     }
 }
 
-/// Not reproduced (README, "What the simulation does not show"): at the end corner the measured
-/// tangent force of the simulated rig turns positive as the tool meets the second wall, and its
-/// lowest value within 1 s of the corner stays near -0.3 to -0.6 N with either K_theta. Kept,
+/// Not reproduced (docs/fidelity.md, "What the simulation does not show, and what was
+/// tried"): at the end corner the measured tangent force of the simulated rig turns positive as
+/// the tool meets the second wall, and its lowest value within 1 s of the corner stays near
+/// -0.23 to -0.36 N with either K_theta. Kept,
 /// ignored, so that a change that makes the spike shows up (`cargo test -- --ignored`).
 #[test]
-#[ignore = "not reproduced: no negative tangent-force spike at the end corner (README: what the simulation does not show)"]
+#[ignore = "not reproduced: no negative tangent-force spike at the end corner (docs/fidelity.md: what the simulation does not show)"]
 fn a_negative_tangent_force_spike_at_the_end_corner_only_with_the_smaller_rate() {
     let k005 = metrics_on_seeds("3.3.3-ktheta-0.005", 150.0);
     let k01 = metrics_on_seeds("3.3.3-ktheta-0.01", 150.0);

@@ -4,9 +4,8 @@
 //! a larger RMS force error than at 3 mm/s (also 20 N), no safety stop, the end reached, and
 //! the measured force never under the contact-lost level for as long as the controller's
 //! contact-loss delay (30 ms): what the controller, and the thesis's plots, would call a loss.
-//! It does dip under it for single samples (1 ms on two seeds of four, as in a 32-substep
-//! reference plant on three seeds of eight), while the plant's truth shows bounces of up to
-//! 23 ms in all apart (README).
+//! It does dip under it for a sample or two (2 ms on one seed of four), while the plant's truth
+//! shows bounces of up to 21 ms in all apart (docs/fidelity.md).
 
 use contourlab_tests::{metrics_on_seeds, per_seed};
 

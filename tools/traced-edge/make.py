@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Writes a traced edge as an SVG polyline: 971 line segments 0.35 mm apart along a gentle wave
 (15 mm amplitude, 200 mm wavelength) about 500 mm from the base, the kind of contour a camera or
-a digitiser gives. The README's speed table times a 60 s run on it:
+a digitiser gives. docs/speed.md's speed table times a 60 s run on it:
 
     python3 tools/traced-edge/make.py /tmp/traced-edge.svg
     contourlab run --workpiece /tmp/traced-edge.svg --duration 60

@@ -3,6 +3,7 @@
 
 mod calibrate;
 mod checks;
+mod docs;
 mod experiment;
 mod params;
 mod run;
@@ -97,6 +98,10 @@ enum Command {
     Serve(web::ServeArgs),
     /// A recording (`.rrd`) in the web viewer that contourlab hosts: prints `web viewer: URL`.
     View(web::ViewArgs),
+    /// The reference pages generated from the code and the check of the docs' command lines
+    /// (for the docs test).
+    #[command(hide = true)]
+    Docs(docs::DocsArgs),
     /// Opens the workbench window (the default without a subcommand).
     Gui {
         /// Print frame rate and loop health to stdout every SECS seconds.
@@ -150,7 +155,7 @@ pub(crate) struct SetupArgs {
     /// for more. Kinds: force-dropout, force-spike, force-saturation, force-nan,
     /// encoder-jump, encoder-freeze, drive-loss (JOINT 1 or 2, default 1), workpiece-gone,
     /// loop-stall. Without a duration: one reading (force-spike), 50 ms (loop-stall), the
-    /// rest of the run (the others). See the README's fault table.
+    /// rest of the run (the others). See docs/faults.md.
     #[arg(long = "fault", value_name = "KIND@SECS[+DURATION]")]
     faults: Vec<sim::Fault>,
 }
@@ -330,5 +335,6 @@ pub(crate) fn main() -> Result<()> {
         Some(Command::Presets) => checks::presets_cmd(),
         Some(Command::Workpieces) => checks::workpieces_cmd(),
         Some(Command::Params) => params::params_cmd(),
+        Some(Command::Docs(a)) => docs::docs_cmd(a),
     }
 }

@@ -1,11 +1,11 @@
-//! `contourlab params`: the parameter table, as the README shows it.
+//! `contourlab params`: the parameter table, as docs/parameters.md shows it.
 
 use super::out;
 use anyhow::Result;
 use control::{PARAMS, Panel};
 
 /// The table in Markdown: every parameter once, with its file path, symbol, unit, accepted
-/// range, default and where it comes from. The README's table is this output.
+/// range, default and where it comes from. docs/parameters.md's table is this output.
 pub(crate) fn markdown() -> String {
     let mut s = String::from(
         "| file key | panel | unit | accepted | default | source | eq. | meaning |\n\

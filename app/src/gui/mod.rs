@@ -29,7 +29,7 @@ mod window;
 mod workspace;
 
 pub use faults::FaultsPanel;
-pub use history::History;
+pub use history::{History, Row};
 pub use link::Link;
 pub use log::{Event, EventLog};
 pub use metrics::{MetricsPanel, PreviousRun, RunMetrics, window_metrics};

@@ -59,8 +59,8 @@ impl RerunPanel {
     }
 
     /// "Open in browser": hosts the web viewer (once) on [`BROWSER_WEB_PORT`], streams to it
-    /// over gRPC on [`BROWSER_GRPC_PORT`] (the stream from the start of the current run up to
-    /// the server's memory bound), and opens the system's browser on it where there is one.
+    /// over gRPC on [`BROWSER_GRPC_PORT`] (the stream from the moment it is pressed, up to the
+    /// server's memory bound), and opens the system's browser on it where there is one.
     /// Returns the URL; an error (a port in use) is kept in `web_viewer_error` too, as its
     /// message.
     pub fn open_in_browser(

@@ -144,7 +144,7 @@ impl Builder<'_> {
 }
 
 /// Sends the blueprint for a workspace framed on `frame`, and the y-up flip of
-/// [`WORKSPACE`] (static, into `rec` itself).
+/// `WORKSPACE` (static, into `rec` itself).
 pub fn send_blueprint(rec: &RecordingStream, frame: &Frame) -> Result<(), RerunError> {
     rec.log_static(
         WORKSPACE,

@@ -16,8 +16,8 @@ pub const FILE_BATCH_TICKS: usize = 10_000;
 /// Why: rerun's file sink keeps one manifest entry per chunk in memory until the file closes,
 /// to write the footer (upstream issue #12623), about 1 KB each. With rerun's defaults and
 /// one-second series batches a recording made ~3,700 chunks a minute and the process grew by
-/// ~3.4 MiB a minute; with these batches ~20x fewer chunks (README, "Streaming and recording
-/// cost"). The footer is kept: `rerun rrd verify` requires it, and it gives the viewer fast
+/// ~3.4 MiB a minute; with these batches ~20x fewer chunks (docs/recordings.md,
+/// "Memory"). The footer is kept: `rerun rrd verify` requires it, and it gives the viewer fast
 /// random access.
 pub const FILE_BATCHER: rerun::log::ChunkBatcherConfig = rerun::log::ChunkBatcherConfig {
     flush_tick: std::time::Duration::from_secs(10),

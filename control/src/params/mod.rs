@@ -130,7 +130,7 @@ param_table! {
         /// Tangent speed in the commanded direction that ends the estimator's hold-off after
         /// the switch to tracking ("a certain velocity").
         holdoff_speed_mm_s: "hold-off speed" ["mm/s"] in 0.0..=100.0, slider 0.0..=5.0,
-            default 0.5 (Source::ThesisSilent), "Section 2.3.2", More;
+            default 0.5 (Source::ThesisSilent), "Section 3.2", More;
     }
 
     /// How a run is sequenced before tracking starts (the fixture, where the tool starts and

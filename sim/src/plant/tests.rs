@@ -23,8 +23,9 @@ fn frictionless() -> PlantParams {
     p
 }
 
-/// Without friction, contact and input, (2.2) conserves ½ q̇ᵀ D q̇; semi-implicit Euler at
-/// 0.25 ms keeps it within 0.1% over 2 s of fast free motion (Coriolis terms fully active).
+/// Without friction, contact and input, (2.2) conserves ½ q̇ᵀ D q̇; the shipped integrator
+/// (here every tick one midpoint step: nothing happens within a tick of free motion) keeps it
+/// within 0.1% over 2 s of fast free motion (Coriolis terms fully active).
 #[test]
 fn energy_is_conserved_without_friction_and_input() {
     let mut plant = Plant::new(frictionless(), contour(), 1e-3, 1);

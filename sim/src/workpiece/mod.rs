@@ -48,9 +48,9 @@ pub const FIXTURE_BEHIND_MM: f64 = 35.0;
 
 impl Fixture {
     /// The fixture of a workpiece file without `[fixture]`, made as the thesis piece's is: at
-    /// [`FIXTURE_ALONG_MM`] along the first segment (or half its length if shorter), the tool
-    /// starts [`FIXTURE_OFF_MM`] off the edge on the tool side and approaches along the normal
-    /// toward a point [`FIXTURE_BEHIND_MM`] behind it; elbow up (q2 > 0).
+    /// `FIXTURE_ALONG_MM` (12 mm) along the first segment (or half its length if shorter), the
+    /// tool starts `FIXTURE_OFF_MM` (25 mm) off the edge on the tool side and approaches along
+    /// the normal toward a point `FIXTURE_BEHIND_MM` (35 mm) behind it; elbow up (q2 > 0).
     pub fn derived(first: &Segment) -> Self {
         let len_mm = first.length() * 1e3;
         let u = (FIXTURE_ALONG_MM / len_mm).min(0.5);
@@ -187,7 +187,7 @@ impl Workpiece {
 
     /// Checks the setup before anything moves: the tool at the rig's home pose, along the
     /// joint move to this workpiece's start pose (a straight line in joint space, as the
-    /// supervisor's sequencer plans it) and at the start pose keeps [`START_MOVE_CLEARANCE_M`]
+    /// supervisor's sequencer plans it) and at the start pose keeps `START_MOVE_CLEARANCE_M` (1 mm)
     /// clear of the workpiece (its rough surface included). `file` names the workpiece in the
     /// error, which names the fixture's start and where along the move the tool would touch.
     /// Only the tool is checked, not the links: the arm moves above the workpiece's plane, the
