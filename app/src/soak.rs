@@ -131,7 +131,8 @@ pub fn soak(
     let (wp, plant) = ((*opts.setup.workpiece).clone(), opts.setup.rig);
     let mut rt = crate::rt::spawn(cfg)?;
     let (samples, events) = rt.take_streams();
-    let mut tel = crate::telemetry::spawn(samples, events, wp, plant, ViewerTarget::None, 50.0)?;
+    let mut tel =
+        crate::telemetry::spawn(samples, events, wp, plant, base, ViewerTarget::None, 50.0)?;
     tel.send(TelemetryCommand::StartRecording(opts.record_dir.clone()));
     let mut sum = SoakSummary {
         seed: opts.seed,

@@ -265,7 +265,7 @@ fn record_live(
 ) -> (PathBuf, PathBuf, telemetry::TelemetryStatus) {
     let dir = temp_dir(name);
     let setup = setup(1);
-    let (wp, plant) = ((*setup.workpiece).clone(), setup.rig);
+    let (wp, plant, params) = ((*setup.workpiece).clone(), setup.rig, setup.params);
     let cfg = RtConfig {
         autostart: true,
         realtime: false,
@@ -274,7 +274,8 @@ fn record_live(
     };
     let mut rt = spawn_loop(cfg).expect("loop");
     let (samples, events) = rt.take_streams();
-    let mut tel = telemetry::spawn(samples, events, wp, plant, viewer, 50.0).expect("telemetry");
+    let mut tel =
+        telemetry::spawn(samples, events, wp, plant, params, viewer, 50.0).expect("telemetry");
     assert!(tel.send(TelemetryCommand::StartRecording(dir.clone())));
     let end = Instant::now() + Duration::from_secs_f64(secs);
     let mut during = Some(during);
@@ -386,7 +387,7 @@ fn bad_folders_and_existing_files_are_refused() {
     );
     // Through the telemetry thread: an error notice and a failed state, and the loop goes on.
     let setup = setup(1);
-    let (wp, plant) = ((*setup.workpiece).clone(), setup.rig);
+    let (wp, plant, params) = ((*setup.workpiece).clone(), setup.rig, setup.params);
     let mut rt = spawn_loop(RtConfig {
         autostart: true,
         realtime: false,
@@ -394,8 +395,8 @@ fn bad_folders_and_existing_files_are_refused() {
     })
     .expect("loop");
     let (samples, events) = rt.take_streams();
-    let mut tel =
-        telemetry::spawn(samples, events, wp, plant, ViewerTarget::None, 50.0).expect("telemetry");
+    let mut tel = telemetry::spawn(samples, events, wp, plant, params, ViewerTarget::None, 50.0)
+        .expect("telemetry");
     tel.send(TelemetryCommand::StartRecording(dir.join("missing")));
     let wait = Instant::now() + Duration::from_secs(5);
     let notice = loop {
@@ -438,8 +439,8 @@ fn parameter_edits_are_recorded_at_the_tick_they_take_effect() {
     })
     .expect("loop");
     let (samples, events) = rt.take_streams();
-    let mut tel =
-        telemetry::spawn(samples, events, wp, plant, ViewerTarget::None, 50.0).expect("telemetry");
+    let mut tel = telemetry::spawn(samples, events, wp, plant, params, ViewerTarget::None, 50.0)
+        .expect("telemetry");
     assert!(tel.send(TelemetryCommand::StartRecording(dir.clone())));
     let mut took_effect = None;
     let mut sent = false;
@@ -465,8 +466,37 @@ fn parameter_edits_are_recorded_at_the_tick_they_take_effect() {
         assert!(Instant::now() < wait, "recording did not stop");
         std::thread::sleep(Duration::from_millis(10));
     }
+    // A second recording begins with the set its `params` event put in force.
+    assert!(tel.send(TelemetryCommand::StartRecording(dir.clone())));
+    let wait = Instant::now() + Duration::from_secs(10);
+    while !tel
+        .status()
+        .recording
+        .active()
+        .is_some_and(|p| p.rrd.ends_with("contourlab-002.rrd"))
+    {
+        assert!(Instant::now() < wait, "second recording did not start");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(tel.send(TelemetryCommand::StopRecording));
+    let wait = Instant::now() + Duration::from_secs(10);
+    while !matches!(tel.status().recording, RecordingState::Done { .. }) {
+        assert!(Instant::now() < wait, "second recording did not stop");
+        std::thread::sleep(Duration::from_millis(10));
+    }
     rt.shutdown();
     tel.shutdown();
+    let set = |n: u32| {
+        RunConfig::load(&dir.join(format!("contourlab-{n:03}.params.toml")))
+            .expect("the recording's parameter file")
+            .params
+    };
+    assert_eq!(set(1).velocity.k_v, 10.0);
+    assert_eq!(
+        set(2),
+        params,
+        "the set in force when the second recording began"
+    );
     let events = rrd_events(&dir.join("contourlab-001.rrd"));
     let edit: Vec<_> = events
         .iter()

@@ -151,7 +151,7 @@ fn spawn_threads(
     viewer: ViewerTarget,
     geometry_hz: f64,
 ) -> std::io::Result<(RtHandle, TelemetryHandle)> {
-    let (workpiece, plant) = ((*setup.workpiece).clone(), setup.rig);
+    let (workpiece, plant, params) = ((*setup.workpiece).clone(), setup.rig, setup.params);
     let cfg = RtConfig {
         realtime,
         telemetry_capacity: 1 << 14,
@@ -160,6 +160,14 @@ fn spawn_threads(
     };
     let mut rt = rt::spawn(cfg)?;
     let (samples, events) = rt.take_streams();
-    let telemetry = telemetry::spawn(samples, events, workpiece, plant, viewer, geometry_hz)?;
+    let telemetry = telemetry::spawn(
+        samples,
+        events,
+        workpiece,
+        plant,
+        params,
+        viewer,
+        geometry_hz,
+    )?;
     Ok((rt, telemetry))
 }

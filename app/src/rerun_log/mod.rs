@@ -12,7 +12,7 @@
 //! - `workspace/path/NNN`: the traversed path in pieces of [`PATH_CHUNK_POINTS`] points, each
 //!   logged as it grows and then left alone;
 //! - `plots/<group>/<leaf>`: every plotted signal of `sim::signals` at 1 kHz, in its plot's
-//!   unit;
+//!   unit; `run/phase_code` ([`PHASE_PATH`]): the ticks' phase codes, in the same batches;
 //! - `events`: the run's events ([`sim::RunEvent`]: start, phases, parameter sets with every
 //!   change old → new, faults, end of contour, stops with their kind, resets, bookmarks), each
 //!   as the line every view shows, at its tick;
@@ -61,6 +61,8 @@ pub struct RerunLogger {
     geometry_every_ticks: u64,
     times: Vec<f64>,
     columns: Vec<Vec<f64>>,
+    /// The ticks' phase codes ([`PHASE_PATH`]), beside the plotted columns.
+    phases: Vec<f64>,
     path: PathTrace,
     path_logged: usize,
     pushed: u64,
@@ -109,6 +111,7 @@ impl RerunLogger {
             columns: (0..PLOTTED_LEN)
                 .map(|_| Vec::with_capacity(BATCH_TICKS))
                 .collect(),
+            phases: Vec::with_capacity(BATCH_TICKS),
             path: PathTrace::new(),
             path_logged: 0,
             pushed: 0,
@@ -158,6 +161,7 @@ impl RerunLogger {
         for (col, v) in self.columns.iter_mut().zip(signals::plotted_row(s)) {
             col.push(v);
         }
+        self.phases.push(t.phase.code());
         self.pushed += 1;
         if s.tick.is_multiple_of(self.geometry_every_ticks) {
             self.geometry(s)?;
@@ -300,6 +304,12 @@ impl RerunLogger {
             )?;
             col.clear();
         }
+        self.rec.send_columns(
+            PHASE_PATH,
+            [time.clone()],
+            rerun::Scalars::new(self.phases.iter().copied()).columns_of_unit_batches()?,
+        )?;
+        self.phases.clear();
         self.times.clear();
         Ok(())
     }
@@ -353,6 +363,11 @@ fn arrow(a: &Arrow, rgb: [u8; 3]) -> rerun::Arrows2D {
         .with_origins([f32s(a.origin)])
         .with_colors([colour(rgb)])
 }
+
+/// Entity path of the ticks' phase codes (`control::Phase::code`, the CSV's `phase_code`), a
+/// series beside the plotted ones: what tells a run from the idle ticks before it when the
+/// recording is read back.
+pub const PHASE_PATH: &str = "run/phase_code";
 
 /// Entity path of a plotted signal: `plots/<group>/<leaf>`.
 pub fn series_path(p: &signals::Plot) -> String {

@@ -14,6 +14,7 @@ pub use live::ViewerTarget;
 pub use recorder::RecordingPaths;
 pub use stream_check::{StreamCheckError, StreamCheckReport, resident_bytes, stream_check};
 
+use control::ControllerParams;
 use live::{LiveMsg, LiveSender};
 use recorder::Recorder;
 use rtrb::{Consumer, Producer, RingBuffer};
@@ -250,6 +251,7 @@ pub fn spawn(
     events: Consumer<RunEvent>,
     workpiece: Workpiece,
     plant: PlantParams,
+    params: ControllerParams,
     viewer: ViewerTarget,
     geometry_hz: f64,
 ) -> std::io::Result<TelemetryHandle> {
@@ -272,6 +274,7 @@ pub fn spawn(
                 shared: sh,
                 workpiece,
                 plant,
+                params,
                 geometry_hz,
                 live: None,
                 recorder: None,
@@ -306,6 +309,8 @@ struct Worker {
     shared: Arc<Mutex<Shared>>,
     workpiece: Workpiece,
     plant: PlantParams,
+    /// The set in force (the loop's at start, then as its `params` events tell).
+    params: ControllerParams,
     /// The run's metrics, for every view.
     observer: MetricsObserver,
     geometry_hz: f64,
@@ -442,7 +447,13 @@ impl Worker {
             self.notice(NoticeLevel::Warning, "already recording".into());
             return;
         }
-        match Recorder::start(dir, &self.workpiece, &self.plant, self.geometry_hz) {
+        match Recorder::start(
+            dir,
+            &self.workpiece,
+            &self.plant,
+            self.geometry_hz,
+            &self.params,
+        ) {
             Ok(r) => {
                 let text = format!("recording to {}", r.paths.rrd.display());
                 self.local.recording = RecordingState::Recording {
@@ -512,6 +523,9 @@ impl Worker {
     /// The tick's events to the window's ring (counted where it is full).
     fn fan_out_events(&mut self, events: &[RunEvent]) {
         for e in events {
+            if let sim::EventKind::Params(p) = &e.kind {
+                self.params = p.new;
+            }
             if self
                 .window_msgs
                 .push(WindowMsg::Event(Box::new(*e)))

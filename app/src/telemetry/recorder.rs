@@ -2,6 +2,7 @@
 //! gap-checked.
 
 use crate::rerun_log::RrdSink;
+use control::ControllerParams;
 use sim::{
     CsvSink, EventsSink, Metrics, PlantParams, RecordError, Recording, RecordingSummary, RunEvent,
     Sample, Tee, Workpiece,
@@ -18,6 +19,9 @@ pub struct RecordingPaths {
     pub csv: PathBuf,
     /// The run's events, one JSON object per line (as `run --events` writes them).
     pub events: PathBuf,
+    /// The parameter set in force when the recording began, as a parameter file (the set's
+    /// later changes are in the events); the window's Compare box reads it.
+    pub params: PathBuf,
     /// Parts of the Rerun recording so far: `rrd`, then `STEM.2.rrd`, ... (a new part every
     /// 10 minutes of ticks; see [`RrdSink`]).
     pub rrd_parts: u32,
@@ -41,12 +45,14 @@ pub(super) struct Recorder {
 
 impl Recorder {
     /// Opens `contourlab-NNN.rrd`, `.csv` and `.events.jsonl` in `dir`, NNN the first number
-    /// whose files do not exist yet.
+    /// whose files do not exist yet, and writes `contourlab-NNN.params.toml` with `params`,
+    /// the set in force.
     pub(super) fn start(
         dir: &Path,
         workpiece: &Workpiece,
         plant: &PlantParams,
         geometry_hz: f64,
+        params: &ControllerParams,
     ) -> Result<Self, RecordError> {
         sim::sink::check_folder(dir)?;
         let mut n = 1;
@@ -56,9 +62,10 @@ impl Recorder {
                 rrd: dir.join(format!("{stem}.rrd")),
                 csv: dir.join(format!("{stem}.csv")),
                 events: dir.join(format!("{stem}.events.jsonl")),
+                params: dir.join(format!("{stem}.params.toml")),
                 rrd_parts: 1,
             };
-            if !p.rrd.exists() && !p.csv.exists() && !p.events.exists() {
+            if !p.rrd.exists() && !p.csv.exists() && !p.events.exists() && !p.params.exists() {
                 break p;
             }
             n += 1;
@@ -88,6 +95,25 @@ impl Recorder {
                 return Err(e);
             }
         };
+        // The set in force: a parameter file `run --params` and the window load. A failure
+        // here is said like the other files' (nothing recorded yet, nothing kept).
+        let written = sim::sink::create_new(&paths.params).and_then(|mut f| {
+            use std::io::Write as _;
+            sim::to_toml(&format!("recording-{n:03}"), params)
+                .map_err(std::io::Error::other)
+                .and_then(|text| f.write_all(text.as_bytes()))
+                .map_err(|source| RecordError::Write {
+                    path: paths.params.clone(),
+                    source,
+                })
+        });
+        if let Err(e) = written {
+            drop((csv, events, rrd));
+            for p in [&paths.csv, &paths.events, &paths.rrd, &paths.params] {
+                let _ = std::fs::remove_file(p);
+            }
+            return Err(e);
+        }
         Ok(Self {
             recording: Recording::new(Tee(rrd, Tee(csv, events))),
             paths,

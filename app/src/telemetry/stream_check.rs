@@ -70,13 +70,17 @@ pub fn stream_check(
     every_s: f64,
     mut report: impl FnMut(&StreamCheckReport),
 ) -> Result<(StreamCheckReport, TelemetryStatus), StreamCheckError> {
-    let (wp, plant) = ((*cfg.setup.workpiece).clone(), cfg.setup.rig);
+    let (wp, plant, params) = (
+        (*cfg.setup.workpiece).clone(),
+        cfg.setup.rig,
+        cfg.setup.params,
+    );
     if let Some(d) = &record_dir {
         sim::sink::check_folder(d)?;
     }
     let mut rt = crate::rt::spawn(cfg)?;
     let (samples, events) = rt.take_streams();
-    let mut tel = spawn(samples, events, wp, plant, viewer, geometry_hz)?;
+    let mut tel = spawn(samples, events, wp, plant, params, viewer, geometry_hz)?;
     if let Some(d) = record_dir {
         tel.send(TelemetryCommand::StartRecording(d));
     }
