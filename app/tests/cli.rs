@@ -488,6 +488,20 @@ fn shipped_workpieces_are_listed_and_taken_by_name() {
     let (code, _, err) = contourlab(&["gui", "--workpiece", "wavvy", "--no-viewer"]);
     assert_ne!(code, 0);
     assert!(err.contains("wavvy"), "{err}");
+    // And a bad layout, naming the file, the field and why.
+    let layout = temp("layout.toml", "window_s = 0.5\n");
+    let (code, _, err) = contourlab(&["gui", "--layout", layout.to_str().unwrap(), "--no-viewer"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("layout.toml: window_s = 0.5: the plot window is 1 to 300 s"),
+        "{err}"
+    );
+    let (code, _, err) = contourlab(&["gui", "--layout", "/nonexistent/l.toml", "--no-viewer"]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("/nonexistent/l.toml: cannot read the layout"),
+        "{err}"
+    );
 }
 
 /// A workpiece whose start move would drive the tool through it is refused before anything

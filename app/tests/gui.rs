@@ -233,6 +233,66 @@ fn record_and_stop_recording_write_complete_files() {
         "CSV rows (plus header)"
     );
     assert!(dir.join("contourlab-001.rrd").metadata().unwrap().len() > 0);
+    // The set in force when the recording began, as a parameter file beside it.
+    let set = RunConfig::load(&dir.join("contourlab-001.params.toml")).expect("params file");
+    assert_eq!(set.params, h.state().params.applied);
+    // The recording opens in the window as the previous run, lined up by its own time.
+    let csv_path = dir.join("contourlab-001.csv");
+    type_into(&mut h, "recording", csv_path.to_str().unwrap());
+    click(&mut h, "Open as previous run");
+    h.step();
+    {
+        let b = h.state();
+        let prev = b
+            .run
+            .previous
+            .as_ref()
+            .expect("the recording as the previous run");
+        assert_eq!(
+            prev.history.len() as u64,
+            ticks,
+            "every tick of the recording"
+        );
+        assert_eq!(prev.params, Some(set.params));
+        assert_eq!(b.params.reference, set.params);
+        assert!(prev.label.contains("contourlab-001.csv"), "{}", prev.label);
+        // Its first row is the first tick recorded, at its own time.
+        let first: Vec<f64> = csv
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .map(|x| x.parse().unwrap())
+            .collect();
+        assert!(prev.history.rows_in(first[0], first[0]).next().is_some());
+    }
+    // The .rrd of the same recording opens as the same run: every tick, the same values.
+    let values = |b: &Workbench| -> Vec<_> {
+        let prev = b.run.previous.as_ref().expect("a previous run");
+        prev.history
+            .rows_in(f64::MIN, f64::MAX)
+            .map(|r| r.values)
+            .collect()
+    };
+    let from_csv = values(h.state());
+    type_into(
+        &mut h,
+        "recording",
+        dir.join("contourlab-001.rrd").to_str().unwrap(),
+    );
+    click(&mut h, "Open as previous run");
+    h.step();
+    let prev = h
+        .state()
+        .run
+        .previous
+        .as_ref()
+        .expect("the .rrd as the previous run");
+    assert!(prev.label.contains("contourlab-001.rrd"), "{}", prev.label);
+    assert_eq!(prev.params, Some(set.params));
+    let from_rrd = values(h.state());
+    assert_eq!(from_rrd.len(), from_csv.len());
+    assert!(from_rrd == from_csv, "the .rrd's values are the CSV's");
     // A second recording goes to a new file, never over the first.
     h.get_by_label("Record").click();
     step_until(&mut h, "second recording", |b| {
@@ -454,7 +514,7 @@ fn metrics_go_live_summarise_the_run_and_stay_as_the_previous_run() {
     });
     let b = h.state();
     let prev = b.run.previous.as_ref().expect("previous run kept");
-    assert_eq!(prev.params.velocity.k_v, 10.0);
+    assert_eq!(prev.params.map(|p| p.velocity.k_v), Some(10.0));
     assert!(prev.start_s.is_some() && b.run.run_start_s.is_none());
     assert_eq!(prev.metrics.as_ref(), Some(&summary));
     assert!(!prev.history.is_empty());
@@ -465,7 +525,7 @@ fn metrics_go_live_summarise_the_run_and_stay_as_the_previous_run() {
         "no overlay switch"
     );
     assert!(
-        h.query_by_label("previous run -> this: K_v: 10 -> 20 1/s")
+        h.query_by_label("previous run (the run before Reset) -> this: K_v: 10 -> 20 1/s")
             .is_some()
     );
 }
@@ -633,4 +693,293 @@ fn the_faults_panel_injects_into_the_live_run() {
             .is_some_and(|s| s.tel.phase == Phase::MoveToStart && s.tel.time_s > 1.0)
     });
     assert_eq!(h.state().run.last.and_then(|s| s.tel.stop), None);
+}
+
+/// The working and reference pages: the panel marks what differs, a click (or Ctrl+R) puts the
+/// other page in force through the validated path, the copies go both ways.
+#[test]
+fn the_reference_page_switches_in_and_out_and_marks_what_differs() {
+    let mut h = harness(bench());
+    step_until(&mut h, "first samples", |b| b.run.last.is_some());
+    let reference = h.state().params.reference;
+    assert_eq!(reference.velocity.k_v, 10.0);
+    type_into(&mut h, "K_v", "20");
+    step_until(&mut h, "K_v 20 in force", |b| {
+        !b.params.pending() && b.params.applied.velocity.k_v == 20.0
+    });
+    assert!(
+        h.query_by_label("ref 10").is_some(),
+        "the field marks its reference value"
+    );
+    assert_eq!(h.state().params.differences().len(), 1);
+    // The reference page in force, whole.
+    h.get_by_label("reference").click();
+    h.step();
+    assert_eq!(h.state().params.page, contourlab::gui::Page::Reference);
+    step_until(&mut h, "the reference set in force", |b| {
+        !b.params.pending() && b.params.applied == reference
+    });
+    assert!(
+        h.query_by_label("reference page in force: read-only; switch to working to edit")
+            .is_some()
+    );
+    // The fields show the page in force, the working page's value marked beside.
+    assert!(h.query_by_label("work 20").is_some());
+    assert_eq!(
+        h.get_by_role_and_label(Role::TextInput, "K_v")
+            .value()
+            .as_deref(),
+        Some("10")
+    );
+    // The working page is kept, and Ctrl+R brings it back.
+    assert_eq!(h.state().params.edited.velocity.k_v, 20.0);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::R);
+    h.step();
+    step_until(&mut h, "the working set in force again", |b| {
+        !b.params.pending() && b.params.applied.velocity.k_v == 20.0
+    });
+    assert_eq!(h.state().params.page, contourlab::gui::Page::Working);
+    // Working -> reference: nothing differs any more.
+    h.get_by_label("working -> reference").click();
+    h.step();
+    assert_eq!(h.state().params.reference.velocity.k_v, 20.0);
+    assert!(h.state().params.differences().is_empty());
+    assert!(h.query_by_label("ref 10").is_none());
+    // Reference -> working after another edit puts the reference's value back, as an edit.
+    type_into(&mut h, "K_v", "30");
+    h.get_by_label("reference -> working").click();
+    h.step();
+    step_until(&mut h, "K_v 20 again", |b| {
+        !b.params.pending() && b.params.applied.velocity.k_v == 20.0
+    });
+}
+
+/// Undo and redo walk back and forth through the working page's edits, each step through the
+/// validated path to the loop, from the keys and the buttons.
+#[test]
+fn undo_and_redo_walk_through_the_edits() {
+    let mut h = harness(bench());
+    step_until(&mut h, "first samples", |b| b.run.last.is_some());
+    let start = h.state().params.edited;
+    type_into(&mut h, "K_v", "11");
+    type_into(&mut h, "f_c", "12");
+    step_until(&mut h, "both in force", |b| {
+        !b.params.pending() && b.params.applied.force.f_c_n == 12.0
+    });
+    assert_eq!(h.state().params.undo_redo_depth(), (2, 0));
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.step();
+    step_until(&mut h, "f_c undone", |b| {
+        !b.params.pending() && b.params.applied.force.f_c_n == start.force.f_c_n
+    });
+    assert_eq!(h.state().params.applied.velocity.k_v, 11.0);
+    h.get_by_label("undo").click();
+    h.step();
+    step_until(&mut h, "K_v undone", |b| {
+        !b.params.pending() && b.params.applied == start
+    });
+    assert_eq!(h.state().params.undo_redo_depth(), (0, 2));
+    // The field shows the value undone to.
+    assert_eq!(
+        h.get_by_role_and_label(Role::TextInput, "K_v")
+            .value()
+            .as_deref(),
+        Some("10")
+    );
+    h.key_press_modifiers(
+        egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
+        egui::Key::Z,
+    );
+    h.step();
+    step_until(&mut h, "K_v redone", |b| {
+        !b.params.pending() && b.params.applied.velocity.k_v == 11.0
+    });
+    h.get_by_label("redo").click();
+    h.step();
+    step_until(&mut h, "f_c redone", |b| {
+        !b.params.pending() && b.params.applied.force.f_c_n == 12.0
+    });
+    // A new edit after undo forgets what could be redone.
+    h.get_by_label("undo").click();
+    h.step();
+    type_into(&mut h, "v_c", "5");
+    assert_eq!(h.state().params.undo_redo_depth(), (2, 0));
+}
+
+/// A parameter's menu (right click on its label) puts back the reference page's value or the
+/// table's default, as an edit.
+#[test]
+fn a_parameter_resets_to_its_reference_or_default() {
+    let mut h = harness(bench());
+    step_until(&mut h, "first samples", |b| b.run.last.is_some());
+    let spec = control::param("velocity.k_v").unwrap();
+    type_into(&mut h, "K_v", "33");
+    step_until(&mut h, "K_v 33", |b| b.params.applied.velocity.k_v == 33.0);
+    let menu = |h: &mut Harness<'static, Workbench>| {
+        // The instrument panel's label (the list of differences has one too, lower down).
+        h.query_all_by_role_and_label(Role::Label, "K_v")
+            .next()
+            .expect("the K_v label")
+            .click_secondary();
+        h.step();
+        h.step();
+    };
+    menu(&mut h);
+    h.get_by_label("reset to reference (10 1/s)").click();
+    h.step();
+    step_until(&mut h, "K_v back to the reference", |b| {
+        !b.params.pending() && b.params.applied.velocity.k_v == 10.0
+    });
+    // The default is the table's, whatever the reference holds.
+    type_into(&mut h, "K_v", "33");
+    h.get_by_label("working -> reference").click();
+    h.step();
+    menu(&mut h);
+    h.get_by_label(&format!("reset to default ({} 1/s)", spec.default))
+        .click();
+    h.step();
+    step_until(&mut h, "K_v at its default", |b| {
+        !b.params.pending() && b.params.applied.velocity.k_v == spec.default
+    });
+    assert_eq!(h.state().params.reference.velocity.k_v, 33.0);
+    // Two typed entries and two resets, each an edit undo goes back through.
+    assert_eq!(h.state().params.undo_redo_depth().0, 4);
+}
+
+/// The measurement cursors: the readout gives each trace's value at both cursors (the last
+/// tick at or before each), the difference and Δt; a cursor's time field moves it.
+#[test]
+fn the_cursors_read_every_trace_at_both_times() {
+    let mut h = harness(bench());
+    h.get_by_label("Start").click();
+    step_until(&mut h, "two seconds of the run", |b| {
+        b.run.history.latest_t().is_some_and(|t| t > 2.0)
+    });
+    h.get_by_label("freeze").click();
+    h.get_by_label("cursors").click();
+    h.step();
+    h.state_mut().plots.cursors = Some([0.5, 1.75]);
+    h.step();
+    h.step();
+    assert!(h.query_by_label("Δt 1.250 s").is_some());
+    let b = h.state();
+    let readout = contourlab::gui::cursor_readout(&b.run.history, &b.plots.order, [0.5, 1.75]);
+    let normal = readout
+        .iter()
+        .find(|r| r.signal == "force_normal_n")
+        .expect("the normal force trace");
+    let (i, _) = sim::signals::plotted()
+        .enumerate()
+        .find(|(_, (s, _))| s.name == "force_normal_n")
+        .unwrap();
+    assert_eq!(normal.at[0], b.run.history.value_at(0.5, i));
+    assert_eq!(normal.at[1], b.run.history.value_at(1.75, i));
+    let (a, c) = (normal.at[0].unwrap(), normal.at[1].unwrap());
+    assert_eq!(normal.difference(), Some(c - a));
+    // Every trace of the shown plots has its row, with its values as the readout has them.
+    assert!(readout.len() >= 6, "{readout:?}");
+    for r in &readout {
+        let text = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{x:.4} {}", r.unit));
+        for t in [text(r.at[0]), text(r.at[1]), text(r.difference())] {
+            assert!(h.query_all_by_label(&t).next().is_some(), "{} {t}", r.label);
+        }
+    }
+    // The time field of cursor 1.
+    h.get_by_role_and_label(Role::SpinButton, "cursor 1")
+        .set_value_accesskit(1.0);
+    h.step();
+    assert_eq!(h.state().plots.cursors.map(|c| c[0]), Some(1.0));
+    assert!(h.query_by_label("Δt 0.750 s").is_some());
+}
+
+/// A layout saved from the window loads back into another: the plots shown and their order,
+/// the window, the checkboxes, the panels' widths. A bad file changes nothing and says why.
+#[test]
+fn a_layout_saves_and_loads_back() {
+    let dir = std::env::temp_dir().join(format!("contourlab-gui-layout-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("mine.toml");
+    let mut h = harness(bench());
+    h.step();
+    h.get_by_label("torques").click();
+    h.state_mut().plots.move_plot(3, -1);
+    h.state_mut().plots.window_s = 12.0;
+    h.step();
+    let saved = (h.state().plots.order, h.state().plots.window_s);
+    assert!(!h.state().plots.shown(sim::signals::PlotGroup::Torques));
+    type_into(&mut h, "layout file", path.to_str().unwrap());
+    click(&mut h, "Save layout");
+    h.step();
+    let widths = h.state().panel_widths;
+    let text = std::fs::read_to_string(&path).expect("layout written");
+    assert!(text.contains("name = \"torques\""), "{text}");
+
+    let mut other = bench();
+    other.panel_widths = [0.0, 0.0];
+    let mut h2 = harness(other);
+    h2.step();
+    assert_ne!(h2.state().plots.order, saved.0);
+    type_into(&mut h2, "layout file", path.to_str().unwrap());
+    click(&mut h2, "Load layout");
+    h2.step();
+    h2.step();
+    assert_eq!((h2.state().plots.order, h2.state().plots.window_s), saved);
+    let got = h2.state().panel_widths;
+    assert!(
+        (got[0] - widths[0]).abs() < 1.0 && (got[1] - widths[1]).abs() < 1.0,
+        "{got:?} against {widths:?}"
+    );
+    // A bad layout: said, nothing changed.
+    std::fs::write(&path, "window_s = 0.5\n").unwrap();
+    h2.state_mut().plots.window_s = 40.0;
+    click(&mut h2, "Load layout");
+    h2.step();
+    assert!(
+        h2.query_by_label_contains("window_s = 0.5: the plot window is 1 to 300 s")
+            .is_some()
+    );
+    assert_eq!(h2.state().plots.window_s, 40.0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A recording that cannot be opened (not a CSV, a column missing) is refused with the file
+/// and the reason, and the previous run stays as it was.
+#[test]
+fn a_bad_recording_is_refused_and_changes_nothing() {
+    let dir = std::env::temp_dir().join(format!("contourlab-gui-open-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.csv");
+    std::fs::write(&bad, "time_s [s],phase_code [1]\n0,2\n").unwrap();
+    let mut h = harness(bench());
+    h.step();
+    type_into(&mut h, "recording", bad.to_str().unwrap());
+    click(&mut h, "Open as previous run");
+    h.step();
+    // The first plotted signal's column is the first one missing.
+    let first = sim::signals::plotted().next().unwrap().0.name;
+    assert!(
+        h.query_by_label_contains(&format!("bad.csv: no column {first:?} in the header"))
+            .is_some()
+    );
+    assert!(h.state().run.previous.is_none());
+    type_into(&mut h, "recording", dir.join("r.txt").to_str().unwrap());
+    click(&mut h, "Open as previous run");
+    h.step();
+    assert!(
+        h.query_by_label_contains("r.txt: the window opens a contourlab recording: .csv or .rrd")
+            .is_some()
+    );
+    let rrd = dir.join("r.rrd");
+    std::fs::write(&rrd, "not a recording").unwrap();
+    type_into(&mut h, "recording", rrd.to_str().unwrap());
+    click(&mut h, "Open as previous run");
+    h.step();
+    assert!(
+        h.query_by_label_contains("r.rrd: not a Rerun recording")
+            .is_some()
+    );
+    assert!(h.state().run.previous.is_none());
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -107,9 +107,14 @@ enum Command {
         /// Print frame rate and loop health to stdout every SECS seconds.
         #[arg(long, value_name = "SECS")]
         report: Option<f64>,
-        /// Plot window at start, s.
-        #[arg(long, default_value_t = 30.0)]
-        window: f64,
+        /// Plot window at start, s (default: the layout's, else 30).
+        #[arg(long, value_name = "SECS")]
+        window: Option<f64>,
+        /// Window layout to start with: the plots shown and their order, the plot window, the
+        /// plots' checkboxes, the panels' widths (as the window's Layout box saves it). Without
+        /// it the layout of the last window closed is restored (docs/window.md).
+        #[arg(long, value_name = "FILE.toml")]
+        layout: Option<PathBuf>,
         /// Time scale at start (simulated s per real s, 0.1 to 20).
         #[arg(long, default_value_t = 1.0)]
         time_scale: f64,
@@ -258,7 +263,8 @@ pub(crate) fn main() -> Result<()> {
     match cli.command {
         None => window(contourlab::gui::WindowOptions {
             report_every_s: None,
-            window_s: 30.0,
+            window_s: None,
+            layout: None,
             time_scale: 1.0,
             viewer: default_viewer(),
             loaded: None,
@@ -272,6 +278,7 @@ pub(crate) fn main() -> Result<()> {
         Some(Command::Gui {
             report,
             window: window_s,
+            layout,
             time_scale,
             connect,
             no_viewer,
@@ -293,12 +300,16 @@ pub(crate) fn main() -> Result<()> {
             if let Some(p) = &summary {
                 sim::sink::check_new_file(p)?;
             }
+            let layout = layout
+                .map(|p| contourlab::gui::Layout::load(&p))
+                .transpose()?;
             let loaded = setup.config()?;
             let plant = PlantParams::shipped()?;
             let workpiece = setup.workpiece(&plant)?;
             window(contourlab::gui::WindowOptions {
                 report_every_s: report,
                 window_s,
+                layout,
                 time_scale,
                 viewer,
                 faults: setup.fault_plan()?,

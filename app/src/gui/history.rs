@@ -142,6 +142,30 @@ impl History {
         self.rows.range(start..end.max(start))
     }
 
+    /// Plotted signal number `signal` at time `t`: the last row at or before it; `None` before
+    /// the first row or after the last.
+    pub fn value_at(&self, t: f64, signal: usize) -> Option<f64> {
+        if self.latest_t().is_none_or(|last| t > last) {
+            return None;
+        }
+        let i = self.rows.partition_point(|r| r.t <= t).checked_sub(1)?;
+        self.rows[i].values.get(signal).map(|v| f64::from(*v))
+    }
+
+    /// Rows built from a recording's own values (`t`, the plotted values in the plots' units),
+    /// without the windowed metrics' terms; rows past the capacity drop the oldest, as
+    /// [`History::push`] does.
+    pub fn push_values(&mut self, t: f64, values: [f32; PLOTTED_LEN]) {
+        if self.rows.len() == self.cap {
+            self.rows.pop_front();
+        }
+        self.rows.push_back(Row {
+            t,
+            values,
+            terms: None,
+        });
+    }
+
     /// Plotted signal number `signal` over `[t0, t1]`, decimated to at most `2 * buckets`
     /// points by keeping each bucket's minimum and maximum (so spikes survive).
     pub fn decimated(&self, t0: f64, t1: f64, buckets: usize, signal: usize) -> Vec<[f64; 2]> {
@@ -216,5 +240,22 @@ mod tests {
         }
         assert_eq!(small.len(), 3);
         assert_eq!(small.latest_t(), Some(4.0));
+    }
+
+    #[test]
+    fn value_at_is_the_last_tick_at_or_before_the_time() {
+        let mut h = History::new(100);
+        let f = normal_force();
+        for k in 0..10u64 {
+            let mut s = Sample::default();
+            s.tel.time_s = k as f64 * 1e-3;
+            s.tel.force_normal_n = k as f64;
+            h.push(&s);
+        }
+        assert_eq!(h.value_at(0.0, f), Some(0.0));
+        assert_eq!(h.value_at(4.5e-3, f), Some(4.0));
+        assert_eq!(h.value_at(9.0 * 1e-3, f), Some(9.0));
+        assert_eq!(h.value_at(-1e-3, f), None);
+        assert_eq!(h.value_at(9.5e-3, f), None);
     }
 }

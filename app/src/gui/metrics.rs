@@ -38,10 +38,13 @@ pub struct PreviousRun {
     pub history: History,
     /// Its metrics (its summary, or the live figures at Reset if it had not stopped).
     pub metrics: Option<Metrics>,
-    /// The set in force at its last tracking tick (edits made after it stopped are not its).
-    pub params: ControllerParams,
+    /// The set in force at its last tracking tick (edits made after it stopped are not its);
+    /// `None` for a recording without its parameter file.
+    pub params: Option<ControllerParams>,
     /// When it was started, s; the overlay lines this up with the start of the run on the rig.
     pub start_s: Option<f64>,
+    /// What it is ("the run before Reset", "recording FILE").
+    pub label: String,
 }
 
 /// The windowed metrics ([`sim::metrics::MetricSpec::windowed`]) over `[t0, t1]` of a
@@ -119,11 +122,20 @@ impl MetricsPanel {
             (None, None) => ui.label("no run yet"),
         };
         if let Some(p) = previous {
-            let diffs: Vec<String> = p.params.changes(applied).map(|c| c.to_string()).collect();
-            ui.label(if diffs.is_empty() {
-                "previous run: same parameters".to_string()
-            } else {
-                format!("previous run -> this: {}", diffs.join(", "))
+            ui.label(match &p.params {
+                None => format!(
+                    "previous run ({}): its parameters were not recorded",
+                    p.label
+                ),
+                Some(params) => {
+                    let diffs: Vec<String> =
+                        params.changes(applied).map(|c| c.to_string()).collect();
+                    if diffs.is_empty() {
+                        format!("previous run ({}): same parameters", p.label)
+                    } else {
+                        format!("previous run ({}) -> this: {}", p.label, diffs.join(", "))
+                    }
+                }
             });
         }
         let prev = previous.and_then(|p| p.metrics.as_ref());

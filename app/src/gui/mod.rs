@@ -12,9 +12,11 @@
 //! on the rig), [`MetricsPanel`], [`RerunPanel`], [`SweepPanel`], [`FaultsPanel`], the top bar
 //! and the displays; [`RunView`] is the run as the window has it and [`EventLog`] its log.
 
+mod compare;
 mod displays;
 mod faults;
 mod history;
+pub mod layout;
 mod link;
 mod log;
 mod metrics;
@@ -28,13 +30,15 @@ mod top_bar;
 mod window;
 mod workspace;
 
+pub use compare::{CompareBox, OpenError, OpenedRecording, read_recording};
 pub use faults::FaultsPanel;
 pub use history::{History, Row};
+pub use layout::{Layout, LayoutError};
 pub use link::Link;
 pub use log::{Event, EventLog};
 pub use metrics::{MetricsPanel, PreviousRun, RunMetrics, window_metrics};
-pub use params::{EntryError, FieldState, ParamsPanel, parse_entry};
-pub use plots::PlotsPanel;
+pub use params::{EntryError, FieldState, Page, ParamsPanel, ResetTo, UNDO_DEPTH, parse_entry};
+pub use plots::{CursorReading, PlotsPanel, cursor_readout};
 pub use rerun_box::{BROWSER_GRPC_PORT, BROWSER_WEB_PORT, RerunPanel};
 pub use run::RunView;
 pub use sweep::SweepPanel;
@@ -99,6 +103,9 @@ pub enum ActionError {
     /// The loop or telemetry thread could not be restarted on another workpiece.
     #[error("cannot restart the loop on the new workpiece")]
     Restart(#[source] std::io::Error),
+    /// A recording that cannot be opened.
+    #[error(transparent)]
+    Open(#[from] OpenError),
     /// Save failed.
     #[error("{path}: cannot write")]
     Write {
@@ -143,6 +150,16 @@ pub struct Workbench {
     pub faults: FaultsPanel,
     /// The top bar.
     pub top: TopBar,
+    /// The Compare box (a recording opened as the previous run).
+    pub compare: CompareBox,
+    /// The side panels' widths as last drawn (left, right), px.
+    pub panel_widths: [f32; 2],
+    /// Widths a layout asked for, applied at the next frame.
+    pending_widths: [Option<f32>; 2],
+    /// The layout file field of the layout menu, and the last result.
+    pub layout_path: String,
+    /// The last layout load or save.
+    pub layout_message: Option<StatusLine>,
     /// Where to write the run's summary when it ends (`gui --summary`).
     pub summary_path: Option<PathBuf>,
     /// Close the window when the run ends (`gui --exit-at-end`).
@@ -150,6 +167,11 @@ pub struct Workbench {
     /// Whether the window should close (the run ended under `exit_at_end`).
     pub exit_requested: bool,
 }
+
+/// Default width of the left panel (instruments), px.
+const LEFT_PANEL_PX: f32 = 350.0;
+/// Default width of the right panel (workspace, displays, metrics), px.
+const RIGHT_PANEL_PX: f32 = 440.0;
 
 /// Seconds of history kept (the longest plot window): a whole 150 s thesis run with its
 /// sequence and some rest, so that the previous run's overlay covers the run being compared
@@ -203,6 +225,11 @@ impl Workbench {
             sweep: SweepPanel::new(&params),
             faults: FaultsPanel::default(),
             top: TopBar::default(),
+            compare: CompareBox::default(),
+            panel_widths: [LEFT_PANEL_PX, RIGHT_PANEL_PX],
+            pending_widths: [None, None],
+            layout_path: "layout.toml".into(),
+            layout_message: None,
             summary_path: None,
             exit_at_end: false,
             exit_requested: false,
@@ -398,6 +425,129 @@ impl Workbench {
         });
     }
 
+    /// Undoes the last edit of the working page (Ctrl+Z).
+    pub fn undo(&mut self) -> bool {
+        let now_s = self.run.now_s();
+        self.params.undo(&mut self.link, &mut self.log, now_s)
+    }
+
+    /// Redoes the last undone edit (Ctrl+Shift+Z).
+    pub fn redo(&mut self) -> bool {
+        let now_s = self.run.now_s();
+        self.params.redo(&mut self.link, &mut self.log, now_s)
+    }
+
+    /// Puts the other parameter page in force (Ctrl+R).
+    pub fn switch_page(&mut self) {
+        let now_s = self.run.now_s();
+        self.params
+            .switch_page(&mut self.link, &mut self.log, now_s);
+    }
+
+    /// Opens a recording (CSV or `.rrd`) as the previous run: drawn faded behind the run on the rig and
+    /// lined up at its Start; its parameter set (if recorded beside it) on the reference page.
+    /// A file that cannot be used changes nothing and says why.
+    pub fn open_recording(&mut self, path: &str) -> Result<(), ActionError> {
+        let opened = read_recording(std::path::Path::new(path), run::history_capacity())?;
+        let now_s = self.run.now_s();
+        let set = match opened.params {
+            Some(p) => {
+                self.params.set_reference(
+                    p,
+                    format!("recording {path}"),
+                    &mut self.link,
+                    &mut self.log,
+                    now_s,
+                );
+                format!(
+                    "its set from {} on the reference page",
+                    opened.params_path.display()
+                )
+            }
+            None => format!(
+                "no parameter set beside it ({}): the reference page is kept",
+                opened.params_path.display()
+            ),
+        };
+        self.log.info(
+            now_s,
+            format!(
+                "opened {path} as the previous run: {} ticks, {set}",
+                opened.ticks
+            ),
+        );
+        self.run.previous = Some(opened.previous);
+        self.plots.show_previous = true;
+        Ok(())
+    }
+
+    /// The window's layout as it is now: the plots, their checkboxes, the panels' widths.
+    pub fn layout(&self) -> Layout {
+        Layout {
+            left_panel_px: Some(self.panel_widths[0]),
+            right_panel_px: Some(self.panel_widths[1]),
+            ..self.plots.layout()
+        }
+    }
+
+    /// Takes a (checked) layout: the plots now, the panels' widths at the next frame.
+    pub fn apply_layout(&mut self, l: &Layout) {
+        self.plots.take_layout(l);
+        self.pending_widths = [l.left_panel_px, l.right_panel_px];
+        for (w, p) in self.panel_widths.iter_mut().zip(self.pending_widths) {
+            if let Some(p) = p {
+                *w = p;
+            }
+        }
+    }
+
+    /// Loads a layout file; a bad file changes nothing and says why.
+    pub fn load_layout(&mut self, path: &std::path::Path) -> Result<(), LayoutError> {
+        let l = Layout::load(path)?;
+        self.apply_layout(&l);
+        let now_s = self.run.now_s();
+        self.log
+            .info(now_s, format!("layout loaded from {}", path.display()));
+        Ok(())
+    }
+
+    /// Saves the window's layout to a file.
+    pub fn save_layout(&mut self, path: &std::path::Path) -> Result<(), LayoutError> {
+        self.layout().save(path)?;
+        let now_s = self.run.now_s();
+        self.log
+            .info(now_s, format!("layout saved to {}", path.display()));
+        Ok(())
+    }
+
+    /// The layout box: a file to load the layout from or save it to.
+    fn layout_ui(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Layout");
+        ui.horizontal(|ui| {
+            let l = ui.label("layout file");
+            ui.add(egui::TextEdit::singleline(&mut self.layout_path).desired_width(160.0))
+                .labelled_by(l.id);
+        });
+        ui.horizontal(|ui| {
+            let path = PathBuf::from(self.layout_path.trim());
+            if ui.button("Load layout").clicked() {
+                self.layout_message = Some(match self.load_layout(&path) {
+                    Ok(()) => StatusLine::ok(format!("layout loaded from {}", path.display())),
+                    Err(e) => StatusLine::error(&e),
+                });
+            }
+            if ui.button("Save layout").clicked() {
+                self.layout_message = Some(match self.save_layout(&path) {
+                    Ok(()) => StatusLine::ok(format!("layout saved to {}", path.display())),
+                    Err(e) => StatusLine::error(&e),
+                });
+            }
+        });
+        if let Some(m) = &self.layout_message {
+            ui.label(top_bar::status_text(m));
+        }
+    }
+
     /// Notes one frame's time for the frame-rate display.
     pub fn frame(&mut self, time_s: f64) {
         self.top.frame(time_s);
@@ -412,75 +562,96 @@ impl Workbench {
     /// The whole window.
     pub fn ui(&mut self, ui: &mut egui::Ui) {
         let now_s = self.run.now_s();
+        self.params
+            .shortcuts(ui.ctx(), &mut self.link, &mut self.log, now_s);
         egui::Panel::top("buttons").show(ui, |ui| {
             self.top
                 .ui(ui, &mut self.link, &mut self.log, &self.run, &self.rerun);
         });
-        egui::Panel::left("instruments")
-            .default_size(350.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
-                    self.params
-                        .instruments_ui(ui, &mut self.link, &mut self.log, now_s);
-                    ui.separator();
-                    self.params
-                        .sets_ui(ui, &mut self.link, &mut self.log, now_s);
-                    ui.separator();
-                    self.rerun.ui(ui, &mut self.link, &mut self.log, now_s);
-                    ui.separator();
-                    self.params.differences_ui(ui);
-                });
+        let sized = |p: egui::Panel, default: f32, pending: &mut Option<f32>| match pending.take() {
+            Some(w) => p.exact_size(w),
+            None => p.default_size(default),
+        };
+        let mut open = None;
+        let left = sized(
+            egui::Panel::left("instruments"),
+            LEFT_PANEL_PX,
+            &mut self.pending_widths[0],
+        )
+        .show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                self.params
+                    .instruments_ui(ui, &mut self.link, &mut self.log, now_s);
+                ui.separator();
+                self.params
+                    .sets_ui(ui, &mut self.link, &mut self.log, now_s);
+                ui.separator();
+                self.rerun.ui(ui, &mut self.link, &mut self.log, now_s);
+                ui.separator();
+                self.params.differences_ui(ui);
+                ui.separator();
+                open = self.compare.ui(ui);
+                ui.separator();
+                self.layout_ui(ui);
             });
+        });
+        self.panel_widths[0] = left.response.rect.width();
         let mut request = None;
-        egui::Panel::right("workspace")
-            .default_size(440.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
-                    request = self.workspace.ui(ui, &self.run);
-                    egui::CollapsingHeader::new("Displays")
-                        .default_open(true)
-                        .show(ui, |ui| {
-                            displays::displays_ui(ui, self.run.last.as_ref(), &self.link.stats);
-                            self.log.ui(ui);
-                        });
-                    egui::CollapsingHeader::new("Metrics")
-                        .default_open(true)
-                        .show(ui, |ui| {
-                            self.metrics.ui(
-                                ui,
-                                &self.run.history,
-                                self.plots.window_s,
-                                &self.params.applied,
-                                self.run.previous.as_ref(),
-                            );
-                        });
-                    egui::CollapsingHeader::new("Sweep")
-                        .default_open(true)
-                        .show(ui, |ui| {
-                            self.sweep.ui(
-                                ui,
-                                &mut self.params,
-                                &self.workspace,
-                                &mut self.link,
-                                &mut self.log,
-                                now_s,
-                            );
-                        });
-                    egui::CollapsingHeader::new("Faults")
-                        .default_open(false)
-                        .show(ui, |ui| {
-                            self.faults.ui(
-                                ui,
-                                &mut self.link,
-                                &mut self.log,
-                                self.run.last.as_ref(),
-                            );
-                        });
-                });
+        let right = sized(
+            egui::Panel::right("workspace"),
+            RIGHT_PANEL_PX,
+            &mut self.pending_widths[1],
+        )
+        .show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                request = self.workspace.ui(ui, &self.run);
+                egui::CollapsingHeader::new("Displays")
+                    .default_open(true)
+                    .show(ui, |ui| {
+                        displays::displays_ui(ui, self.run.last.as_ref(), &self.link.stats);
+                        self.log.ui(ui);
+                    });
+                egui::CollapsingHeader::new("Metrics")
+                    .default_open(true)
+                    .show(ui, |ui| {
+                        self.metrics.ui(
+                            ui,
+                            &self.run.history,
+                            self.plots.window_s,
+                            &self.params.applied,
+                            self.run.previous.as_ref(),
+                        );
+                    });
+                egui::CollapsingHeader::new("Sweep")
+                    .default_open(true)
+                    .show(ui, |ui| {
+                        self.sweep.ui(
+                            ui,
+                            &mut self.params,
+                            &self.workspace,
+                            &mut self.link,
+                            &mut self.log,
+                            now_s,
+                        );
+                    });
+                egui::CollapsingHeader::new("Faults")
+                    .default_open(false)
+                    .show(ui, |ui| {
+                        self.faults
+                            .ui(ui, &mut self.link, &mut self.log, self.run.last.as_ref());
+                    });
             });
+        });
+        self.panel_widths[1] = right.response.rect.width();
         egui::CentralPanel::default().show(ui, |ui| self.plots.ui(ui, &self.run));
         if let Some(r) = request {
             self.workpiece_request(r);
+        }
+        if let Some(path) = open {
+            self.compare.message = Some(match self.open_recording(&path) {
+                Ok(()) => StatusLine::ok(format!("{path} opened as the previous run")),
+                Err(e) => StatusLine::error(&e),
+            });
         }
     }
 }

@@ -95,18 +95,53 @@ pub fn parse_entry(spec: &ParamSpec, text: &str) -> Result<f64, EntryError> {
     Ok(v)
 }
 
+/// Which page of the panel the rig runs: ControlDesk's working page (the one the operator
+/// edits) or its reference page (a second whole set, read-only on the panel, to switch to and
+/// back in one step).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Page {
+    /// The working page: the set on the panel's fields.
+    Working,
+    /// The reference page.
+    Reference,
+}
+
+impl Page {
+    /// The page's name as the panel shows it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Working => "working",
+            Self::Reference => "reference",
+        }
+    }
+}
+
+/// The most edits undo goes back through (older ones are forgotten).
+pub const UNDO_DEPTH: usize = 200;
+
 /// The parameter sets of the window and the instrument panel that edits them.
 pub struct ParamsPanel {
-    /// The set loaded from a preset or file (what "differs" compares against).
+    /// The set last loaded from a preset or file (its label names a saved file's set).
     pub loaded: RunConfig,
-    /// The set on the panel (validated; sent to the loop as a whole).
+    /// The working page: the set on the panel's fields (validated; sent as a whole).
     pub edited: ControllerParams,
+    /// The reference page: the set loaded at start until copied over or replaced by a
+    /// recording's; what "differs" compares against.
+    pub reference: ControllerParams,
+    /// Where the reference page came from (shown on the panel).
+    pub reference_label: String,
+    /// The page the rig runs.
+    pub page: Page,
     /// The set in force, as its `params` event told.
     pub applied: ControllerParams,
     /// Version of the last set sent.
     pub sent_version: u64,
     /// Version in force, as its `params` event told.
     pub applied_version: u64,
+    /// Working pages before each edit, newest last.
+    undo: Vec<ControllerParams>,
+    /// Working pages undone, newest last.
+    redo: Vec<ControllerParams>,
     fields: Vec<FieldState>,
     /// Path field of the parameter-file box.
     pub file_path: String,
@@ -114,20 +149,48 @@ pub struct ParamsPanel {
     pub file_message: Option<StatusLine>,
 }
 
+/// What a parameter's reset puts back.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ResetTo {
+    /// The reference page's value.
+    Reference,
+    /// The parameter table's default (`ParamSpec::default`).
+    Default,
+}
+
 impl ParamsPanel {
-    /// The panel on `loaded`, which the loop runs with (version 0).
+    /// The panel on `loaded`, which the loop runs with (version 0); the reference page starts
+    /// as the same set.
     pub fn new(loaded: RunConfig) -> Self {
         let params = loaded.params;
         Self {
+            reference_label: format!("\"{}\" as loaded", loaded.meta.label),
             loaded,
             edited: params,
+            reference: params,
+            page: Page::Working,
             applied: params,
             sent_version: 0,
             applied_version: 0,
+            undo: Vec::new(),
+            redo: Vec::new(),
             fields: PARAMS.iter().map(|f| FieldState::new(f, &params)).collect(),
             file_path: String::from("params.toml"),
             file_message: None,
         }
+    }
+
+    /// The set of the page the rig runs.
+    pub fn live(&self) -> ControllerParams {
+        match self.page {
+            Page::Working => self.edited,
+            Page::Reference => self.reference,
+        }
+    }
+
+    /// Edits undo and redo can go through.
+    pub fn undo_redo_depth(&self) -> (usize, usize) {
+        (self.undo.len(), self.redo.len())
     }
 
     /// Whether a sent set is not yet reported in force.
@@ -147,8 +210,10 @@ impl ParamsPanel {
         self.applied_version = 0;
     }
 
-    /// Validates a whole set and sends it; on error nothing is sent and the reason is
-    /// returned. The edits (old → new) go to the event log now as the operator's; the set's
+    /// An edit of the working page: validates the whole set and sends it, the working page
+    /// in force from then on (an edit on the reference page switches back to working); on
+    /// error nothing is sent or changed and the reason is returned. The page before goes on the
+    /// undo list. The edits (old → new) go to the event log now as the operator's; the set's
     /// `params` event says when it took effect, in the log, in Rerun and in recordings.
     pub fn apply(
         &mut self,
@@ -158,26 +223,139 @@ impl ParamsPanel {
         now_s: f64,
     ) -> Result<(), ParamError> {
         candidate.validate()?;
+        if candidate != self.edited {
+            self.undo.push(self.edited);
+            if self.undo.len() > UNDO_DEPTH {
+                self.undo.remove(0);
+            }
+            self.redo.clear();
+        }
+        self.put_working(candidate, "edit", log, now_s);
+        self.page = Page::Working;
+        self.send(link, log, now_s);
+        Ok(())
+    }
+
+    /// Puts `set` on the working page (its fields follow), logging each change as `what`.
+    fn put_working(&mut self, set: ControllerParams, what: &str, log: &mut EventLog, now_s: f64) {
         let before = self.edited;
-        self.edited = candidate;
-        self.sent_version += 1;
+        self.edited = set;
         for (spec, st) in PARAMS.iter().zip(self.fields.iter_mut()) {
-            if (spec.get)(&before).to_bits() != (spec.get)(&candidate).to_bits() {
-                st.reset(spec, &candidate);
+            if (spec.get)(&before).to_bits() != (spec.get)(&set).to_bits() {
+                st.reset(spec, &set);
             }
         }
-        for c in before.changes(&candidate) {
-            log.info(now_s, format!("edit {c}"));
+        for c in before.changes(&set) {
+            log.info(now_s, format!("{what} {c}"));
         }
+    }
+
+    /// Sends the live page's set to the loop as the next version.
+    fn send(&mut self, link: &mut Link, log: &mut EventLog, now_s: f64) {
+        self.sent_version += 1;
         link.command(
             Command::Apply {
                 version: self.sent_version,
-                params: candidate,
+                params: self.live(),
             },
             log,
             now_s,
         );
-        Ok(())
+    }
+
+    /// Undoes the last edit of the working page (sent if the working page is in force);
+    /// `false` if there is none.
+    pub fn undo(&mut self, link: &mut Link, log: &mut EventLog, now_s: f64) -> bool {
+        let Some(before) = self.undo.pop() else {
+            return false;
+        };
+        self.redo.push(self.edited);
+        self.put_working(before, "undo:", log, now_s);
+        if self.page == Page::Working {
+            self.send(link, log, now_s);
+        }
+        true
+    }
+
+    /// Redoes the last undone edit; `false` if there is none.
+    pub fn redo(&mut self, link: &mut Link, log: &mut EventLog, now_s: f64) -> bool {
+        let Some(after) = self.redo.pop() else {
+            return false;
+        };
+        self.undo.push(self.edited);
+        self.put_working(after, "redo:", log, now_s);
+        if self.page == Page::Working {
+            self.send(link, log, now_s);
+        }
+        true
+    }
+
+    /// Puts the other page in force on the rig, through the same validated path as an edit.
+    pub fn switch_page(&mut self, link: &mut Link, log: &mut EventLog, now_s: f64) {
+        self.page = match self.page {
+            Page::Working => Page::Reference,
+            Page::Reference => Page::Working,
+        };
+        log.info(now_s, format!("page: {} page in force", self.page.name()));
+        self.send(link, log, now_s);
+    }
+
+    /// Copies the working page over the reference page (sent if the reference is in force).
+    pub fn copy_working_to_reference(&mut self, link: &mut Link, log: &mut EventLog, now_s: f64) {
+        self.set_reference(
+            self.edited,
+            "copied from the working page".into(),
+            link,
+            log,
+            now_s,
+        );
+    }
+
+    /// Replaces the reference page (sent if the reference is in force).
+    pub fn set_reference(
+        &mut self,
+        set: ControllerParams,
+        label: String,
+        link: &mut Link,
+        log: &mut EventLog,
+        now_s: f64,
+    ) {
+        self.reference = set;
+        log.info(now_s, format!("reference page: {label}"));
+        self.reference_label = label;
+        if self.page == Page::Reference {
+            self.send(link, log, now_s);
+        }
+    }
+
+    /// Copies the reference page onto the working page, as an edit (undoable; the working page
+    /// in force).
+    pub fn copy_reference_to_working(
+        &mut self,
+        link: &mut Link,
+        log: &mut EventLog,
+        now_s: f64,
+    ) -> Result<(), ParamError> {
+        self.apply(self.reference, link, log, now_s)
+    }
+
+    /// Puts one parameter of the working page back to the reference page's value or the
+    /// table's default, as an edit.
+    pub fn reset_param(
+        &mut self,
+        spec: &ParamSpec,
+        to: ResetTo,
+        link: &mut Link,
+        log: &mut EventLog,
+        now_s: f64,
+    ) -> Result<(), ParamError> {
+        let value = match to {
+            ResetTo::Reference => (spec.get)(&self.reference),
+            ResetTo::Default => spec.default,
+        };
+        let mut p = self.edited;
+        (spec.set)(&mut p, value);
+        self.apply(p, link, log, now_s)
     }
 
     /// Loads a shipped preset and sends it.
@@ -244,10 +422,10 @@ impl ParamsPanel {
         Ok(())
     }
 
-    /// Values on the panel that differ from the loaded set: (what, loaded, panel with unit).
+    /// Values of the working page that differ from the reference page: (what, reference,
+    /// working with unit).
     pub fn differences(&self) -> Vec<(String, String, String)> {
-        self.loaded
-            .params
+        self.reference
             .changes(&self.edited)
             .map(|c| match c {
                 control::ParamChange::Number { spec, old, new } => (
@@ -277,20 +455,24 @@ impl ParamsPanel {
         now_s: f64,
     ) {
         ui.heading("Instrument panel");
-        self.controller_ui(ui, link, log, now_s);
-        ui.spacing_mut().slider_width = 90.0;
-        egui::Grid::new("fields")
-            .num_columns(4)
-            .spacing([6.0, 4.0])
-            .show(ui, |ui| self.fields_ui(ui, Panel::Main, link, log, now_s));
-        egui::CollapsingHeader::new("all parameters")
-            .default_open(false)
-            .show(ui, |ui| {
-                egui::Grid::new("more fields")
-                    .num_columns(4)
-                    .spacing([6.0, 4.0])
-                    .show(ui, |ui| self.fields_ui(ui, Panel::More, link, log, now_s));
-            });
+        self.pages_ui(ui, link, log, now_s);
+        let editable = self.page == Page::Working;
+        ui.add_enabled_ui(editable, |ui| {
+            self.controller_ui(ui, link, log, now_s);
+            ui.spacing_mut().slider_width = 90.0;
+            egui::Grid::new("fields")
+                .num_columns(5)
+                .spacing([6.0, 4.0])
+                .show(ui, |ui| self.fields_ui(ui, Panel::Main, link, log, now_s));
+            egui::CollapsingHeader::new("all parameters")
+                .default_open(false)
+                .show(ui, |ui| {
+                    egui::Grid::new("more fields")
+                        .num_columns(5)
+                        .spacing([6.0, 4.0])
+                        .show(ui, |ui| self.fields_ui(ui, Panel::More, link, log, now_s));
+                });
+        });
         if self.pending() {
             ui.label(
                 RichText::new(format!(
@@ -307,6 +489,91 @@ impl ParamsPanel {
         }
     }
 
+    /// The page switch (working / reference, Ctrl+R), undo and redo (Ctrl+Z, Ctrl+Shift+Z) and
+    /// the copies between the pages.
+    fn pages_ui(&mut self, ui: &mut egui::Ui, link: &mut Link, log: &mut EventLog, now_s: f64) {
+        ui.horizontal(|ui| {
+            ui.label("page in force");
+            for page in [Page::Working, Page::Reference] {
+                if ui
+                    .selectable_label(self.page == page, page.name())
+                    .on_hover_text("switch the rig to the other page (Ctrl+R)")
+                    .clicked()
+                    && self.page != page
+                {
+                    self.switch_page(link, log, now_s);
+                }
+            }
+        });
+        ui.horizontal(|ui| {
+            let (u, r) = self.undo_redo_depth();
+            if ui
+                .add_enabled(u > 0, egui::Button::new("undo"))
+                .on_hover_text("undo the last edit of the working page (Ctrl+Z)")
+                .clicked()
+            {
+                self.undo(link, log, now_s);
+            }
+            if ui
+                .add_enabled(r > 0, egui::Button::new("redo"))
+                .on_hover_text("redo (Ctrl+Shift+Z)")
+                .clicked()
+            {
+                self.redo(link, log, now_s);
+            }
+            if ui
+                .button("working -> reference")
+                .on_hover_text("copy the working page over the reference page")
+                .clicked()
+            {
+                self.copy_working_to_reference(link, log, now_s);
+            }
+            if ui
+                .button("reference -> working")
+                .on_hover_text(
+                    "copy the reference page onto the working page (an edit: undo takes it back)",
+                )
+                .clicked()
+                && let Err(e) = self.copy_reference_to_working(link, log, now_s)
+            {
+                self.file_message = Some(StatusLine::error(&e));
+            }
+        });
+        if self.page == Page::Reference {
+            ui.label(
+                RichText::new("reference page in force: read-only; switch to working to edit")
+                    .color(super::top_bar::AMBER),
+            );
+        }
+    }
+
+    /// The keyboard's page switch, undo and redo, taken when no text field has the keyboard
+    /// (a field's own Ctrl+Z undoes its typing).
+    pub fn shortcuts(
+        &mut self,
+        ctx: &egui::Context,
+        link: &mut Link,
+        log: &mut EventLog,
+        now_s: f64,
+    ) {
+        if ctx.egui_wants_keyboard_input() {
+            return;
+        }
+        use egui::{Key, KeyboardShortcut, Modifiers};
+        let redo = KeyboardShortcut::new(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
+        let undo = KeyboardShortcut::new(Modifiers::COMMAND, Key::Z);
+        let page = KeyboardShortcut::new(Modifiers::COMMAND, Key::R);
+        // The longer shortcut first: Ctrl+Z would also match Ctrl+Shift+Z otherwise.
+        if ctx.input_mut(|i| i.consume_shortcut(&redo)) {
+            self.redo(link, log, now_s);
+        } else if ctx.input_mut(|i| i.consume_shortcut(&undo)) {
+            self.undo(link, log, now_s);
+        }
+        if ctx.input_mut(|i| i.consume_shortcut(&page)) {
+            self.switch_page(link, log, now_s);
+        }
+    }
+
     fn controller_ui(
         &mut self,
         ui: &mut egui::Ui,
@@ -316,7 +583,9 @@ impl ParamsPanel {
     ) {
         ui.horizontal(|ui| {
             let label = ui.label("tangent controller");
-            let mut c = self.edited.velocity.controller;
+            // The page in force's law (the box is read-only on the reference page).
+            let shown = self.live().velocity.controller;
+            let mut c = shown;
             egui::ComboBox::from_id_salt("tangent controller")
                 .selected_text(c.label())
                 .show_ui(ui, |ui| {
@@ -326,7 +595,7 @@ impl ParamsPanel {
                 })
                 .response
                 .labelled_by(label.id);
-            if c != self.edited.velocity.controller {
+            if c != shown {
                 let mut p = self.edited;
                 p.velocity.controller = c;
                 if let Err(e) = self.apply(p, link, log, now_s) {
@@ -361,8 +630,31 @@ impl ParamsPanel {
                 spec.max,
                 spec.unit
             );
-            let label = ui.label(spec.symbol).on_hover_text(tip);
-            let current = (spec.get)(&self.edited);
+            let label = ui
+                .add(egui::Label::new(spec.symbol).sense(egui::Sense::click()))
+                .on_hover_text(tip);
+            let reference = (spec.get)(&self.reference);
+            let mut reset = None;
+            label.context_menu(|ui| {
+                let value = |v: f64| format!("{} {}", format_value(v), spec.unit);
+                if ui
+                    .button(format!("reset to reference ({})", value(reference)))
+                    .clicked()
+                {
+                    reset = Some(ResetTo::Reference);
+                }
+                if ui
+                    .button(format!("reset to default ({})", value(spec.default)))
+                    .clicked()
+                {
+                    reset = Some(ResetTo::Default);
+                }
+            });
+            let working = (spec.get)(&self.edited);
+            // The fields show the page in force: the working page, or the reference page
+            // (read-only then), the other page's value marked beside when it differs.
+            let on_reference = self.page == Page::Reference;
+            let current = if on_reference { reference } else { working };
             let mut v = current;
             let slider = ui
                 .add(
@@ -375,17 +667,44 @@ impl ParamsPanel {
             let touched = slider.dragged() || slider.clicked() || slider.has_focus();
             let mut commit = (slider.changed() && touched && v != current).then_some(v);
             let st = &mut self.fields[i];
+            let mut shown_reference = format_value(reference);
             let text = ui
-                .add_sized([80.0, 18.0], egui::TextEdit::singleline(&mut st.text))
+                .add_sized(
+                    [80.0, 18.0],
+                    egui::TextEdit::singleline(if on_reference {
+                        &mut shown_reference
+                    } else {
+                        &mut st.text
+                    }),
+                )
                 .labelled_by(label.id);
-            if text.lost_focus() {
+            if text.lost_focus() && !on_reference {
                 match parse_entry(spec, &st.text) {
                     Ok(x) => commit = Some(x),
                     Err(e) => st.error = Some(e.to_string()),
                 }
             }
             ui.label(spec.unit);
+            if working.to_bits() != reference.to_bits() {
+                let (other, name, value) = if on_reference {
+                    ("work", "working", working)
+                } else {
+                    ("ref", "reference", reference)
+                };
+                ui.label(
+                    RichText::new(format!("{other} {}", format_value(value)))
+                        .color(super::top_bar::AMBER),
+                )
+                .on_hover_text(format!("the {name} page's value"));
+            } else {
+                ui.label("");
+            }
             ui.end_row();
+            if let Some(to) = reset
+                && let Err(e) = self.reset_param(spec, to, link, log, now_s)
+            {
+                self.fields[i].error = Some(e.to_string());
+            }
             if let Some(x) = commit {
                 let mut p = self.edited;
                 (spec.set)(&mut p, x);
@@ -463,7 +782,13 @@ impl ParamsPanel {
 
     /// What differs on the panel from the loaded set.
     pub fn differences_ui(&self, ui: &mut egui::Ui) {
-        ui.label(RichText::new(format!("differs from \"{}\":", self.loaded.meta.label)).strong());
+        ui.label(
+            RichText::new(format!(
+                "working page differs from the reference page ({}):",
+                self.reference_label
+            ))
+            .strong(),
+        );
         let diffs = self.differences();
         if diffs.is_empty() {
             ui.label("nothing");

@@ -34,7 +34,7 @@ impl Default for RunView {
 }
 
 /// Rows a history holds: [`HISTORY_SECS`] at 1 kHz.
-fn history_capacity() -> usize {
+pub fn history_capacity() -> usize {
     (HISTORY_SECS / sim::CONTROL_DT_SECS) as usize
 }
 
@@ -67,8 +67,9 @@ impl RunView {
             self.previous = Some(PreviousRun {
                 history,
                 metrics,
-                params,
+                params: Some(params),
                 start_s: self.run_start_s,
+                label: "the run before Reset".into(),
             });
         } else {
             self.history.clear();

@@ -56,6 +56,13 @@ impl eframe::App for WorkbenchApp {
 
     fn on_exit(&mut self, _gl: Option<&eframe::glow::Context>) {
         self.bench.shutdown();
+        // The layout is restored at the next start (`--layout` overrides it).
+        if let Some(path) = super::layout::last_layout_path()
+            && let Err(e) = self.bench.layout().save(&path)
+        {
+            use std::io::Write as _;
+            let _ = writeln!(std::io::stderr(), "{}", sim::report(&e));
+        }
     }
 }
 
@@ -63,8 +70,11 @@ impl eframe::App for WorkbenchApp {
 pub struct WindowOptions {
     /// Print the frame rate and the loop's health to stdout this often, s.
     pub report_every_s: Option<f64>,
-    /// Plot window at start, s.
-    pub window_s: f64,
+    /// Plot window at start, s (default: the layout's, else 30 s).
+    pub window_s: Option<f64>,
+    /// The layout to start with (`--layout`, already checked); `None`: the last window's
+    /// ([`super::layout::last_layout_path`]), if there is one.
+    pub layout: Option<super::Layout>,
     /// Pacing at start.
     pub time_scale: f64,
     /// The live Rerun target.
@@ -102,7 +112,30 @@ pub fn run_window(opts: WindowOptions) -> anyhow::Result<()> {
     let mut bench = Workbench::with_seed(loaded, plant, workpiece, true, opts.viewer, opts.seed)?;
     bench.summary_path = opts.summary;
     bench.exit_at_end = opts.exit_at_end;
-    bench.plots.window_s = opts.window_s.clamp(1.0, HISTORY_SECS);
+    match opts.layout {
+        Some(l) => bench.apply_layout(&l),
+        None => {
+            if let Some(path) = super::layout::last_layout_path().filter(|p| p.exists())
+                && let Err(e) = bench.load_layout(&path)
+            {
+                // The last window's layout is a convenience: a bad one is said and kept aside
+                // (the window writes its layout there again when it closes).
+                let aside = path.with_extension("toml.bad");
+                let kept = match std::fs::rename(&path, &aside) {
+                    Ok(()) => format!("kept as {}", aside.display()),
+                    Err(r) => format!("cannot move it aside: {r}"),
+                };
+                bench.log.push(
+                    0.0,
+                    crate::telemetry::NoticeLevel::Warning,
+                    format!("last layout not restored: {}; {kept}", sim::report(&e)),
+                );
+            }
+        }
+    }
+    if let Some(w) = opts.window_s {
+        bench.plots.window_s = w.clamp(1.0, HISTORY_SECS);
+    }
     if opts.time_scale != 1.0 {
         bench.command(Command::SetTimeScale(opts.time_scale));
     }
