@@ -595,6 +595,20 @@ impl ParamsPanel {
                 })
                 .response
                 .labelled_by(label.id);
+            let (working, reference) = (
+                self.edited.velocity.controller,
+                self.reference.velocity.controller,
+            );
+            if working != reference {
+                let (other, value) = match self.page {
+                    Page::Working => ("ref", reference),
+                    Page::Reference => ("work", working),
+                };
+                ui.label(
+                    RichText::new(format!("{other} {}", value.label()))
+                        .color(super::top_bar::AMBER),
+                );
+            }
             if c != shown {
                 let mut p = self.edited;
                 p.velocity.controller = c;
