@@ -6,8 +6,8 @@
 //! signal table, by their names in the header (`name [unit]`, any order, other columns
 //! ignored); from an `.rrd` (its first part), the series `plots/<group>/<leaf>` and
 //! `run/phase_code` on `sim_time`, in the order they were written. The run taken is the
-//! recording's first: from its first tick out of idle to the tick before time runs backwards (a
-//! Reset or a new Start), at most [`super::HISTORY_SECS`] of it. A run's
+//! recording's first: from its first tick that is neither idle nor stopped to the tick before
+//! time runs backwards (a Reset or a new Start), at most [`super::HISTORY_SECS`] of it. A run's
 //! `time_s` counts from its Start (a Start rewinds the rig to time 0), so the recording lines
 //! up with the live run by time alone, also when it began in the middle of its run.
 
@@ -159,7 +159,9 @@ impl RunRows {
         values: impl FnOnce() -> Result<[f32; PLOTTED_LEN], OpenError>,
     ) -> Result<bool, OpenError> {
         if !self.started {
-            if phase == control::Phase::Idle.code() {
+            // Idle ticks, and the stopped ones of a run that ended before the recording
+            // began, are not a run.
+            if phase == control::Phase::Idle.code() || phase == control::Phase::Stopped.code() {
                 return Ok(true);
             }
             self.started = true;
@@ -177,7 +179,7 @@ impl RunRows {
         if !self.started {
             return Err(OpenError::Format {
                 path: path.to_string(),
-                why: "no run in it: every tick is idle".into(),
+                why: "no run in it: every tick is idle or stopped".into(),
             });
         }
         Ok(self.history)
@@ -302,6 +304,11 @@ fn rrd_history(path: &Path, capacity: usize) -> Result<History, OpenError> {
         vs.extend(chunk.iter_slices::<f64>(scalars).flat_map(|s| s.to_vec()));
     }
     for (w, (ts, vs)) in wanted.iter().zip(&series) {
+        if ts.is_empty() && w == crate::rerun_log::PHASE_PATH {
+            return Err(not_rrd(&format!(
+                "no series {w:?}: written before recordings carried the phase; open its CSV"
+            )));
+        }
         if ts.is_empty() {
             return Err(OpenError::MissingSeries {
                 path: p.clone(),
@@ -371,5 +378,48 @@ impl CompareBox {
             ui.label(super::top_bar::status_text(m));
         }
         open
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rows `(t, phase)`; the values are the row's index.
+    fn read(rows: &[(f64, control::Phase)], capacity: usize) -> Result<Vec<f64>, OpenError> {
+        let mut r = RunRows::new(capacity);
+        for (i, (t, phase)) in rows.iter().enumerate() {
+            let go_on = r.take(*t, phase.code(), || Ok([i as f32; PLOTTED_LEN]))?;
+            if !go_on {
+                break;
+            }
+        }
+        let h = r.finish("r.csv")?;
+        Ok(h.rows_in(f64::MIN, f64::MAX)
+            .map(|r| f64::from(r.values[0]))
+            .collect())
+    }
+
+    #[test]
+    fn the_first_run_is_taken_from_its_first_moving_tick_to_a_reset() {
+        use control::Phase::{BiasCapture, Idle, Stopped, Tracking};
+        // The stopped tail of a run before the recording, a Reset (time back to 0), idle, a
+        // Start (time back to 0), the run, a Reset.
+        let rows = [
+            (40.0, Stopped),
+            (40.001, Stopped),
+            (0.0, Idle),
+            (0.001, Idle),
+            (0.0, BiasCapture),
+            (0.001, Tracking),
+            (0.002, Stopped),
+            (0.0, Idle),
+        ];
+        assert_eq!(read(&rows, 100).unwrap(), vec![4.0, 5.0, 6.0]);
+        // At most `capacity` rows.
+        assert_eq!(read(&rows, 2).unwrap(), vec![4.0, 5.0]);
+        let idle = [(0.0, Idle), (0.001, Idle)];
+        let e = read(&idle, 10).unwrap_err().to_string();
+        assert_eq!(e, "r.csv: no run in it: every tick is idle or stopped");
     }
 }

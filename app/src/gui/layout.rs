@@ -198,9 +198,9 @@ impl Layout {
         Ok(())
     }
 
-    /// The plots in drawing order with whether each is shown, from `current` (the window's
-    /// order) rearranged as the layout lists them; the groups it leaves out follow, hidden.
-    /// `None` when the layout says nothing of the plots.
+    /// The plots in drawing order with whether each is shown: those the layout lists, in its
+    /// order, then the groups it leaves out, hidden, in [`PlotGroup::ALL`] order. `None` when
+    /// the layout says nothing of the plots.
     pub fn plot_order(&self) -> Option<PlotOrder> {
         if self.plots.is_empty() {
             return None;

@@ -28,6 +28,21 @@ pub struct PlotsPanel {
     pub show_previous: bool,
     /// The measurement cursors' times, s of the run (`None`: cursors off).
     pub cursors: Option<[f64; 2]>,
+    /// The cursor a drag moves (chosen, the nearer, when the drag starts).
+    dragging: Option<usize>,
+    /// The time axis as last drawn, s.
+    shown_x: (f64, f64),
+}
+
+/// What the pointer did to the cursors in a plot this frame.
+#[derive(Clone, Copy)]
+enum CursorAction {
+    /// A click: the nearer cursor goes there.
+    Click(f64),
+    /// A drag began there: the nearer cursor is taken.
+    DragStart(f64),
+    /// A drag goes on there.
+    Drag(f64),
 }
 
 impl Default for PlotsPanel {
@@ -38,6 +53,8 @@ impl Default for PlotsPanel {
             order: PlotGroup::ALL.map(|g| (g, g.shown_by_default())),
             show_previous: true,
             cursors: None,
+            dragging: None,
+            shown_x: (0.0, 30.0),
         }
     }
 }
@@ -120,7 +137,7 @@ impl PlotsPanel {
             self.cursors = match (on, self.cursors) {
                 (false, _) => None,
                 (true, Some(c)) => Some(c),
-                (true, None) => Some([self.window_s / 3.0, 2.0 * self.window_s / 3.0]),
+                (true, None) => Some(self.cursors_in_view()),
             };
         }
     }
@@ -143,10 +160,10 @@ impl PlotsPanel {
         }
     }
 
-    /// Cursors at a third and two thirds of the plot window ending at `t1`.
-    fn place_cursors(&mut self, t1: f64) {
-        let t0 = t1 - self.window_s;
-        self.cursors = Some([t0 + self.window_s / 3.0, t0 + 2.0 * self.window_s / 3.0]);
+    /// Cursors at a third and two thirds of the time axis as last drawn.
+    fn cursors_in_view(&self) -> [f64; 2] {
+        let (a, b) = self.shown_x;
+        [a + (b - a) / 3.0, a + 2.0 * (b - a) / 3.0]
     }
 
     /// The plots of the run's history, the previous run faded behind them.
@@ -170,7 +187,7 @@ impl PlotsPanel {
                 .changed()
             {
                 if cursors {
-                    self.place_cursors(t1);
+                    self.cursors = Some(self.cursors_in_view());
                 } else {
                     self.cursors = None;
                 }
@@ -198,10 +215,11 @@ impl PlotsPanel {
         let h = ((ui.available_height() - 10.0) / shown as f32).max(60.0);
         let link = ui.scope_id().with("time axis");
         let frozen = self.frozen;
-        let mut moved_to = None;
+        let mut moved = None;
+        let mut shown_x = self.shown_x;
         for (g, _) in self.order.iter().filter(|(_, shown)| *shown) {
-            // The previous run, shifted so that its start lines up with this run's (before this
-            // run starts, at its own times: both count from 0).
+            // The previous run, shifted so that its start lines up with this run's Start (before
+            // this run starts, with the rig's time since its reset: both count from 0).
             let previous = run
                 .previous
                 .as_ref()
@@ -216,6 +234,8 @@ impl PlotsPanel {
                 .legend(Legend::default())
                 .link_axis(link, [true, false])
                 .allow_drag(cursors.is_none())
+                .allow_scroll(cursors.is_none())
+                .allow_boxed_zoom(cursors.is_none())
                 .y_axis_label(format!("{} [{}]", g.name(), g.unit()))
                 .show(ui, |p| {
                     // Live, the window follows the data; frozen, the data are those of the
@@ -253,18 +273,41 @@ impl PlotsPanel {
                         p.vline(VLine::new("", x).color(Color32::from_rgb(255, 210, 80)));
                     }
                     let r = p.response();
-                    (r.clicked() || r.dragged())
-                        .then(|| p.pointer_coordinate())
-                        .flatten()
-                        .map(|c| c.x)
+                    let x = p.pointer_coordinate().map(|c| c.x);
+                    let primary = egui::PointerButton::Primary;
+                    let action = if r.drag_started_by(primary) {
+                        x.map(CursorAction::DragStart)
+                    } else if r.dragged_by(primary) {
+                        x.map(CursorAction::Drag)
+                    } else if r.clicked_by(primary) {
+                        x.map(CursorAction::Click)
+                    } else {
+                        None
+                    };
+                    (action, (a, b))
                 });
-            if let Some(x) = r.inner {
-                moved_to = Some(x);
+            let (action, x_range) = r.inner;
+            shown_x = x_range;
+            if action.is_some() {
+                moved = action;
             }
         }
-        if let (Some(x), Some(c)) = (moved_to, self.cursors.as_mut()) {
-            let k = usize::from((x - c[1]).abs() < (x - c[0]).abs());
-            c[k] = x;
+        self.shown_x = shown_x;
+        if let Some(c) = self.cursors.as_mut() {
+            let nearer = |c: &[f64; 2], x: f64| usize::from((x - c[1]).abs() < (x - c[0]).abs());
+            match moved {
+                Some(CursorAction::Click(x)) => c[nearer(c, x)] = x,
+                Some(CursorAction::DragStart(x)) => {
+                    let k = nearer(c, x);
+                    self.dragging = Some(k);
+                    c[k] = x;
+                }
+                Some(CursorAction::Drag(x)) => {
+                    let k = *self.dragging.get_or_insert_with(|| nearer(c, x));
+                    c[k] = x;
+                }
+                None => self.dragging = None,
+            }
         }
     }
 
