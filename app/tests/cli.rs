@@ -555,3 +555,97 @@ fn run_injects_faults_and_names_the_reaction() {
         "{err}"
     );
 }
+
+/// A triggered capture around an injected fault: the trigger is the tick the fault's event
+/// names, and the file holds exactly the ticks from `--pre` before it to `--post` after it, row
+/// for row the run's own CSV. A bookmark lands in the events at its time.
+#[test]
+fn a_capture_holds_exactly_the_ticks_around_a_fault_trigger() {
+    let dir = std::env::temp_dir().join(format!("contourlab-capture-cli-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (csv, events) = (dir.join("full.csv"), dir.join("ev.jsonl"));
+    let (code, out, err) = contourlab(&[
+        "run",
+        "--fault",
+        "force-spike@40",
+        "--capture",
+        "faults_injected > 0",
+        "--pre",
+        "0.25",
+        "--post",
+        "0.5",
+        "--capture-dir",
+        dir.to_str().unwrap(),
+        "--bookmark",
+        "before the spike@39.5",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--events",
+        events.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let lines = std::fs::read_to_string(&events).unwrap();
+    let ev: Vec<serde_json::Value> = lines
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let fault = ev
+        .iter()
+        .find(|e| e["kind"] == "fault" && e["state"] == "began")
+        .expect("the fault's event");
+    let trigger = fault["tick"].as_u64().unwrap();
+    let captures = v["captures"].as_array().unwrap();
+    assert_eq!(captures.len(), 1, "{captures:?}");
+    let c = &captures[0];
+    assert_eq!(c["trigger_tick"], trigger);
+    assert_eq!(c["first_tick"], trigger - 250);
+    assert_eq!(c["last_tick"], trigger + 500);
+    assert_eq!(c["complete"], true);
+    let capture = std::fs::read_to_string(dir.join("capture-001.csv")).unwrap();
+    let full = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<&str> = full.lines().collect();
+    let expected: Vec<&str> = std::iter::once(rows[0])
+        .chain(
+            rows[1 + trigger as usize - 250..=1 + trigger as usize + 500]
+                .iter()
+                .copied(),
+        )
+        .collect();
+    assert_eq!(capture.lines().collect::<Vec<_>>(), expected);
+    let bookmark = ev
+        .iter()
+        .find(|e| e["kind"] == "bookmark")
+        .expect("the bookmark");
+    assert_eq!(bookmark["label"], "before the spike");
+    assert_eq!(bookmark["tick"], 39_500);
+    // A second run in the same folder numbers its capture on.
+    let (code, out, err) = contourlab(&[
+        "run",
+        "--fault",
+        "force-spike@40",
+        "--capture",
+        "faults_injected > 0",
+        "--capture-dir",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("capture-002.csv, trigger at tick"), "{out}");
+    // A condition on a signal that does not exist: refused before anything runs.
+    let (code, out, err) = contourlab(&[
+        "run",
+        "--capture",
+        "force_normal < 1",
+        "--capture-dir",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(out.is_empty(), "{out}");
+    assert!(
+        err.contains("at column 1: \"force_normal\" is not a signal; the signals are"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -930,6 +930,17 @@ fn a_layout_saves_and_loads_back() {
         (got[0] - widths[0]).abs() < 1.0 && (got[1] - widths[1]).abs() < 1.0,
         "{got:?} against {widths:?}"
     );
+    // The widths a file asks for are the widths drawn.
+    // (Wider than the panels' contents: a panel is never drawn narrower than what it holds.)
+    std::fs::write(&path, "left_panel_px = 500.0\nright_panel_px = 600.0\n").unwrap();
+    click(&mut h2, "Load layout");
+    h2.step();
+    h2.step();
+    let got = h2.state().panel_widths;
+    assert!(
+        (got[0] - 500.0).abs() < 1.0 && (got[1] - 600.0).abs() < 1.0,
+        "{got:?}"
+    );
     // A bad layout: said, nothing changed.
     std::fs::write(&path, "window_s = 0.5\n").unwrap();
     h2.state_mut().plots.window_s = 40.0;
@@ -981,5 +992,93 @@ fn a_bad_recording_is_refused_and_changes_nothing() {
             .is_some()
     );
     assert!(h.state().run.previous.is_none());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The Capture panel arms a trigger on the telemetry thread's stream: a Stop raises it, and the
+/// file holds the ticks from `pre` before the first stopped tick to `post` after it. Bookmarks
+/// from the button and Ctrl+B come back as the run's events. A bad condition is refused.
+#[test]
+fn the_capture_panel_captures_a_stop_and_bookmarks_reach_the_events() {
+    let dir = std::env::temp_dir().join(format!("contourlab-gui-capture-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut h = harness(bench());
+    h.get_by_label("Start").click();
+    step_until(&mut h, "running", |b| {
+        b.run.last.is_some_and(|s| s.tel.phase != Phase::Idle)
+    });
+    click(&mut h, "Capture and bookmarks");
+    type_into(&mut h, "bookmark", "here");
+    click(&mut h, "Bookmark");
+    step_until(&mut h, "the bookmark's event", |b| {
+        b.log.iter().any(|e| e.text == "bookmark: here")
+    });
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::B);
+    h.step();
+    // The label field still holds "here": the key sends it again.
+    step_until(&mut h, "the second bookmark", |b| {
+        b.log.iter().filter(|e| e.text == "bookmark: here").count() == 2
+    });
+    // A bad condition: refused with where and why.
+    type_into(&mut h, "trigger", "phase = stopped");
+    click(&mut h, "Arm");
+    assert!(
+        h.query_by_label_contains("at column 7: \"=\": write \"==\"")
+            .is_some()
+    );
+    type_into(&mut h, "trigger", "phase == stopped");
+    {
+        let c = &mut h.state_mut().capture;
+        c.pre_s = 0.5;
+        c.post_s = 0.2;
+        c.dir = dir.to_str().unwrap().to_string();
+    }
+    click(&mut h, "Arm");
+    step_until(&mut h, "armed", |b| {
+        matches!(
+            b.link.streaming.capture,
+            contourlab::telemetry::CaptureState::Armed { .. }
+        )
+    });
+    // The pre-trigger ticks are those after arming: a second of them before the Stop.
+    let armed_at = h.state().run.now_s();
+    step_until(&mut h, "a second armed", |b| b.run.now_s() > armed_at + 1.0);
+    h.get_by_label("Stop").click();
+    step_until(&mut h, "the capture written", |b| {
+        matches!(
+            b.link.streaming.capture,
+            contourlab::telemetry::CaptureState::Done { .. }
+        )
+    });
+    let contourlab::telemetry::CaptureState::Done { taken, error } =
+        h.state().link.streaming.capture.clone()
+    else {
+        unreachable!()
+    };
+    assert_eq!(error, None);
+    assert_eq!(taken.len(), 1);
+    let c = &taken[0];
+    assert!(c.complete);
+    assert_eq!(c.ticks, (c.trigger_tick - 500, c.trigger_tick + 200));
+    let text = std::fs::read_to_string(dir.join("capture-001.csv")).unwrap();
+    let phase: Vec<f64> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(phase.len(), 701, "500 before, the trigger, 200 after");
+    assert_eq!(
+        phase[500],
+        Phase::Stopped.code(),
+        "the trigger row is the first stopped"
+    );
+    assert_ne!(phase[499], Phase::Stopped.code());
+    assert!(
+        h.state()
+            .log
+            .iter()
+            .any(|e| e.text.starts_with("capture triggered at"))
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -32,6 +32,7 @@
 
 pub mod bench;
 pub mod calibrate;
+pub mod capture;
 mod error;
 pub mod events;
 pub mod experiments;

@@ -105,9 +105,23 @@ impl RunSetup {
         &self,
         duration_secs: f64,
         cancelled: impl Fn() -> bool,
+        on_tick: impl FnMut(&Sample, &[RunEvent]),
+    ) -> RunOutcome {
+        self.run_with_bookmarks(duration_secs, cancelled, &[], on_tick)
+    }
+
+    /// As [`RunSetup::run`], putting each bookmark `(time_s, label)` into the run at the first
+    /// tick at or after its time (seconds from the run's start; `bookmarks` sorted by time).
+    /// Bookmarks change no number of the run.
+    pub fn run_with_bookmarks(
+        &self,
+        duration_secs: f64,
+        cancelled: impl Fn() -> bool,
+        bookmarks: &[(f64, crate::events::BookmarkLabel)],
         mut on_tick: impl FnMut(&Sample, &[RunEvent]),
     ) -> RunOutcome {
         let mut rig = self.rig();
+        let mut next_bookmark = 0;
         let mut observer = MetricsObserver::new(&self.workpiece.contour);
         let ticks = (duration_secs / CONTROL_DT_SECS).round() as u64;
         let mut max_s: f64 = 0.0;
@@ -119,6 +133,12 @@ impl RunSetup {
         let mut stopped_for = 0u64;
         let mut at_rest = 0u32;
         while done < ticks || stop.is_some() {
+            while let Some((at_s, label)) = bookmarks.get(next_bookmark)
+                && *at_s <= done as f64 * CONTROL_DT_SECS
+            {
+                rig.bookmark(*label);
+                next_bookmark += 1;
+            }
             let out = rig.step();
             // By reference: a sample is half a kilobyte, and copies of it per tick add up.
             let s = &out.sample;

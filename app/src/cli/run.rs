@@ -5,6 +5,7 @@ use super::{SetupArgs, SimArgs, out};
 use anyhow::{Result, bail};
 use contourlab::rerun_log::RrdSink;
 use serde_json::json;
+use sim::capture::{CaptureFile, CaptureSpec, Capturer, Condition};
 use sim::{CsvSink, EventsSink, Metrics, Recording, RunSetup, Tee};
 use std::path::PathBuf;
 
@@ -24,6 +25,27 @@ pub(crate) struct RunArgs {
     /// reset, bookmark) to this file, one JSON object per line (must not exist).
     #[arg(long, value_name = "FILE.jsonl")]
     events: Option<PathBuf>,
+    /// Put a named marker into the run's events SECS after its start (repeatable): in the
+    /// events file, the `.rrd` and the event lines.
+    #[arg(long, value_name = "LABEL@SECS")]
+    bookmark: Vec<String>,
+    /// Triggered capture: on each rising edge of this condition on the signals (e.g.
+    /// "force_normal_n < 1", "abs(velocity_error_m_s) > 0.005 and phase == tracking"), write
+    /// the ticks from --pre before to --post after it to DIR/capture-NNN.csv (docs/recordings.md).
+    #[arg(long, value_name = "CONDITION", requires = "capture_dir")]
+    capture: Option<String>,
+    /// Seconds before the trigger tick a capture holds.
+    #[arg(long, value_name = "SECS", default_value_t = 1.0, requires = "capture")]
+    pre: f64,
+    /// Seconds after the trigger tick a capture holds.
+    #[arg(long, value_name = "SECS", default_value_t = 2.0, requires = "capture")]
+    post: f64,
+    /// Captures to take at most.
+    #[arg(long, value_name = "N", default_value_t = 1, requires = "capture")]
+    captures: u32,
+    /// Folder of the captures (must exist).
+    #[arg(long, value_name = "DIR", requires = "capture")]
+    capture_dir: Option<PathBuf>,
     /// Geometry rate of the recording, Hz (time series are always at 1 kHz).
     #[arg(long, default_value_t = 50.0)]
     geometry_hz: f64,
@@ -38,7 +60,30 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
     let wp = a.setup.workpiece(&plant)?;
     let setup =
         RunSetup::new(cfg.params, plant, wp.clone(), a.sim.seed).with_faults(a.setup.fault_plan()?);
+    let bookmarks = a
+        .bookmark
+        .iter()
+        .map(|b| parse_bookmark(b))
+        .collect::<Result<Vec<_>>>()?;
+    let mut bookmarks = bookmarks;
+    bookmarks.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let capture_spec = match (&a.capture, &a.capture_dir) {
+        (Some(c), Some(dir)) => {
+            let spec = CaptureSpec {
+                condition: Condition::parse(c)?,
+                pre_s: a.pre,
+                post_s: a.post,
+                captures: a.captures,
+                dir: dir.clone(),
+            };
+            spec.check().map_err(anyhow::Error::msg)?;
+            Some(spec)
+        }
+        _ => None,
+    };
     // Every file is created (and checked) before anything runs.
+    let mut capturer = capture_spec.map(Capturer::new).transpose()?;
+    let mut capture_error = None;
     let csv = a.csv.as_deref().map(CsvSink::create).transpose()?;
     let events = a.events.as_deref().map(EventsSink::create).transpose()?;
     let rrd = match &a.save {
@@ -53,11 +98,29 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
     };
     let any = csv.is_some() || rrd.is_some() || events.is_some();
     let mut recording = any.then(|| Recording::new(Tee(Tee(csv, events), rrd)));
-    let out = setup.run(a.sim.duration, contourlab::interrupted, |s, e| {
-        if let Some(r) = recording.as_mut() {
-            r.push(s, e);
-        }
-    });
+    let out = setup.run_with_bookmarks(
+        a.sim.duration,
+        contourlab::interrupted,
+        &bookmarks,
+        |s, e| {
+            if let Some(r) = recording.as_mut() {
+                r.push(s, e);
+            }
+            if let Some(c) = capturer.as_mut()
+                && let Err(err) = c.push(s)
+            {
+                // A capture that cannot be written ends the capturing, not the run.
+                capture_error = Some(err);
+                capturer = None;
+            }
+        },
+    );
+    if let Some(c) = capturer.as_mut()
+        && let Err(err) = c.finish()
+    {
+        capture_error = Some(err);
+    }
+    let captures: Vec<CaptureFile> = capturer.map(|c| c.taken().to_vec()).unwrap_or_default();
     if let Some(r) = recording.as_mut() {
         r.metrics(out.stop_time_s.unwrap_or(out.end_time_s), &out.metrics);
     }
@@ -90,9 +153,17 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
                     "missed_ticks": out.monitor.missed_ticks,
                     "stale_force_ticks": out.monitor.stale_force_ticks,
                 },
+                "captures": captures.iter().map(|c| json!({
+                    "path": c.path.display().to_string(),
+                    "trigger_tick": c.trigger_tick,
+                    "trigger_time_s": c.trigger_time_s,
+                    "first_tick": c.ticks.0,
+                    "last_tick": c.ticks.1,
+                    "complete": c.complete,
+                })).collect::<Vec<_>>(),
             }))?
         )?;
-        return Ok(());
+        return capture_result(capture_error);
     }
     out!(
         "{} on {} (seed {}, {:.3} s simulated)",
@@ -127,13 +198,68 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
             contourlab::rerun_log::parts_label(p, rrd_parts)
         )?;
     }
+    if a.capture.is_some() {
+        if captures.is_empty() {
+            out!("capture: the condition never rose; no capture written")?;
+        }
+        for (i, c) in captures.iter().enumerate() {
+            out!(
+                "capture {}: {}, trigger at tick {} ({:.3} s), ticks {} to {}{}",
+                i + 1,
+                c.path.display(),
+                c.trigger_tick,
+                c.trigger_time_s,
+                c.ticks.0,
+                c.ticks.1,
+                if c.complete {
+                    ""
+                } else {
+                    " (the run ended before its post-trigger time)"
+                }
+            )?;
+        }
+    }
     if contourlab::interrupted() {
         out!(
             "interrupted (Ctrl+C) after {} ticks; the files hold every tick run",
             out.ticks
         )?;
     }
-    Ok(())
+    capture_result(capture_error)
+}
+
+/// The run's result when a capture could not be written: an error naming the file (the run
+/// itself went to its end, and its files are complete).
+fn capture_result(e: Option<sim::RecordError>) -> Result<()> {
+    match e {
+        Some(e) => bail!("capture stopped: {}", sim::report(&e)),
+        None => Ok(()),
+    }
+}
+
+/// `LABEL@SECS`: a bookmark's label and its time after the run's start.
+fn parse_bookmark(text: &str) -> Result<(f64, sim::events::BookmarkLabel)> {
+    let Some((label, at)) = text.rsplit_once('@') else {
+        bail!("--bookmark {text:?}: write LABEL@SECS, e.g. \"corner@42.5\"");
+    };
+    let secs: f64 = at
+        .trim()
+        .parse()
+        .map_err(|_| anyhow::anyhow!("--bookmark {text:?}: {at:?} is not a time in seconds"))?;
+    if !(secs.is_finite() && secs >= 0.0) {
+        bail!("--bookmark {text:?}: the time must be 0 s or later");
+    }
+    let label = label.trim();
+    if label.is_empty() {
+        bail!("--bookmark {text:?}: the label is empty");
+    }
+    if label.len() > sim::events::BOOKMARK_LABEL_BYTES {
+        bail!(
+            "--bookmark {text:?}: the label is longer than {} bytes",
+            sim::events::BOOKMARK_LABEL_BYTES
+        );
+    }
+    Ok((secs, sim::events::bookmark_label(label)))
 }
 
 /// One line per metric of the table: key, value (3 decimals) and unit.

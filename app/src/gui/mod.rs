@@ -12,6 +12,7 @@
 //! on the rig), [`MetricsPanel`], [`RerunPanel`], [`SweepPanel`], [`FaultsPanel`], the top bar
 //! and the displays; [`RunView`] is the run as the window has it and [`EventLog`] its log.
 
+mod capture;
 mod compare;
 mod displays;
 mod faults;
@@ -30,6 +31,7 @@ mod top_bar;
 mod window;
 mod workspace;
 
+pub use capture::CapturePanel;
 pub use compare::{CompareBox, OpenError, OpenedRecording, read_recording};
 pub use faults::FaultsPanel;
 pub use history::{History, Row};
@@ -152,6 +154,8 @@ pub struct Workbench {
     pub top: TopBar,
     /// The Compare box (a recording opened as the previous run).
     pub compare: CompareBox,
+    /// The Capture panel (triggered capture, bookmarks).
+    pub capture: CapturePanel,
     /// The side panels' widths as last drawn (left, right), px.
     pub panel_widths: [f32; 2],
     /// Widths a layout asked for, applied at the next frame.
@@ -226,6 +230,7 @@ impl Workbench {
             faults: FaultsPanel::default(),
             top: TopBar::default(),
             compare: CompareBox::default(),
+            capture: CapturePanel::default(),
             panel_widths: [LEFT_PANEL_PX, RIGHT_PANEL_PX],
             pending_widths: [None, None],
             layout_path: "layout.toml".into(),
@@ -390,7 +395,7 @@ impl Workbench {
             v => v.clone(),
         };
         let setup = RunSetup::new(
-            self.params.applied,
+            self.params.live(),
             self.workspace.plant,
             wp.clone(),
             self.link.seed,
@@ -451,6 +456,12 @@ impl Workbench {
         let opened = read_recording(std::path::Path::new(path), run::history_capacity())?;
         let now_s = self.run.now_s();
         let set = match opened.params {
+            // The reference page in force runs the rig: comparing must not change what runs.
+            Some(_) if self.params.page == Page::Reference => format!(
+                "its set ({}) not put on the reference page, which is in force: switch to the \
+                 working page and open it again",
+                opened.params_path.display()
+            ),
             Some(p) => {
                 self.params.set_reference(
                     p,
@@ -483,9 +494,12 @@ impl Workbench {
 
     /// The window's layout as it is now: the plots, their checkboxes, the panels' widths.
     pub fn layout(&self) -> Layout {
+        // A panel dragged beyond what a layout file accepts is saved at the nearest width it
+        // does, so the window always reads its own layout back.
+        let px = |w: f32| Some(w.clamp(layout::PANEL_PX.0, layout::PANEL_PX.1));
         Layout {
-            left_panel_px: Some(self.panel_widths[0]),
-            right_panel_px: Some(self.panel_widths[1]),
+            left_panel_px: px(self.panel_widths[0]),
+            right_panel_px: px(self.panel_widths[1]),
             ..self.plots.layout()
         }
     }
@@ -564,6 +578,8 @@ impl Workbench {
         let now_s = self.run.now_s();
         self.params
             .shortcuts(ui.ctx(), &mut self.link, &mut self.log, now_s);
+        self.capture
+            .shortcuts(ui.ctx(), &mut self.link, &mut self.log, now_s);
         egui::Panel::top("buttons").show(ui, |ui| {
             self.top
                 .ui(ui, &mut self.link, &mut self.log, &self.run, &self.rerun);
@@ -633,6 +649,11 @@ impl Workbench {
                             &mut self.log,
                             now_s,
                         );
+                    });
+                egui::CollapsingHeader::new("Capture and bookmarks")
+                    .default_open(false)
+                    .show(ui, |ui| {
+                        self.capture.ui(ui, &mut self.link, &mut self.log, now_s);
                     });
                 egui::CollapsingHeader::new("Faults")
                     .default_open(false)

@@ -290,7 +290,8 @@ impl ParamsPanel {
         true
     }
 
-    /// Puts the other page in force on the rig, through the same validated path as an edit.
+    /// Puts the other page in force on the rig: its set goes to the loop as the next version,
+    /// as an edit's does (every set on either page was validated when it got there).
     pub fn switch_page(&mut self, link: &mut Link, log: &mut EventLog, now_s: f64) {
         self.page = match self.page {
             Page::Working => Page::Reference,

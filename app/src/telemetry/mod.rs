@@ -41,6 +41,34 @@ pub enum TelemetryCommand {
     SetViewer(ViewerTarget),
     /// Geometry rate of the live and recorded streams, Hz; applies to running streams.
     SetGeometryHz(f64),
+    /// Arm a triggered capture on the stream (replacing one armed before).
+    StartCapture(Box<sim::capture::CaptureSpec>),
+    /// Disarm the capture (a file being written keeps what it has).
+    StopCapture,
+}
+
+/// The window's triggered capture, as the telemetry thread has it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum CaptureState {
+    /// None armed.
+    #[default]
+    Off,
+    /// Waiting for the condition, or writing a capture.
+    Armed {
+        /// The condition.
+        condition: String,
+        /// The captures taken so far.
+        taken: Vec<sim::capture::CaptureFile>,
+        /// How many it takes.
+        captures: u32,
+    },
+    /// Done (all taken, disarmed, or a write failed: `error`).
+    Done {
+        /// The captures taken.
+        taken: Vec<sim::capture::CaptureFile>,
+        /// Why it stopped early, if it did.
+        error: Option<String>,
+    },
 }
 
 /// The run's metrics as the telemetry thread's [`MetricsObserver`] has them, for the window.
@@ -176,6 +204,8 @@ pub struct TelemetryStatus {
     pub window_msg_drops: u64,
     /// The recording.
     pub recording: RecordingState,
+    /// The triggered capture.
+    pub capture: CaptureState,
     /// Fraction of one core the telemetry thread was busy over the last second.
     pub busy_fraction: f64,
 }
@@ -278,6 +308,7 @@ pub fn spawn(
                 geometry_hz,
                 live: None,
                 recorder: None,
+                capturer: None,
                 local: TelemetryStatus::default(),
                 notices: Vec::new(),
                 batch: Vec::with_capacity(64),
@@ -316,6 +347,8 @@ struct Worker {
     geometry_hz: f64,
     live: Option<LiveSender>,
     recorder: Option<Recorder>,
+    /// The window's triggered capture, on the lossless stream.
+    capturer: Option<sim::capture::Capturer>,
     local: TelemetryStatus,
     notices: Vec<Notice>,
     batch: Vec<Sample>,
@@ -387,6 +420,7 @@ impl Worker {
             std::thread::sleep(Duration::from_millis(2));
         }
         self.stop_recording();
+        self.stop_capture(None);
         self.live = None;
         self.publish();
     }
@@ -430,6 +464,8 @@ impl Worker {
             TelemetryCommand::StartRecording(dir) => self.start_recording(&dir),
             TelemetryCommand::StopRecording => self.stop_recording(),
             TelemetryCommand::SetViewer(v) => self.set_viewer(&v),
+            TelemetryCommand::StartCapture(spec) => self.start_capture(*spec),
+            TelemetryCommand::StopCapture => self.stop_capture(None),
             TelemetryCommand::SetGeometryHz(hz) => {
                 self.geometry_hz = hz;
                 if let Some(r) = &mut self.recorder {
@@ -439,6 +475,83 @@ impl Worker {
                     l.try_send(LiveMsg::GeometryHz(hz));
                 }
             }
+        }
+    }
+
+    fn start_capture(&mut self, spec: sim::capture::CaptureSpec) {
+        self.stop_capture(None);
+        let (condition, captures) = (spec.condition.text().to_string(), spec.captures);
+        match sim::capture::Capturer::new(spec) {
+            Ok(c) => {
+                self.notice(
+                    NoticeLevel::Info,
+                    format!("capture armed: {condition} ({captures} at most)"),
+                );
+                self.local.capture = CaptureState::Armed {
+                    condition,
+                    taken: Vec::new(),
+                    captures,
+                };
+                self.capturer = Some(c);
+            }
+            Err(e) => {
+                let text = format!("capture not armed: {}", sim::report(&e));
+                self.local.capture = CaptureState::Done {
+                    taken: Vec::new(),
+                    error: Some(text.clone()),
+                };
+                self.notice(NoticeLevel::Error, text);
+            }
+        }
+    }
+
+    /// Disarms the capture (`error`: why, when a write failed).
+    fn stop_capture(&mut self, error: Option<String>) {
+        let Some(mut c) = self.capturer.take() else {
+            return;
+        };
+        let error = error.or_else(|| c.finish().err().map(|e| sim::report(&e)));
+        let taken = c.taken().to_vec();
+        let text = match &error {
+            Some(e) => format!("capture stopped: {e}"),
+            None => format!("capture done: {} file(s)", taken.len()),
+        };
+        let level = if error.is_some() {
+            NoticeLevel::Error
+        } else {
+            NoticeLevel::Info
+        };
+        self.notice(level, text);
+        self.local.capture = CaptureState::Done { taken, error };
+    }
+
+    /// One tick for the capture: a trigger is said; the last capture written disarms it.
+    fn capture_tick(&mut self, s: &Sample) {
+        let Some(c) = &mut self.capturer else {
+            return;
+        };
+        match c.push(s) {
+            Ok(Some(f)) => {
+                let text = format!(
+                    "capture triggered at {:.3} s: {}",
+                    f.trigger_time_s,
+                    f.path.display()
+                );
+                self.notice(NoticeLevel::Info, text);
+            }
+            Ok(None) => {}
+            Err(e) => return self.stop_capture(Some(sim::report(&e))),
+        }
+        let Some(c) = &self.capturer else {
+            return;
+        };
+        if let CaptureState::Armed { taken, .. } = &mut self.local.capture
+            && taken.as_slice() != c.taken()
+        {
+            *taken = c.taken().to_vec();
+        }
+        if !c.armed() {
+            self.stop_capture(None);
         }
     }
 
@@ -543,6 +656,7 @@ impl Worker {
         let events = std::mem::take(&mut self.tick_events);
         self.fan_out_events(&events);
         let observed = self.observer.observe(&events, &s);
+        self.capture_tick(&s);
         if self.window.push(s).is_err() {
             self.local.window_drops += 1;
         }

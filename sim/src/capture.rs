@@ -1,0 +1,684 @@
+//! Triggered capture, as a recorder trigger of ControlDesk or an oscilloscope's single shot: a
+//! condition on the signals of the signal table ([`Condition`]), a pre-trigger and a
+//! post-trigger time, how many captures, and auto-numbered files ([`Capturer`]).
+//!
+//! A condition reads like `force_normal_n < 1`, `abs(velocity_error_m_s) > 0.005`,
+//! `phase == stopped`, or several joined with `and`, `or`, `not` and parentheses:
+//!
+//! ```text
+//! condition := or
+//! or        := and ("or" and)*            ("||" too)
+//! and       := not ("and" not)*           ("&&" too)
+//! not       := "not" not | compare        ("!" too)
+//! compare   := sum (("<" | "<=" | ">" | ">=" | "==" | "!=") sum)?
+//! sum       := product (("+" | "-") product)*
+//! product   := unary (("*" | "/") unary)*
+//! unary     := "-" unary | atom
+//! atom      := NUMBER | SIGNAL | PHASE | "abs" "(" or ")" | "(" or ")"
+//! ```
+//!
+//! `SIGNAL` is any column of the signal table (`sim::signals::SIGNALS`, SI units, flags 0 or 1),
+//! `phase` is `phase_code`, and a phase's name (`idle`, `bias_capture`, `move_to_start`,
+//! `settle`, `approach`, `tracking`, `stopped`) is its code, so `phase == tracking` reads as it
+//! says. The whole condition must be a comparison or a logical combination of them. A capture
+//! fires on the condition's rising edge (false at the tick before, true at this one; at the
+//! first tick a true condition fires), and takes the ticks from `pre` before the trigger tick to
+//! `post` after it. It is evaluated on the recorded stream (the headless run's ticks, the
+//! telemetry thread's lossless stream in the window), never on the 1 kHz thread.
+
+use crate::error::RecordError;
+use crate::sample::{CONTROL_DT_SECS, Sample};
+use crate::signals::{SIGNALS, Signal};
+use crate::sink::{csv_header, write_csv_row};
+use std::collections::VecDeque;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Why a condition cannot be used: where in its text (a byte offset from 0) and why.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("capture condition {text:?}, at column {column}: {why}")]
+pub struct ConditionError {
+    /// The condition as given.
+    pub text: String,
+    /// Where (1 is the first character).
+    pub column: usize,
+    /// What is wrong there.
+    pub why: String,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum Token {
+    Number(f64),
+    Name(String),
+    Op(&'static str),
+    Open,
+    Close,
+}
+
+fn tokens(text: &str) -> Result<Vec<(usize, Token)>, (usize, String)> {
+    let b = text.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < b.len() {
+        let c = b[i] as char;
+        if c.is_ascii_whitespace() {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        if c.is_ascii_digit() || (c == '.' && b.get(i + 1).is_some_and(u8::is_ascii_digit)) {
+            while i < b.len()
+                && ((b[i] as char).is_ascii_alphanumeric()
+                    || b[i] == b'.'
+                    || ((b[i] == b'+' || b[i] == b'-') && matches!(b[i - 1], b'e' | b'E')))
+            {
+                i += 1;
+            }
+            let t = &text[start..i];
+            let v = t
+                .parse::<f64>()
+                .map_err(|_| (start, format!("{t:?} is not a number")))?;
+            out.push((start, Token::Number(v)));
+        } else if c.is_ascii_alphabetic() || c == '_' {
+            while i < b.len() && ((b[i] as char).is_ascii_alphanumeric() || b[i] == b'_') {
+                i += 1;
+            }
+            out.push((start, Token::Name(text[start..i].to_string())));
+        } else if c == '(' {
+            out.push((start, Token::Open));
+            i += 1;
+        } else if c == ')' {
+            out.push((start, Token::Close));
+            i += 1;
+        } else {
+            const OPS: [&str; 15] = [
+                "<=", ">=", "==", "!=", "&&", "||", "<", ">", "+", "-", "*", "/", "!", "=", "&",
+            ];
+            let Some(op) = OPS.iter().find(|o| text[i..].starts_with(**o)) else {
+                return Err((start, format!("{c:?} is not part of a condition")));
+            };
+            if matches!(*op, "=" | "&") {
+                let want = if *op == "=" { "==" } else { "&&" };
+                return Err((start, format!("{op:?}: write {want:?}")));
+            }
+            out.push((start, Token::Op(op)));
+            i += op.len();
+        }
+    }
+    Ok(out)
+}
+
+/// A parsed expression (numbers; comparisons and logic give 1 or 0).
+#[derive(Clone, Debug)]
+enum Expr {
+    Number(f64),
+    Signal(&'static Signal),
+    Abs(Box<Expr>),
+    Neg(Box<Expr>),
+    Not(Box<Expr>),
+    Binary(&'static str, Box<Expr>, Box<Expr>),
+}
+
+impl Expr {
+    fn eval(&self, s: &Sample) -> f64 {
+        let truth = |b: bool| if b { 1.0 } else { 0.0 };
+        match self {
+            Self::Number(v) => *v,
+            Self::Signal(sig) => (sig.get)(s),
+            Self::Abs(e) => e.eval(s).abs(),
+            Self::Neg(e) => -e.eval(s),
+            Self::Not(e) => truth(e.eval(s) == 0.0),
+            Self::Binary(op, a, b) => {
+                let (x, y) = (a.eval(s), b.eval(s));
+                match *op {
+                    "+" => x + y,
+                    "-" => x - y,
+                    "*" => x * y,
+                    "/" => x / y,
+                    "<" => truth(x < y),
+                    "<=" => truth(x <= y),
+                    ">" => truth(x > y),
+                    ">=" => truth(x >= y),
+                    "==" => truth(x == y),
+                    "!=" => truth(x != y),
+                    "and" => truth(x != 0.0 && y != 0.0),
+                    _ => truth(x != 0.0 || y != 0.0),
+                }
+            }
+        }
+    }
+
+    /// Whether the value is a truth (a comparison or logic), not a number.
+    fn is_truth(&self) -> bool {
+        match self {
+            Self::Not(_) => true,
+            Self::Binary(op, _, _) => !matches!(*op, "+" | "-" | "*" | "/"),
+            _ => false,
+        }
+    }
+}
+
+struct Parser<'a> {
+    toks: &'a [(usize, Token)],
+    at: usize,
+    end: usize,
+}
+
+type Parsed = Result<Expr, (usize, String)>;
+
+impl Parser<'_> {
+    fn peek(&self) -> Option<&Token> {
+        self.toks.get(self.at).map(|(_, t)| t)
+    }
+
+    fn pos(&self) -> usize {
+        self.toks.get(self.at).map_or(self.end, |(p, _)| *p)
+    }
+
+    fn word(&self, w: &str) -> bool {
+        matches!(self.peek(), Some(Token::Name(n)) if n == w)
+    }
+
+    fn op(&self, o: &str) -> bool {
+        matches!(self.peek(), Some(Token::Op(x)) if *x == o)
+    }
+
+    fn or(&mut self) -> Parsed {
+        let mut e = self.and()?;
+        while self.word("or") || self.op("||") {
+            self.at += 1;
+            e = Expr::Binary("or", Box::new(e), Box::new(self.and()?));
+        }
+        Ok(e)
+    }
+
+    fn and(&mut self) -> Parsed {
+        let mut e = self.not()?;
+        while self.word("and") || self.op("&&") {
+            self.at += 1;
+            e = Expr::Binary("and", Box::new(e), Box::new(self.not()?));
+        }
+        Ok(e)
+    }
+
+    fn not(&mut self) -> Parsed {
+        if self.word("not") || self.op("!") {
+            self.at += 1;
+            return Ok(Expr::Not(Box::new(self.not()?)));
+        }
+        self.compare()
+    }
+
+    fn compare(&mut self) -> Parsed {
+        let a = self.sum()?;
+        for op in ["<=", ">=", "==", "!=", "<", ">"] {
+            if self.op(op) {
+                self.at += 1;
+                let b = self.sum()?;
+                return Ok(Expr::Binary(op, Box::new(a), Box::new(b)));
+            }
+        }
+        Ok(a)
+    }
+
+    fn sum(&mut self) -> Parsed {
+        let mut e = self.product()?;
+        loop {
+            let op = if self.op("+") {
+                "+"
+            } else if self.op("-") {
+                "-"
+            } else {
+                return Ok(e);
+            };
+            self.at += 1;
+            e = Expr::Binary(op, Box::new(e), Box::new(self.product()?));
+        }
+    }
+
+    fn product(&mut self) -> Parsed {
+        let mut e = self.unary()?;
+        loop {
+            let op = if self.op("*") {
+                "*"
+            } else if self.op("/") {
+                "/"
+            } else {
+                return Ok(e);
+            };
+            self.at += 1;
+            e = Expr::Binary(op, Box::new(e), Box::new(self.unary()?));
+        }
+    }
+
+    fn unary(&mut self) -> Parsed {
+        if self.op("-") {
+            self.at += 1;
+            return Ok(Expr::Neg(Box::new(self.unary()?)));
+        }
+        self.atom()
+    }
+
+    fn close(&mut self) -> Result<(), (usize, String)> {
+        if matches!(self.peek(), Some(Token::Close)) {
+            self.at += 1;
+            Ok(())
+        } else {
+            Err((self.pos(), "expected \")\"".into()))
+        }
+    }
+
+    fn atom(&mut self) -> Parsed {
+        let pos = self.pos();
+        let Some(t) = self.peek().cloned() else {
+            return Err((pos, "the condition ends where a value is expected".into()));
+        };
+        self.at += 1;
+        match t {
+            Token::Number(v) => Ok(Expr::Number(v)),
+            Token::Open => {
+                let e = self.or()?;
+                self.close()?;
+                Ok(e)
+            }
+            Token::Name(n) if n == "abs" => {
+                if !matches!(self.peek(), Some(Token::Open)) {
+                    return Err((self.pos(), "expected \"(\" after abs".into()));
+                }
+                self.at += 1;
+                let e = self.or()?;
+                self.close()?;
+                Ok(Expr::Abs(Box::new(e)))
+            }
+            Token::Name(n) => name(&n).ok_or_else(|| {
+                let names: Vec<&str> = SIGNALS.iter().map(|s| s.name).collect();
+                (
+                    pos,
+                    format!(
+                        "{n:?} is not a signal; the signals are {}; `phase` and the phase names \
+                         ({}) may be used too",
+                        names.join(", "),
+                        PHASES.map(|(p, _)| p).join(", ")
+                    ),
+                )
+            }),
+            Token::Op(o) => Err((pos, format!("{o:?} where a value is expected"))),
+            Token::Close => Err((pos, "\")\" where a value is expected".into())),
+        }
+    }
+}
+
+/// The phase names a condition may use, with their codes (`control::Phase::code`).
+const PHASES: [(&str, f64); 7] = [
+    ("idle", 0.0),
+    ("bias_capture", 1.0),
+    ("move_to_start", 2.0),
+    ("settle", 3.0),
+    ("approach", 4.0),
+    ("tracking", 5.0),
+    ("stopped", 6.0),
+];
+
+fn name(n: &str) -> Option<Expr> {
+    let n = if n == "phase" { "phase_code" } else { n };
+    if let Some(sig) = SIGNALS.iter().find(|s| s.name == n) {
+        return Some(Expr::Signal(sig));
+    }
+    PHASES
+        .iter()
+        .find(|(p, _)| *p == n)
+        .map(|(_, code)| Expr::Number(*code))
+}
+
+/// A parsed capture condition.
+#[derive(Clone, Debug)]
+pub struct Condition {
+    text: String,
+    expr: Expr,
+}
+
+impl PartialEq for Condition {
+    /// Two conditions are the same when they were written the same.
+    fn eq(&self, other: &Self) -> bool {
+        self.text == other.text
+    }
+}
+
+impl Condition {
+    /// Parses a condition (see the module's doc); an error says where and why.
+    pub fn parse(text: &str) -> Result<Self, ConditionError> {
+        let fail = |(at, why): (usize, String)| ConditionError {
+            text: text.to_string(),
+            column: at + 1,
+            why,
+        };
+        let toks = tokens(text).map_err(fail)?;
+        if toks.is_empty() {
+            return Err(fail((0, "empty: write e.g. force_normal_n < 1".into())));
+        }
+        let mut p = Parser {
+            toks: &toks,
+            at: 0,
+            end: text.len(),
+        };
+        let expr = p.or().map_err(fail)?;
+        if p.at < toks.len() {
+            return Err(fail((
+                p.pos(),
+                "unexpected text after the condition".into(),
+            )));
+        }
+        if !expr.is_truth() {
+            return Err(fail((
+                0,
+                "a condition compares, e.g. force_normal_n < 1 (this is a number)".into(),
+            )));
+        }
+        Ok(Self {
+            text: text.to_string(),
+            expr,
+        })
+    }
+
+    /// Whether the condition holds at this tick.
+    pub fn holds(&self, s: &Sample) -> bool {
+        self.expr.eval(s) != 0.0
+    }
+
+    /// The condition as given.
+    pub fn text(&self) -> &str {
+        &self.text
+    }
+}
+
+/// What to capture.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaptureSpec {
+    /// The trigger.
+    pub condition: Condition,
+    /// Seconds before the trigger tick.
+    pub pre_s: f64,
+    /// Seconds after the trigger tick.
+    pub post_s: f64,
+    /// Captures to take (the capturer disarms after the last).
+    pub captures: u32,
+    /// Where the files go (`capture-NNN.csv`).
+    pub dir: PathBuf,
+}
+
+/// Longest pre- or post-trigger time, s.
+pub const MAX_CAPTURE_SECS: f64 = 600.0;
+
+impl CaptureSpec {
+    /// Checks the times and the count (the condition is checked when it is parsed).
+    pub fn check(&self) -> Result<(), String> {
+        for (what, v) in [("--pre", self.pre_s), ("--post", self.post_s)] {
+            if !(v.is_finite() && (0.0..=MAX_CAPTURE_SECS).contains(&v)) {
+                return Err(format!("{what} {v}: must be 0 to {MAX_CAPTURE_SECS} s"));
+            }
+        }
+        if self.captures == 0 {
+            return Err("--captures 0: at least one".into());
+        }
+        Ok(())
+    }
+
+    fn pre_ticks(&self) -> usize {
+        (self.pre_s / CONTROL_DT_SECS).round() as usize
+    }
+
+    fn post_ticks(&self) -> u64 {
+        (self.post_s / CONTROL_DT_SECS).round() as u64
+    }
+}
+
+/// One capture taken (or being taken).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaptureFile {
+    /// The file.
+    pub path: PathBuf,
+    /// Tick of the trigger.
+    pub trigger_tick: u64,
+    /// Simulated time of the trigger, s.
+    pub trigger_time_s: f64,
+    /// First and last tick in the file.
+    pub ticks: (u64, u64),
+    /// Whether its post-trigger time was complete (a run that ends first leaves it short).
+    pub complete: bool,
+}
+
+struct Open {
+    out: std::io::BufWriter<std::fs::File>,
+    file: CaptureFile,
+    post_left: u64,
+}
+
+/// Takes captures from a stream of ticks: keeps the pre-trigger ticks, watches for the
+/// condition's rising edge, writes each capture to the next free `capture-NNN.csv`.
+pub struct Capturer {
+    spec: CaptureSpec,
+    ring: VecDeque<Sample>,
+    last: Option<bool>,
+    open: Option<Open>,
+    taken: Vec<CaptureFile>,
+}
+
+impl Capturer {
+    /// A capturer writing into `spec.dir` (which must be a folder that can be written).
+    pub fn new(spec: CaptureSpec) -> Result<Self, RecordError> {
+        crate::sink::check_folder(&spec.dir)?;
+        let cap = spec.pre_ticks();
+        Ok(Self {
+            ring: VecDeque::with_capacity(cap + 1),
+            spec,
+            last: None,
+            open: None,
+            taken: Vec::new(),
+        })
+    }
+
+    /// Captures taken so far (the one being written last, `complete` false until its
+    /// post-trigger time is in).
+    pub fn taken(&self) -> &[CaptureFile] {
+        &self.taken
+    }
+
+    /// Whether it still waits for (or is writing) a capture.
+    pub fn armed(&self) -> bool {
+        self.open.is_some() || (self.taken.len() as u32) < self.spec.captures
+    }
+
+    /// The spec.
+    pub fn spec(&self) -> &CaptureSpec {
+        &self.spec
+    }
+
+    /// Takes one tick; returns the capture that began at it, if one did.
+    pub fn push(&mut self, s: &Sample) -> Result<Option<&CaptureFile>, RecordError> {
+        let now = self.spec.condition.holds(s);
+        let rising = now && self.last != Some(true);
+        self.last = Some(now);
+        let mut began = false;
+        if let Some(open) = &mut self.open {
+            write_csv_row(&mut open.out, s).map_err(|e| write_error(&open.file.path, e))?;
+            open.file.ticks.1 = s.tick;
+            open.post_left -= 1;
+            if open.post_left == 0 {
+                self.close(true)?;
+            }
+        } else if rising && (self.taken.len() as u32) < self.spec.captures {
+            let path = next_free(&self.spec.dir)?;
+            let f = crate::sink::create_new(&path)?;
+            let mut out = std::io::BufWriter::new(f);
+            let w = |e| write_error(&path, e);
+            writeln!(out, "{}", csv_header()).map_err(w)?;
+            let first = self.ring.front().map_or(s.tick, |r| r.tick);
+            for r in &self.ring {
+                write_csv_row(&mut out, r).map_err(w)?;
+            }
+            write_csv_row(&mut out, s).map_err(w)?;
+            let file = CaptureFile {
+                path: path.clone(),
+                trigger_tick: s.tick,
+                trigger_time_s: s.tel.time_s,
+                ticks: (first, s.tick),
+                complete: false,
+            };
+            self.taken.push(file.clone());
+            self.open = Some(Open {
+                out,
+                file,
+                post_left: self.spec.post_ticks(),
+            });
+            began = true;
+            if self.spec.post_ticks() == 0 {
+                self.close(true)?;
+            }
+        }
+        let cap = self.spec.pre_ticks();
+        if cap > 0 {
+            if self.ring.len() == cap {
+                self.ring.pop_front();
+            }
+            self.ring.push_back(*s);
+        }
+        Ok(if began { self.taken.last() } else { None })
+    }
+
+    fn close(&mut self, complete: bool) -> Result<(), RecordError> {
+        if let Some(mut open) = self.open.take() {
+            open.out
+                .flush()
+                .map_err(|e| write_error(&open.file.path, e))?;
+            open.file.complete = complete;
+            if let Some(t) = self.taken.last_mut() {
+                *t = open.file;
+            }
+        }
+        Ok(())
+    }
+
+    /// Ends a capture being written (the run ended before its post-trigger time was in: the
+    /// file keeps what came, `complete` false).
+    pub fn finish(&mut self) -> Result<(), RecordError> {
+        self.close(false)
+    }
+}
+
+fn write_error(path: &Path, source: std::io::Error) -> RecordError {
+    RecordError::Write {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// `DIR/capture-NNN.csv` for the first NNN (from 001) whose file does not exist.
+fn next_free(dir: &Path) -> Result<PathBuf, RecordError> {
+    (1..=9999)
+        .map(|n| dir.join(format!("capture-{n:03}.csv")))
+        .find(|p| !p.exists())
+        .ok_or_else(|| RecordError::Exists {
+            path: dir.join("capture-9999.csv"),
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(tick: u64, force_n: f64) -> Sample {
+        let mut s = Sample {
+            tick,
+            ..Sample::default()
+        };
+        s.tel.time_s = tick as f64 * CONTROL_DT_SECS;
+        s.tel.force_normal_n = force_n;
+        s
+    }
+
+    #[test]
+    fn conditions_parse_and_evaluate_as_they_read() {
+        let c = |t: &str| Condition::parse(t).unwrap();
+        let mut s = sample(5, 0.5);
+        assert!(c("force_normal_n < 1").holds(&s));
+        assert!(!c("force_normal_n >= 1").holds(&s));
+        s.tel.velocity_error_m_s = -0.01;
+        assert!(c("abs(velocity_error_m_s) > 0.005").holds(&s));
+        assert!(c("force_normal_n < 1 and abs(velocity_error_m_s) > 0.005").holds(&s));
+        assert!(c("force_normal_n > 1 || -velocity_error_m_s > 0.005").holds(&s));
+        assert!(!c("not (force_normal_n < 1)").holds(&s));
+        assert!(c("2 * force_normal_n + 1 == 2").holds(&s));
+        s.tel.phase = control::Phase::Stopped;
+        assert!(c("phase == stopped").holds(&s));
+        assert!(c("phase_code != tracking").holds(&s));
+        assert!(c("1e-3 < .5").holds(&s));
+    }
+
+    #[test]
+    fn bad_conditions_say_where_and_why() {
+        let e = |t: &str| Condition::parse(t).unwrap_err();
+        let unknown = e("force_normal < 1");
+        assert_eq!(unknown.column, 1);
+        assert!(
+            unknown
+                .why
+                .contains("\"force_normal\" is not a signal; the signals are time_s,")
+        );
+        assert!(unknown.why.contains("force_normal_n"));
+        assert_eq!(e("force_normal_n <").column, 17);
+        assert!(e("force_normal_n = 1").why.contains("write \"==\""));
+        assert!(e("force_normal_n").why.contains("a condition compares"));
+        assert_eq!(e("(force_normal_n < 1").why, "expected \")\"");
+        assert_eq!(e("force_normal_n < 1 1").column, 20);
+        assert!(
+            e("force_normal_n < 1 # x")
+                .why
+                .contains("'#' is not part of a condition")
+        );
+        assert!(e("").why.contains("empty"));
+        let shown = e("abs force_normal_n").to_string();
+        assert!(
+            shown.starts_with("capture condition \"abs force_normal_n\", at column 5:"),
+            "{shown}"
+        );
+    }
+
+    #[test]
+    fn a_capture_holds_exactly_the_ticks_around_each_rising_edge() {
+        let dir = std::env::temp_dir().join(format!("contourlab-capture-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let spec = CaptureSpec {
+            condition: Condition::parse("force_normal_n < 1").unwrap(),
+            pre_s: 0.005,
+            post_s: 0.003,
+            captures: 2,
+            dir: dir.clone(),
+        };
+        let mut c = Capturer::new(spec).unwrap();
+        // Low at ticks 20-21 (a rising edge at 20), 23-40 (an edge at 23, inside the first
+        // capture's post time: not a trigger), 60 (an edge), 80 (a third edge: no captures
+        // left).
+        let low = |k: u64| (20..=21).contains(&k) || (23..=40).contains(&k) || k == 60 || k == 80;
+        let mut began = Vec::new();
+        for k in 0..100u64 {
+            if let Some(f) = c.push(&sample(k, if low(k) { 0.0 } else { 10.0 })).unwrap() {
+                began.push(f.trigger_tick);
+            }
+        }
+        c.finish().unwrap();
+        assert_eq!(began, vec![20, 60]);
+        assert!(!c.armed());
+        let t = c.taken();
+        assert_eq!(t.len(), 2);
+        assert_eq!((t[0].ticks, t[0].complete), ((15, 23), true));
+        assert_eq!((t[1].ticks, t[1].complete), ((55, 63), true));
+        let text = std::fs::read_to_string(&t[0].path).unwrap();
+        let rows: Vec<&str> = text.lines().collect();
+        assert_eq!(rows[0], csv_header());
+        assert_eq!(rows.len(), 1 + 9, "5 before, the trigger, 3 after");
+        assert!(rows[1].starts_with("0.015,"), "{}", rows[1]);
+        assert!(t[1].path.ends_with("capture-002.csv"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
