@@ -14,6 +14,7 @@
 
 pub mod alloc_count;
 pub mod figures;
+pub mod formats;
 pub mod gui;
 pub mod rerun_log;
 pub mod rt;

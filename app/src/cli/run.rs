@@ -3,7 +3,7 @@
 
 use super::{SetupArgs, SimArgs, out};
 use anyhow::{Result, bail};
-use contourlab::rerun_log::RrdSink;
+use contourlab::formats::SavedFile;
 use serde_json::json;
 use sim::capture::{CaptureFile, CaptureSpec, Capturer, Condition};
 use sim::{CsvSink, EventsSink, Metrics, Recording, RunSetup, Tee};
@@ -18,8 +18,9 @@ pub(crate) struct RunArgs {
     /// Write every 1 ms sample of every signal to this CSV file (must not exist).
     #[arg(long)]
     csv: Option<PathBuf>,
-    /// Write a Rerun recording (.rrd) of every tick to this file (must not exist).
-    #[arg(long)]
+    /// Write every tick to this file (must not exist), in the format of its extension: .rrd
+    /// (Rerun), .mcap (Foxglove, PlotJuggler), .mat (MATLAB, scipy); docs/recordings.md.
+    #[arg(long, value_name = "FILE.{rrd,mcap,mat}")]
     save: Option<PathBuf>,
     /// Write every event of the run (started, phase, params, fault, end_of_contour, stopped,
     /// reset, bookmark) to this file, one JSON object per line (must not exist).
@@ -87,11 +88,12 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
     let csv = a.csv.as_deref().map(CsvSink::create).transpose()?;
     let events = a.events.as_deref().map(EventsSink::create).transpose()?;
     let rrd = match &a.save {
-        Some(path) => Some(RrdSink::create(
+        Some(path) => Some(SavedFile::create(
             path,
             &format!("run-seed-{}", a.sim.seed),
             &wp,
             &plant,
+            &setup.params,
             a.geometry_hz,
         )?),
         None => None,
@@ -127,7 +129,7 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
     let rrd_parts = recording
         .as_ref()
         .and_then(|r| r.sink().1.as_ref())
-        .map_or(1, RrdSink::part_count);
+        .map_or(1, SavedFile::part_count);
     let events_written = recording
         .as_ref()
         .and_then(|r| r.sink().0.1.as_ref())
@@ -192,8 +194,13 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
         out!("wrote {events_written} events to {}", p.display())?;
     }
     if let Some(p) = &a.save {
+        let what = match p.extension().and_then(|e| e.to_str()) {
+            Some("mcap") => "an MCAP recording",
+            Some("mat") => "a MATLAB recording",
+            _ => "a Rerun recording",
+        };
         out!(
-            "wrote a Rerun recording of {} ticks to {}",
+            "wrote {what} of {} ticks to {}",
             out.ticks,
             contourlab::rerun_log::parts_label(p, rrd_parts)
         )?;
