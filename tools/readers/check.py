@@ -1,9 +1,10 @@
-"""Opens contourlab's MCAP and MAT recordings with the real readers (PyPI `mcap`, `scipy`) and
-checks them against the run's own CSV: the tick count, the timestamps, every value (the same
-number, bit for bit), the parameters and the events.
+"""Opens contourlab's MCAP, MAT and Parquet recordings with the real readers (PyPI `mcap`,
+`scipy`, `pyarrow`) and checks them against the run's own CSV: the tick count, the timestamps,
+every value (the same number, bit for bit), the units, the parameters, the metrics and the
+events.
 
-Usage: python check.py RUN.csv RUN.mcap RUN.mat RUN.events.jsonl
-(the four written by one `contourlab run` setup; `.ci/readers-check` makes them).
+Usage: python check.py RUN.csv RUN.mcap RUN.mat RUN.parquet RUN.events.jsonl
+(written by runs of one setup and seed; `.ci/readers-check` makes them).
 """
 
 import csv
@@ -12,6 +13,7 @@ import math
 import sys
 
 import numpy as np
+import pyarrow.parquet as pq
 import scipy.io
 from mcap.reader import make_reader
 
@@ -25,7 +27,7 @@ def same(a, b):
     return a == b or (math.isnan(a) and math.isnan(b))
 
 
-def main(csv_path, mcap_path, mat_path, events_path):
+def main(csv_path, mcap_path, mat_path, parquet_path, events_path):
     with open(csv_path, newline="") as f:
         rows = list(csv.reader(f))
     names = [h.split(" [")[0] for h in rows[0]]
@@ -99,11 +101,32 @@ def main(csv_path, mcap_path, mat_path, events_path):
         fail(f"MAT has {len(rec['events'])} events, the file {len(events)}")
     print(f"MAT: {len(names)} columns of {n}, units, params, {len(rec['metrics'])} metrics, "
           f"{len(rec['events'])} events: every value the CSV's")
+    # Parquet, with pyarrow.
+    table = pq.read_table(parquet_path)
+    if table.column_names != names:
+        fail(f"Parquet columns {table.column_names[:3]}..., the CSV {names[:3]}...")
+    if table.num_rows != n:
+        fail(f"Parquet has {table.num_rows} rows, the CSV {n}")
+    for i, name in enumerate(names):
+        col = table.column(name).to_numpy()
+        want = np.array([r[i] for r in data])
+        if not np.array_equal(col, want, equal_nan=True):
+            fail(f"Parquet {name} differs from the CSV")
+        unit = table.schema.field(name).metadata[b"unit"].decode()
+        if unit != units[i]:
+            fail(f"Parquet {name} unit {unit!r}, the CSV {units[i]!r}")
+    kv = {k.decode(): v.decode() for k, v in pq.read_metadata(parquet_path).metadata.items()}
+    if "k_v = 10.0" not in kv.get("params", ""):
+        fail(f"Parquet params metadata: {kv.get('params', '')[:80]!r}")
+    if "rms_velocity_error_mm_s" not in json.loads(kv.get("metrics", "{}")):
+        fail("Parquet has no metrics metadata")
+    print(f"Parquet: {table.num_rows} rows of {len(names)} columns with units, params, rig, "
+          f"metrics: every value the CSV's")
     print("readers-check: ok")
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 5:
+    if len(sys.argv) != 6:
         print(__doc__)
         sys.exit(2)
     main(*sys.argv[1:])

@@ -19,8 +19,9 @@ pub(crate) struct RunArgs {
     #[arg(long)]
     csv: Option<PathBuf>,
     /// Write every tick to this file (must not exist), in the format of its extension: .rrd
-    /// (Rerun), .mcap (Foxglove, PlotJuggler), .mat (MATLAB, scipy); docs/recordings.md.
-    #[arg(long, value_name = "FILE.{rrd,mcap,mat}")]
+    /// (Rerun), .mcap (Foxglove, PlotJuggler), .mat (MATLAB, scipy), .parquet (pandas, polars,
+    /// DuckDB); docs/recordings.md.
+    #[arg(long, value_name = "FILE.{rrd,mcap,mat,parquet}")]
     save: Option<PathBuf>,
     /// Write every event of the run (started, phase, params, fault, end_of_contour, stopped,
     /// reset, bookmark) to this file, one JSON object per line (must not exist).
@@ -197,6 +198,7 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
         let what = match p.extension().and_then(|e| e.to_str()) {
             Some("mcap") => "an MCAP recording",
             Some("mat") => "a MATLAB recording",
+            Some("parquet") => "a Parquet recording",
             _ => "a Rerun recording",
         };
         out!(

@@ -1,19 +1,22 @@
 //! Recordings in the formats other tools open, chosen by the file's extension (`run --save`):
 //! `.rrd` (Rerun, [`crate::rerun_log::RrdSink`]), `.mcap` ([`McapSink`]: Foxglove, PlotJuggler),
-//! `.mat` ([`MatSink`]: MATLAB, `scipy.io.loadmat`). The layouts are in `docs/recordings.md`.
+//! `.mat` ([`MatSink`]: MATLAB, `scipy.io.loadmat`), `.parquet` ([`ParquetSink`]: pandas,
+//! polars, DuckDB). The layouts are in `docs/recordings.md`.
 
 mod mat;
 mod mcap;
+mod parquet;
 
 pub use self::mat::MatSink;
 pub use self::mcap::McapSink;
+pub use self::parquet::ParquetSink;
 use crate::rerun_log::RrdSink;
 use control::ControllerParams;
 use sim::{Metrics, PlantParams, RecordError, RunEvent, Sample, TickSink, Workpiece};
 use std::path::Path;
 
 /// The extensions `--save` takes.
-pub const SAVE_EXTENSIONS: [&str; 3] = ["rrd", "mcap", "mat"];
+pub const SAVE_EXTENSIONS: [&str; 4] = ["rrd", "mcap", "mat", "parquet"];
 
 /// A number as JSON: the CSV's digits (shortest round trip), `null` for NaN and infinities.
 pub(crate) fn json_number(out: &mut String, x: f64) {
@@ -33,13 +36,15 @@ pub enum SavedFile {
     Mcap(Box<McapSink>),
     /// A MATLAB file.
     Mat(Box<MatSink>),
+    /// A Parquet file.
+    Parquet(Box<ParquetSink>),
 }
 
 /// Why a `--save` path cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum SaveError {
     /// An extension none of the writers has.
-    #[error("{path}: --save writes .rrd, .mcap or .mat (by the extension)")]
+    #[error("{path}: --save writes .rrd, .mcap, .mat or .parquet (by the extension)")]
     Extension {
         /// The file.
         path: String,
@@ -74,6 +79,9 @@ impl SavedFile {
                 geometry_hz,
             )?))),
             Some("mat") => Ok(Self::Mat(Box::new(MatSink::create(path, params)?))),
+            Some("parquet") => Ok(Self::Parquet(Box::new(ParquetSink::create(
+                path, params, plant,
+            )?))),
             _ => Err(SaveError::Extension {
                 path: path.display().to_string(),
             }),
@@ -93,6 +101,7 @@ impl SavedFile {
             Self::Rrd(r) => r.as_mut(),
             Self::Mcap(m) => m.as_mut(),
             Self::Mat(m) => m.as_mut(),
+            Self::Parquet(p) => p.as_mut(),
         }
     }
 }
