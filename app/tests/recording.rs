@@ -571,3 +571,101 @@ fn a_full_disk_under_the_csv_leaves_both_files_readable() {
     // failed.
     assert_eq!(rows.len() as u64, took + 1, "ticks in the .rrd");
 }
+
+/// A recording with an extra format (the window's "record also as"): the MCAP and the Parquet
+/// file hold every tick the CSV holds, with the same values, read back with the formats' own
+/// readers (the crates'; CI also opens them with PyPI's in `.ci/readers-check`).
+#[test]
+fn a_live_recording_also_writes_mcap_and_parquet_with_every_tick() {
+    use contourlab::formats::ExtraFormat;
+    let dir = temp_dir("extra-formats");
+    let setup = setup(1);
+    let (wp, plant, params) = ((*setup.workpiece).clone(), setup.rig, setup.params);
+    let mut rt = spawn_loop(RtConfig {
+        autostart: true,
+        realtime: false,
+        time_scale: 10.0,
+        ..RtConfig::new(setup)
+    })
+    .expect("loop");
+    let (samples, events) = rt.take_streams();
+    let mut tel = telemetry::spawn(samples, events, wp, plant, params, ViewerTarget::None, 50.0)
+        .expect("telemetry");
+    for (n, format) in [(1, ExtraFormat::Parquet), (2, ExtraFormat::Mcap)] {
+        assert!(tel.send(TelemetryCommand::SetRecordFormat(Some(format))));
+        assert!(tel.send(TelemetryCommand::StartRecording(dir.clone())));
+        let name = format!("contourlab-{n:03}.rrd");
+        let wait = Instant::now() + Duration::from_secs(10);
+        while !tel
+            .status()
+            .recording
+            .active()
+            .is_some_and(|p| p.rrd.ends_with(&name))
+        {
+            assert!(
+                Instant::now() < wait,
+                "recording {n} did not start: {:?}",
+                tel.status().recording
+            );
+            while tel.window.pop().is_ok() {}
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        let until = Instant::now() + Duration::from_millis(400);
+        while Instant::now() < until {
+            while tel.window.pop().is_ok() {}
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        assert!(tel.send(TelemetryCommand::StopRecording));
+        let wait = Instant::now() + Duration::from_secs(10);
+        while !matches!(&tel.status().recording, RecordingState::Done { paths, .. } if paths.rrd.ends_with(&name))
+        {
+            assert!(Instant::now() < wait, "recording {n} did not stop");
+            while tel.window.pop().is_ok() {}
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+    rt.shutdown();
+    tel.shutdown();
+    // Parquet: every CSV row, every column, the same numbers.
+    let (header, rows) = csv_rows(&dir.join("contourlab-001.csv"));
+    assert!(rows.len() > 100, "{} rows", rows.len());
+    let file = std::fs::File::open(dir.join("contourlab-001.parquet")).expect("parquet file");
+    let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)
+        .expect("a parquet file")
+        .build()
+        .expect("reader");
+    let mut got: Vec<Vec<f64>> = Vec::new();
+    for batch in reader {
+        let batch = batch.expect("a batch");
+        for r in 0..batch.num_rows() {
+            got.push(
+                (0..batch.num_columns())
+                    .map(|c| {
+                        batch
+                            .column(c)
+                            .as_any()
+                            .downcast_ref::<arrow_array::Float64Array>()
+                            .expect("doubles")
+                            .value(r)
+                    })
+                    .collect(),
+            );
+        }
+    }
+    assert_eq!(got.len(), rows.len());
+    let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+    for (g, w) in got.iter().zip(&rows) {
+        assert!(g.iter().zip(w).all(|(a, b)| same(*a, *b)), "{header}");
+    }
+    // MCAP: a tick message per CSV row.
+    let (_, rows2) = csv_rows(&dir.join("contourlab-002.csv"));
+    let bytes = std::fs::read(dir.join("contourlab-002.mcap")).expect("mcap file");
+    let ticks = mcap::MessageStream::new(&bytes)
+        .expect("an mcap file")
+        .filter(|m| {
+            m.as_ref()
+                .is_ok_and(|m| m.channel.topic == "/contourlab/tick")
+        })
+        .count();
+    assert_eq!(ticks, rows2.len());
+}

@@ -15,6 +15,37 @@ use control::ControllerParams;
 use sim::{Metrics, PlantParams, RecordError, RunEvent, Sample, TickSink, Workpiece};
 use std::path::Path;
 
+/// A format a recorder writes beside its `.rrd`, CSV and events (the window's Record, `serve
+/// --record`, captures).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExtraFormat {
+    /// MCAP.
+    Mcap,
+    /// MATLAB (held in memory until the recording ends: 376 bytes per tick, 1.35 GB an hour).
+    Mat,
+    /// Parquet.
+    Parquet,
+}
+
+impl ExtraFormat {
+    /// Every extra format.
+    pub const ALL: [Self; 3] = [Self::Mcap, Self::Mat, Self::Parquet];
+
+    /// Its file extension.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Self::Mcap => "mcap",
+            Self::Mat => "mat",
+            Self::Parquet => "parquet",
+        }
+    }
+
+    /// The format of an extension, if it is one.
+    pub fn of_extension(ext: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|f| f.extension() == ext)
+    }
+}
+
 /// The extensions `--save` takes.
 pub const SAVE_EXTENSIONS: [&str; 4] = ["rrd", "mcap", "mat", "parquet"];
 

@@ -23,6 +23,8 @@ pub struct RerunPanel {
     pub viewer_url: String,
     /// The recording folder field.
     pub record_dir: String,
+    /// The format Record writes beside `.rrd`, CSV and events (`None`: none).
+    pub record_extra: Option<crate::formats::ExtraFormat>,
     /// The web viewer hosted for "Open in browser", once opened (it serves until the window
     /// closes).
     web_viewer: Option<WebViewer>,
@@ -41,15 +43,17 @@ impl RerunPanel {
                 _ => "rerun+http://127.0.0.1:9876/proxy".to_string(),
             },
             record_dir: ".".to_string(),
+            record_extra: None,
             web_viewer: None,
             web_viewer_error: None,
             browser_opens: true,
         }
     }
 
-    /// Starts recording into the folder field's folder.
+    /// Starts recording into the folder field's folder (with the extra format chosen).
     pub fn start_recording(&self, link: &Link) {
         let dir = PathBuf::from(self.record_dir.trim());
+        link.telemetry_command(TelemetryCommand::SetRecordFormat(self.record_extra));
         link.telemetry_command(TelemetryCommand::StartRecording(dir));
     }
 
@@ -192,6 +196,21 @@ impl RerunPanel {
             ui.add(egui::TextEdit::singleline(&mut self.record_dir).desired_width(150.0))
                 .labelled_by(l.id);
         });
+        ui.horizontal(|ui| {
+            let l = ui.label("record also as");
+            let name = |f: Option<crate::formats::ExtraFormat>| f.map_or("nothing more", |f| f.extension());
+            egui::ComboBox::from_id_salt("record also as")
+                .selected_text(name(self.record_extra))
+                .show_ui(ui, |ui| {
+                    ui.selectable_value(&mut self.record_extra, None, name(None));
+                    for f in crate::formats::ExtraFormat::ALL {
+                        ui.selectable_value(&mut self.record_extra, Some(f), f.extension());
+                    }
+                })
+                .response
+                .labelled_by(l.id)
+                .on_hover_text("a fourth recording of every tick, in MCAP, MAT or Parquet (docs/recordings.md)");
+        });
         recording_ui(ui, &st.recording);
     }
 }
@@ -225,11 +244,15 @@ fn recording_ui(ui: &mut egui::Ui, state: &RecordingState) {
         RecordingState::Done { paths, summary } => {
             ui.label(
                 RichText::new(format!(
-                    "recorded {} ticks to {}, {} and {}",
+                    "recorded {} ticks to {}, {} and {}{}",
                     summary.ticks,
                     paths.rrd_label(),
                     paths.csv.display(),
-                    paths.events.display()
+                    paths.events.display(),
+                    paths
+                        .extra
+                        .as_ref()
+                        .map_or(String::new(), |p| format!(", and as {}", p.display()))
                 ))
                 .color(GREEN),
             );

@@ -41,6 +41,9 @@ pub enum TelemetryCommand {
     SetViewer(ViewerTarget),
     /// Geometry rate of the live and recorded streams, Hz; applies to running streams.
     SetGeometryHz(f64),
+    /// The format a recording started from now on writes beside its `.rrd`, CSV and events
+    /// (`None`: none).
+    SetRecordFormat(Option<crate::formats::ExtraFormat>),
     /// Arm a triggered capture on the stream (replacing one armed before).
     StartCapture(Box<sim::capture::CaptureSpec>),
     /// Disarm the capture (a file being written keeps what it has).
@@ -309,6 +312,7 @@ pub fn spawn(
                 live: None,
                 recorder: None,
                 capturer: None,
+                record_extra: None,
                 local: TelemetryStatus::default(),
                 notices: Vec::new(),
                 batch: Vec::with_capacity(64),
@@ -349,6 +353,8 @@ struct Worker {
     recorder: Option<Recorder>,
     /// The window's triggered capture, on the lossless stream.
     capturer: Option<sim::capture::Capturer>,
+    /// The format recordings write beside `.rrd`, CSV and events.
+    record_extra: Option<crate::formats::ExtraFormat>,
     local: TelemetryStatus,
     notices: Vec<Notice>,
     batch: Vec<Sample>,
@@ -464,6 +470,7 @@ impl Worker {
             TelemetryCommand::StartRecording(dir) => self.start_recording(&dir),
             TelemetryCommand::StopRecording => self.stop_recording(),
             TelemetryCommand::SetViewer(v) => self.set_viewer(&v),
+            TelemetryCommand::SetRecordFormat(f) => self.record_extra = f,
             TelemetryCommand::StartCapture(spec) => self.start_capture(*spec),
             TelemetryCommand::StopCapture => self.stop_capture(None),
             TelemetryCommand::SetGeometryHz(hz) => {
@@ -566,6 +573,7 @@ impl Worker {
             &self.plant,
             self.geometry_hz,
             &self.params,
+            self.record_extra,
         ) {
             Ok(r) => {
                 let text = format!("recording to {}", r.paths.rrd.display());

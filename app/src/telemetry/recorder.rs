@@ -1,6 +1,7 @@
 //! The window's recorder: numbered `.rrd`, CSV and events files in a folder, every tick,
 //! gap-checked.
 
+use crate::formats::{ExtraFormat, SavedFile};
 use crate::rerun_log::RrdSink;
 use control::ControllerParams;
 use sim::{
@@ -22,6 +23,8 @@ pub struct RecordingPaths {
     /// The parameter set in force when the recording began, as a parameter file (the set's
     /// later changes are in the events); the window's Compare box reads it.
     pub params: PathBuf,
+    /// The recording in an extra format (MCAP, MAT or Parquet), when one was chosen.
+    pub extra: Option<PathBuf>,
     /// Parts of the Rerun recording so far: `rrd`, then `STEM.2.rrd`, ... (a new part every
     /// 10 minutes of ticks; see [`RrdSink`]).
     pub rrd_parts: u32,
@@ -34,8 +37,8 @@ impl RecordingPaths {
     }
 }
 
-/// The sinks of a recording: `.rrd`, then CSV and events.
-type Sinks = Tee<RrdSink, Tee<CsvSink<File>, EventsSink<File>>>;
+/// The sinks of a recording: `.rrd`, then CSV and events, then the extra format.
+type Sinks = Tee<RrdSink, Tee<Tee<CsvSink<File>, EventsSink<File>>, Option<SavedFile>>>;
 
 /// An open recording: `.rrd`, CSV and events side by side.
 pub(super) struct Recorder {
@@ -53,6 +56,7 @@ impl Recorder {
         plant: &PlantParams,
         geometry_hz: f64,
         params: &ControllerParams,
+        extra: Option<ExtraFormat>,
     ) -> Result<Self, RecordError> {
         sim::sink::check_folder(dir)?;
         let mut n = 1;
@@ -63,9 +67,15 @@ impl Recorder {
                 csv: dir.join(format!("{stem}.csv")),
                 events: dir.join(format!("{stem}.events.jsonl")),
                 params: dir.join(format!("{stem}.params.toml")),
+                extra: extra.map(|f| dir.join(format!("{stem}.{}", f.extension()))),
                 rrd_parts: 1,
             };
-            if !p.rrd.exists() && !p.csv.exists() && !p.events.exists() && !p.params.exists() {
+            if !p.rrd.exists()
+                && !p.csv.exists()
+                && !p.events.exists()
+                && !p.params.exists()
+                && p.extra.as_ref().is_none_or(|e| !e.exists())
+            {
                 break p;
             }
             n += 1;
@@ -107,15 +117,39 @@ impl Recorder {
                     source,
                 })
         });
-        if let Err(e) = written {
-            drop((csv, events, rrd));
-            for p in [&paths.csv, &paths.events, &paths.rrd, &paths.params] {
-                let _ = std::fs::remove_file(p);
+        let extra_file = match (&paths.extra, written) {
+            (_, Err(e)) => Err(e),
+            (None, Ok(())) => Ok(None),
+            (Some(p), Ok(())) => SavedFile::create(
+                p,
+                &format!("recording-{n:03}"),
+                workpiece,
+                plant,
+                params,
+                geometry_hz,
+            )
+            .map(Some)
+            .map_err(|e| match e {
+                crate::formats::SaveError::Record(r) => r,
+                other => RecordError::Write {
+                    path: p.clone(),
+                    source: std::io::Error::other(other.to_string()),
+                },
+            }),
+        };
+        let extra_file = match extra_file {
+            Ok(x) => x,
+            Err(e) => {
+                drop((csv, events, rrd));
+                let files = [&paths.csv, &paths.events, &paths.rrd, &paths.params];
+                for p in files.into_iter().chain(paths.extra.as_ref()) {
+                    let _ = std::fs::remove_file(p);
+                }
+                return Err(e);
             }
-            return Err(e);
-        }
+        };
         Ok(Self {
-            recording: Recording::new(Tee(rrd, Tee(csv, events))),
+            recording: Recording::new(Tee(rrd, Tee(Tee(csv, events), extra_file))),
             paths,
         })
     }
