@@ -584,7 +584,9 @@ fn a_live_recording_also_writes_mcap_and_parquet_with_every_tick() {
     let mut rt = spawn_loop(RtConfig {
         autostart: true,
         realtime: false,
-        time_scale: 10.0,
+        // 2x: the test profile builds zstd unoptimised (the release build optimises it), and
+        // an MCAP writer at 10x would lag behind the loop here.
+        time_scale: 2.0,
         ..RtConfig::new(setup)
     })
     .expect("loop");

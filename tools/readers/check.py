@@ -120,8 +120,11 @@ def main(csv_path, mcap_path, mat_path, parquet_path, events_path):
         fail(f"Parquet params metadata: {kv.get('params', '')[:80]!r}")
     if "rms_velocity_error_mm_s" not in json.loads(kv.get("metrics", "{}")):
         fail("Parquet has no metrics metadata")
+    pq_events = [json.loads(line) for line in kv.get("events", "").splitlines()]
+    if [e["kind"] for e in pq_events] != [e["kind"] for e in events]:
+        fail("Parquet events differ from the events file")
     print(f"Parquet: {table.num_rows} rows of {len(names)} columns with units, params, rig, "
-          f"metrics: every value the CSV's")
+          f"metrics, {len(pq_events)} events: every value the CSV's")
     print("readers-check: ok")
 
 

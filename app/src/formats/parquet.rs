@@ -1,8 +1,9 @@
 //! Parquet recordings (pandas, polars, DuckDB): a row per tick, a `double` column per signal
 //! of the signal table named as the CSV's (its unit in the field's metadata, `unit`), in row
 //! groups of [`ROW_GROUP_TICKS`]; the parameter set (`params`: the set as a parameter file),
-//! the rig (`rig`) and the metrics (`metrics`: JSON, when the run ends) as the file's key-value
-//! metadata. Uncompressed (no codec is built).
+//! the rig (`rig`), the metrics (`metrics`: JSON, when the run ends) and the run's events
+//! (`events`: one JSON object per line, as the events file) as the file's key-value metadata.
+//! Uncompressed (no codec is built).
 
 use arrow_array::{ArrayRef, Float64Array, RecordBatch};
 use arrow_schema::{DataType, Field, Schema};
@@ -24,6 +25,8 @@ pub struct ParquetSink {
     schema: Arc<Schema>,
     path: PathBuf,
     columns: Vec<Vec<f64>>,
+    /// The events so far, one JSON object per line.
+    events: String,
 }
 
 fn failed(path: &Path, e: impl std::fmt::Display) -> RecordError {
@@ -72,6 +75,7 @@ impl ParquetSink {
             columns: (0..SIGNALS.len())
                 .map(|_| Vec::with_capacity(ROW_GROUP_TICKS))
                 .collect(),
+            events: String::new(),
         })
     }
 
@@ -94,7 +98,12 @@ impl ParquetSink {
 }
 
 impl TickSink for ParquetSink {
-    fn push(&mut self, s: &Sample, _events: &[RunEvent]) -> Result<(), RecordError> {
+    fn push(&mut self, s: &Sample, events: &[RunEvent]) -> Result<(), RecordError> {
+        for e in events {
+            let line = serde_json::to_string(e).map_err(|x| failed(&self.path, x))?;
+            self.events.push_str(&line);
+            self.events.push('\n');
+        }
         for (c, sig) in self.columns.iter_mut().zip(SIGNALS) {
             c.push((sig.get)(s));
         }
@@ -114,7 +123,11 @@ impl TickSink for ParquetSink {
 
     fn finish(&mut self) -> Result<(), RecordError> {
         self.write_batch()?;
-        if let Some(w) = self.writer.take() {
+        if let Some(mut w) = self.writer.take() {
+            w.append_key_value_metadata(KeyValue::new(
+                "events".into(),
+                std::mem::take(&mut self.events),
+            ));
             w.close().map_err(|e| failed(&self.path, e))?;
         }
         Ok(())
