@@ -76,23 +76,6 @@ impl CapturePanel {
         );
     }
 
-    /// Ctrl+B, when no widget has the keyboard.
-    pub fn shortcuts(
-        &mut self,
-        ctx: &egui::Context,
-        link: &mut Link,
-        log: &mut EventLog,
-        now_s: f64,
-    ) {
-        if ctx.egui_wants_keyboard_input() {
-            return;
-        }
-        let b = egui::KeyboardShortcut::new(egui::Modifiers::COMMAND, egui::Key::B);
-        if ctx.input_mut(|i| i.consume_shortcut(&b)) {
-            self.bookmark(link, log, now_s);
-        }
-    }
-
     /// The panel.
     pub fn ui(&mut self, ui: &mut egui::Ui, link: &mut Link, log: &mut EventLog, now_s: f64) {
         ui.horizontal(|ui| {

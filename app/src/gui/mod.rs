@@ -573,13 +573,34 @@ impl Workbench {
         self.link.shutdown();
     }
 
+    /// The window's keys, taken only while no widget has the keyboard (a text field's own
+    /// Ctrl+Z undoes its typing): Ctrl+Z and Ctrl+Shift+Z undo and redo the working page,
+    /// Ctrl+R switches the page in force, Ctrl+B puts a bookmark into the run.
+    fn shortcuts(&mut self, ctx: &egui::Context, now_s: f64) {
+        use egui::{Key, KeyboardShortcut, Modifiers};
+        if ctx.egui_wants_keyboard_input() {
+            return;
+        }
+        let pressed = |m, k| ctx.input_mut(|i| i.consume_shortcut(&KeyboardShortcut::new(m, k)));
+        let (link, log) = (&mut self.link, &mut self.log);
+        // The longer shortcut first: Ctrl+Z would also match Ctrl+Shift+Z otherwise.
+        if pressed(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z) {
+            self.params.redo(link, log, now_s);
+        } else if pressed(Modifiers::COMMAND, Key::Z) {
+            self.params.undo(link, log, now_s);
+        }
+        if pressed(Modifiers::COMMAND, Key::R) {
+            self.params.switch_page(link, log, now_s);
+        }
+        if pressed(Modifiers::COMMAND, Key::B) {
+            self.capture.bookmark(link, log, now_s);
+        }
+    }
+
     /// The whole window.
     pub fn ui(&mut self, ui: &mut egui::Ui) {
         let now_s = self.run.now_s();
-        self.params
-            .shortcuts(ui.ctx(), &mut self.link, &mut self.log, now_s);
-        self.capture
-            .shortcuts(ui.ctx(), &mut self.link, &mut self.log, now_s);
+        self.shortcuts(ui.ctx(), now_s);
         egui::Panel::top("buttons").show(ui, |ui| {
             self.top
                 .ui(ui, &mut self.link, &mut self.log, &self.run, &self.rerun);

@@ -548,33 +548,6 @@ impl ParamsPanel {
         }
     }
 
-    /// The keyboard's page switch, undo and redo, taken when no text field has the keyboard
-    /// (a field's own Ctrl+Z undoes its typing).
-    pub fn shortcuts(
-        &mut self,
-        ctx: &egui::Context,
-        link: &mut Link,
-        log: &mut EventLog,
-        now_s: f64,
-    ) {
-        if ctx.egui_wants_keyboard_input() {
-            return;
-        }
-        use egui::{Key, KeyboardShortcut, Modifiers};
-        let redo = KeyboardShortcut::new(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
-        let undo = KeyboardShortcut::new(Modifiers::COMMAND, Key::Z);
-        let page = KeyboardShortcut::new(Modifiers::COMMAND, Key::R);
-        // The longer shortcut first: Ctrl+Z would also match Ctrl+Shift+Z otherwise.
-        if ctx.input_mut(|i| i.consume_shortcut(&redo)) {
-            self.redo(link, log, now_s);
-        } else if ctx.input_mut(|i| i.consume_shortcut(&undo)) {
-            self.undo(link, log, now_s);
-        }
-        if ctx.input_mut(|i| i.consume_shortcut(&page)) {
-            self.switch_page(link, log, now_s);
-        }
-    }
-
     fn controller_ui(
         &mut self,
         ui: &mut egui::Ui,
