@@ -36,6 +36,8 @@ pub struct SoakOptions {
     pub time_scale: f64,
     /// Folder for the recording (created files are `contourlab-<n>.rrd` and `.csv`).
     pub record_dir: PathBuf,
+    /// The format recorded beside `.rrd`, CSV and events, if any (MCAP, MAT, Parquet).
+    pub record_also: Option<crate::formats::ExtraFormat>,
     /// Mean wall time between random actions, s.
     pub action_every_s: f64,
     /// Resident memory above which the soak counts a violation, MiB.
@@ -133,6 +135,7 @@ pub fn soak(
     let (samples, events) = rt.take_streams();
     let mut tel =
         crate::telemetry::spawn(samples, events, wp, plant, base, ViewerTarget::None, 50.0)?;
+    tel.send(TelemetryCommand::SetRecordFormat(opts.record_also));
     tel.send(TelemetryCommand::StartRecording(opts.record_dir.clone()));
     let mut sum = SoakSummary {
         seed: opts.seed,

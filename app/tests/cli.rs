@@ -621,7 +621,8 @@ fn a_capture_holds_exactly_the_ticks_around_a_fault_trigger() {
         .expect("the bookmark");
     assert_eq!(bookmark["label"], "before the spike");
     assert_eq!(bookmark["tick"], 39_500);
-    // A second run in the same folder numbers its capture on.
+    // A second run in the same folder numbers its capture on, and writes it in the other
+    // formats asked too: the same ticks (the default 1 s before, 2 s after).
     let (code, out, err) = contourlab(&[
         "run",
         "--fault",
@@ -630,9 +631,39 @@ fn a_capture_holds_exactly_the_ticks_around_a_fault_trigger() {
         "faults_injected > 0",
         "--capture-dir",
         dir.to_str().unwrap(),
+        "--capture-format",
+        "mcap",
+        "--capture-format",
+        "parquet",
     ]);
     assert_eq!(code, 0, "{err}");
-    assert!(out.contains("capture-002.csv, trigger at tick"), "{out}");
+    assert!(
+        out.contains("capture-002.csv + ")
+            && out.contains("capture-002.mcap + ")
+            && out.contains("capture-002.parquet, trigger at tick"),
+        "{out}"
+    );
+    let second = std::fs::read_to_string(dir.join("capture-002.csv")).unwrap();
+    let second: Vec<&str> = second.lines().skip(1).collect();
+    assert_eq!(second.len(), 3001);
+    let mcap_bytes = std::fs::read(dir.join("capture-002.mcap")).unwrap();
+    let mut ticks = Vec::new();
+    for m in mcap::MessageStream::new(&mcap_bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic == "/contourlab/tick" {
+            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            ticks.push(v["time_s"].as_f64().unwrap());
+        }
+    }
+    let csv_times: Vec<f64> = second
+        .iter()
+        .map(|r| r.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(ticks, csv_times);
+    let pq = std::fs::File::open(dir.join("capture-002.parquet")).unwrap();
+    let reader = parquet::file::reader::SerializedFileReader::new(pq).unwrap();
+    use parquet::file::reader::FileReader as _;
+    assert_eq!(reader.metadata().file_metadata().num_rows(), 3001);
     // A condition on a signal that does not exist: refused before anything runs.
     let (code, out, err) = contourlab(&[
         "run",
@@ -648,4 +679,136 @@ fn a_capture_holds_exactly_the_ticks_around_a_fault_trigger() {
         "{err}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `export` converts a recording from its own data: the `.rrd` of a run exported to CSV,
+/// MCAP, MAT and Parquet gives, byte for byte, the files the same run writes with `--csv`,
+/// `--events` and `--save`.
+#[test]
+fn export_gives_each_format_as_the_run_itself_writes_it() {
+    let dir = std::env::temp_dir().join(format!("contourlab-export-cli-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let run = [
+        "run",
+        "--duration",
+        "4",
+        "--seed",
+        "3",
+        "--fault",
+        "force-spike@2",
+        "--bookmark",
+        "mark@1",
+    ];
+    let with = |extra: &[String]| {
+        let mut args: Vec<String> = run.iter().map(|s| s.to_string()).collect();
+        args.extend(extra.iter().cloned());
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (code, _, err) = contourlab(&args);
+        assert_eq!(code, 0, "{err}");
+    };
+    with(&[
+        "--save".into(),
+        p("run.rrd"),
+        "--csv".into(),
+        p("run.csv"),
+        "--events".into(),
+        p("run.jsonl"),
+    ]);
+    for ext in ["mcap", "mat", "parquet"] {
+        with(&["--save".into(), p(&format!("run.{ext}"))]);
+    }
+    for ext in ["csv", "mcap", "mat", "parquet"] {
+        let (code, out, err) = contourlab(&["export", &p("run.rrd"), &p(&format!("export.{ext}"))]);
+        assert_eq!(code, 0, "{err}");
+        assert!(
+            out.contains("4000 ticks") || out.contains("4001 ticks"),
+            "{out}"
+        );
+        let (a, b) = (
+            std::fs::read(dir.join(format!("export.{ext}"))).unwrap(),
+            std::fs::read(dir.join(format!("run.{ext}"))).unwrap(),
+        );
+        if ext == "mcap" {
+            // The mcap writer lists its schemas and channels in the summary in hash order
+            // (two runs of `run --save` differ there too): compare what a reader reads.
+            assert_eq!(mcap_contents(&a), mcap_contents(&b));
+            let ticks = mcap_contents(&a)
+                .0
+                .iter()
+                .filter(|m| m.0 == "/contourlab/tick")
+                .count();
+            assert_eq!(ticks, 4000);
+        } else {
+            assert!(
+                a == b,
+                "export.{ext} ({} bytes) differs from run.{ext} ({} bytes)",
+                a.len(),
+                b.len()
+            );
+        }
+    }
+    assert_eq!(
+        std::fs::read_to_string(dir.join("export.events.jsonl")).unwrap(),
+        std::fs::read_to_string(dir.join("run.jsonl")).unwrap()
+    );
+    let params = std::fs::read_to_string(dir.join("export.params.toml")).unwrap();
+    assert!(params.contains("[velocity]"), "{params}");
+    // An existing output is refused before anything is written; so is a file that is not
+    // a recording, named.
+    let (code, _, err) = contourlab(&["export", &p("run.rrd"), &p("export.csv")]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("export.csv") && err.contains("exists"),
+        "{err}"
+    );
+    let (code, _, err) = contourlab(&["export", &p("run.csv"), &p("again.mcap")]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("run.csv: export reads a Rerun recording (.rrd)"),
+        "{err}"
+    );
+    let (code, _, err) = contourlab(&["export", &p("run.rrd"), &p("again.txt")]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("again.txt: export writes .csv, .mcap, .mat or .parquet"),
+        "{err}"
+    );
+    std::fs::write(dir.join("bogus.rrd"), b"not a recording").unwrap();
+    let (code, _, err) = contourlab(&["export", &p("bogus.rrd"), &p("again.mcap")]);
+    assert_eq!(code, 1);
+    assert!(err.contains("bogus.rrd: not a Rerun recording"), "{err}");
+    assert!(!dir.join("again.mcap").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// An MCAP file as a reader sees it: every message (topic, log time, data) in order, and the
+/// metadata records.
+#[allow(clippy::type_complexity)]
+fn mcap_contents(
+    bytes: &[u8],
+) -> (
+    Vec<(String, u64, Vec<u8>)>,
+    Vec<(String, Vec<(String, String)>)>,
+) {
+    let messages = mcap::MessageStream::new(bytes)
+        .expect("an MCAP file")
+        .map(|m| {
+            let m = m.expect("a message");
+            (m.channel.topic.clone(), m.log_time, m.data.to_vec())
+        })
+        .collect();
+    let summary = mcap::read::Summary::read(bytes)
+        .expect("a summary section")
+        .expect("a summary");
+    let metadata = summary
+        .metadata_indexes
+        .iter()
+        .map(|i| {
+            let m = mcap::read::metadata(bytes, i).expect("a metadata record");
+            (m.name, m.metadata.into_iter().collect())
+        })
+        .collect();
+    (messages, metadata)
 }

@@ -1033,6 +1033,7 @@ fn the_capture_panel_captures_a_stop_and_bookmarks_reach_the_events() {
         c.pre_s = 0.5;
         c.post_s = 0.2;
         c.dir = dir.to_str().unwrap().to_string();
+        c.also = Some(contourlab::formats::ExtraFormat::Parquet);
     }
     click(&mut h, "Arm");
     step_until(&mut h, "armed", |b| {
@@ -1061,6 +1062,12 @@ fn the_capture_panel_captures_a_stop_and_bookmarks_reach_the_events() {
     let c = &taken[0];
     assert!(c.complete);
     assert_eq!(c.ticks, (c.trigger_tick - 500, c.trigger_tick + 200));
+    // "also as" parquet: the same ticks beside the CSV.
+    assert_eq!(c.also, [dir.join("capture-001.parquet")]);
+    let pq = std::fs::File::open(&c.also[0]).unwrap();
+    let pq = parquet::file::reader::SerializedFileReader::new(pq).unwrap();
+    use parquet::file::reader::FileReader as _;
+    assert_eq!(pq.metadata().file_metadata().num_rows(), 701);
     let text = std::fs::read_to_string(dir.join("capture-001.csv")).unwrap();
     let phase: Vec<f64> = text
         .lines()

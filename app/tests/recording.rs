@@ -139,7 +139,7 @@ fn a_headless_recording_reads_back_with_every_tick_and_value() {
     let setup = setup(3);
     let plant = setup.rig;
     let sink = Tee(
-        RrdSink::create(&rrd, "test", &setup.workpiece, &plant, 50.0).expect("rrd"),
+        RrdSink::create(&rrd, "test", &setup.workpiece, &plant, &setup.params, 50.0).expect("rrd"),
         CsvSink::create(&csv_path).expect("csv"),
     );
     let mut recording = Recording::new(sink);
@@ -185,9 +185,16 @@ fn a_long_recording_rolls_into_parts_that_hold_every_tick_once() {
     let dir = temp_dir("parts");
     let rrd = dir.join("long.rrd");
     let setup = setup(2);
-    let sink = RrdSink::create(&rrd, "parts-test", &setup.workpiece, &setup.rig, 50.0)
-        .expect("rrd")
-        .with_roll_every_ticks(10_000);
+    let sink = RrdSink::create(
+        &rrd,
+        "parts-test",
+        &setup.workpiece,
+        &setup.rig,
+        &setup.params,
+        50.0,
+    )
+    .expect("rrd")
+    .with_roll_every_ticks(10_000);
     let mut recording = Recording::new(sink);
     let (res, normal) = record_run(&setup, 25.0, &mut recording);
     let parts = recording.sink().parts();
@@ -210,6 +217,23 @@ fn a_long_recording_rolls_into_parts_that_hold_every_tick_once() {
         rrd.display().to_string()
     );
     recording.finish().expect("finish");
+    // `export` reads the three parts as one recording: every tick once, in order, the
+    // table's numbers as they were.
+    let csv = dir.join("long-export.csv");
+    let exported = contourlab::formats::export::export(&rrd, &csv).expect("export");
+    assert_eq!((exported.parts.len(), exported.rows), (3, res.ticks));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let column = header
+        .iter()
+        .position(|h| *h == "force_normal_n [N]")
+        .expect("the column");
+    let exported_normal: Vec<f64> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(column).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(exported_normal, normal);
     let mut rows = Vec::new();
     for (k, part) in parts.iter().enumerate() {
         let here = rrd_series(part, "plots/force/normal");
@@ -536,7 +560,15 @@ fn a_full_disk_under_the_csv_leaves_both_files_readable() {
     let setup = setup(2);
     let disk = sim::sink::SmallDisk::new(500_000);
     let sink = Tee(
-        RrdSink::create(&rrd, "test", &setup.workpiece, &setup.rig, 50.0).expect("rrd"),
+        RrdSink::create(
+            &rrd,
+            "test",
+            &setup.workpiece,
+            &setup.rig,
+            &setup.params,
+            50.0,
+        )
+        .expect("rrd"),
         CsvSink::new(disk, Path::new("/small/run.csv")).expect("csv"),
     );
     let mut recording = Recording::new(sink);

@@ -3,6 +3,7 @@
 //! traversed path. Millimetres in the base frame.
 
 use crate::sample::Sample;
+use crate::signals::{self, Row};
 use crate::workpiece::Contour;
 use control::{ArmModel, Phase};
 
@@ -62,19 +63,84 @@ pub struct Scene {
     pub contact: Option<ContactScene>,
 }
 
+/// What a scene is drawn from: a tick's measurements (and its true normal), from a
+/// [`Sample`] or from a row of the signal table.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct SceneInputs {
+    q1_rad: f64,
+    tip_x_m: f64,
+    tip_y_m: f64,
+    tracking: bool,
+    theta_n_rad: f64,
+    true_normal_rad: f64,
+    v_ref_x_m_s: f64,
+    v_ref_y_m_s: f64,
+    tip_vx_m_s: f64,
+    tip_vy_m_s: f64,
+    force_x_n: f64,
+    force_y_n: f64,
+}
+
+impl SceneInputs {
+    fn of(s: &Sample) -> Self {
+        let t = &s.tel;
+        Self {
+            q1_rad: t.q1_rad,
+            tip_x_m: t.tip_x_m,
+            tip_y_m: t.tip_y_m,
+            tracking: t.phase == Phase::Tracking,
+            theta_n_rad: t.theta_n_rad,
+            true_normal_rad: s.truth.normal_rad(),
+            v_ref_x_m_s: t.v_ref_x_m_s,
+            v_ref_y_m_s: t.v_ref_y_m_s,
+            tip_vx_m_s: t.tip_vx_m_s,
+            tip_vy_m_s: t.tip_vy_m_s,
+            force_x_n: t.force_x_n,
+            force_y_n: t.force_y_n,
+        }
+    }
+
+    fn of_row(row: &Row) -> Self {
+        let get =
+            |name: &str| row[signals::index(name).expect("the scene's signals are in the table")];
+        Self {
+            q1_rad: get("q1_rad"),
+            tip_x_m: get("tip_x_m"),
+            tip_y_m: get("tip_y_m"),
+            tracking: get("phase_code") == Phase::Tracking.code(),
+            theta_n_rad: get("theta_n_rad"),
+            true_normal_rad: get("true_normal_rad"),
+            v_ref_x_m_s: get("v_ref_x_m_s"),
+            v_ref_y_m_s: get("v_ref_y_m_s"),
+            tip_vx_m_s: get("tip_vx_m_s"),
+            tip_vy_m_s: get("tip_vy_m_s"),
+            force_x_n: get("force_x_n"),
+            force_y_n: get("force_y_n"),
+        }
+    }
+}
+
 impl Scene {
     /// The scene of tick `s` for an arm with link lengths of `arm` and a tool of
     /// `tool_radius_m`.
     pub fn of(s: &Sample, arm: &ArmModel, tool_radius_m: f64) -> Self {
-        let t = &s.tel;
+        Self::of_inputs(&SceneInputs::of(s), arm, tool_radius_m)
+    }
+
+    /// The scene of a tick read back as a row of the signal table (an exported recording):
+    /// the same as [`Scene::of`] on the tick the row came from.
+    pub fn of_row(row: &Row, arm: &ArmModel, tool_radius_m: f64) -> Self {
+        Self::of_inputs(&SceneInputs::of_row(row), arm, tool_radius_m)
+    }
+
+    fn of_inputs(t: &SceneInputs, arm: &ArmModel, tool_radius_m: f64) -> Self {
         let mm = |x: f64| x * 1e3;
         let elbow = [mm(arm.l1 * t.q1_rad.cos()), mm(arm.l1 * t.q1_rad.sin())];
         let tip = [mm(t.tip_x_m), mm(t.tip_y_m)];
         let r = mm(tool_radius_m);
-        let contact = (t.phase == Phase::Tracking).then(|| {
+        let contact = t.tracking.then(|| {
             let n = [t.theta_n_rad.cos(), t.theta_n_rad.sin()];
-            let normal_rad = s.truth.normal_rad();
-            let nt = [normal_rad.cos(), normal_rad.sin()];
+            let nt = [t.true_normal_rad.cos(), t.true_normal_rad.sin()];
             let contact = [tip[0] + n[0] * r, tip[1] + n[1] * r];
             let k = VELOCITY_ARROW_MM_PER_MM_S * 1e3;
             let f = FORCE_ARROW_MM_PER_N;
@@ -185,5 +251,28 @@ impl PathTrace {
     /// Forgets the path (a new run).
     pub fn clear(&mut self) {
         self.points.clear();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_row_of_the_table_draws_the_scene_its_tick_draws() {
+        let mut s = Sample::default();
+        let t = &mut s.tel;
+        t.phase = Phase::Tracking;
+        (t.q1_rad, t.tip_x_m, t.tip_y_m, t.theta_n_rad) = (0.7, 0.31, 0.22, 1.9);
+        (t.v_ref_x_m_s, t.v_ref_y_m_s, t.tip_vx_m_s, t.tip_vy_m_s) = (0.003, -0.001, 0.0028, 0.0);
+        (t.force_x_n, t.force_y_n) = (-4.0, 9.0);
+        s.truth.normal_in = control::Vec2::new(-0.6, 0.8);
+        let arm = ArmModel::default();
+        let scene = Scene::of(&s, &arm, 0.011);
+        assert!(scene.contact.is_some());
+        assert_eq!(Scene::of_row(&signals::row(&s), &arm, 0.011), scene);
+        s.tel.phase = Phase::Stopped;
+        let stopped = Scene::of_row(&signals::row(&s), &arm, 0.011);
+        assert_eq!((stopped.contact, stopped.arm), (None, scene.arm));
     }
 }

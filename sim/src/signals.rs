@@ -305,6 +305,27 @@ pub fn signal(name: &str) -> Option<&'static Signal> {
     SIGNALS.iter().find(|s| s.name == name)
 }
 
+/// How many signals the table has (the columns of a recording).
+pub const SIGNALS_LEN: usize = SIGNALS.len();
+
+/// One tick as a row of the table: every signal, SI, in [`SIGNALS`] order (what a CSV row,
+/// an MCAP tick message, a Parquet row and the `.rrd`'s `run/table` hold).
+pub type Row = [f64; SIGNALS_LEN];
+
+/// The row of a tick.
+pub fn row(s: &Sample) -> Row {
+    let mut row = [0.0; SIGNALS_LEN];
+    for (v, sig) in row.iter_mut().zip(SIGNALS) {
+        *v = (sig.get)(s);
+    }
+    row
+}
+
+/// The column of the signal named `name` in a [`Row`].
+pub fn index(name: &str) -> Option<usize> {
+    SIGNALS.iter().position(|s| s.name == name)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

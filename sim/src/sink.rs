@@ -97,11 +97,17 @@ pub fn csv_header() -> String {
 
 /// Writes one tick as a CSV row: every signal, shortest round-trip decimal, SI units.
 pub fn write_csv_row(out: &mut impl Write, s: &Sample) -> std::io::Result<()> {
-    for (i, sig) in SIGNALS.iter().enumerate() {
+    write_csv_values(out, &crate::signals::row(s))
+}
+
+/// Writes a row of the signal table as a CSV row (shortest round-trip decimals: the digits
+/// read back are the same number).
+pub fn write_csv_values(out: &mut impl Write, row: &[f64]) -> std::io::Result<()> {
+    for (i, v) in row.iter().enumerate() {
         if i > 0 {
             out.write_all(b",")?;
         }
-        write!(out, "{}", (sig.get)(s))?;
+        write!(out, "{v}")?;
     }
     out.write_all(b"\n")
 }
@@ -257,10 +263,10 @@ impl<W: CsvOut> CsvSink<W> {
     }
 }
 
-impl<W: CsvOut> TickSink for CsvSink<W> {
-    /// A row per tick; the events are not the CSV's (a stop shows in its `stop_code` column).
-    fn push(&mut self, s: &Sample, _events: &[RunEvent]) -> Result<(), RecordError> {
-        write_csv_row(&mut self.buf, s).map_err(|source| RecordError::Write {
+impl<W: CsvOut> CsvSink<W> {
+    /// Takes a row of the signal table (an exported recording's tick).
+    pub fn push_row(&mut self, row: &[f64]) -> Result<(), RecordError> {
+        write_csv_values(&mut self.buf, row).map_err(|source| RecordError::Write {
             path: self.path.clone(),
             source,
         })?;
@@ -269,6 +275,13 @@ impl<W: CsvOut> TickSink for CsvSink<W> {
             self.write_out()?;
         }
         Ok(())
+    }
+}
+
+impl<W: CsvOut> TickSink for CsvSink<W> {
+    /// A row per tick; the events are not the CSV's (a stop shows in its `stop_code` column).
+    fn push(&mut self, s: &Sample, _events: &[RunEvent]) -> Result<(), RecordError> {
+        self.push_row(&crate::signals::row(s))
     }
     fn finish(&mut self) -> Result<(), RecordError> {
         self.write_out()

@@ -4,7 +4,7 @@ use super::out;
 use anyhow::{Result, bail};
 use contourlab::rt::{RtConfig, rt_check};
 use contourlab::sweep_task::SweepTask;
-use contourlab::telemetry::{RecordingState, ViewerTarget, stream_check};
+use contourlab::telemetry::{RecordTo, RecordingState, ViewerTarget, stream_check};
 use sim::sweep::{Axis, Sweep, SweepSpec};
 use sim::{DEFAULT_PRESET, PRESETS, PlantParams, RunConfig, RunSetup, Workpiece};
 use std::path::PathBuf;
@@ -21,6 +21,9 @@ pub(crate) struct StreamCheckArgs {
     /// Record into this folder (it must exist).
     #[arg(long)]
     record: Option<PathBuf>,
+    /// Also record in this format beside `.rrd`, CSV and events: mcap, mat or parquet.
+    #[arg(long, value_name = "mcap|mat|parquet", requires = "record", value_parser = super::run::parse_extra_format)]
+    record_format: Option<contourlab::formats::ExtraFormat>,
     /// Stream to a viewer at this URL.
     #[arg(long, conflicts_with = "spawn_viewer")]
     connect: Option<String>,
@@ -62,7 +65,10 @@ pub(crate) fn stream_check_cmd(a: StreamCheckArgs) -> Result<()> {
     let (last, st) = stream_check(
         cfg,
         viewer,
-        a.record,
+        a.record.map(|dir| RecordTo {
+            dir,
+            also: a.record_format,
+        }),
         a.geometry_hz,
         a.seconds,
         a.report.max(0.5),
@@ -86,10 +92,15 @@ pub(crate) fn stream_check_cmd(a: StreamCheckArgs) -> Result<()> {
 pub(crate) fn report_recording(state: RecordingState) -> Result<()> {
     match state {
         RecordingState::Done { paths, summary } => out!(
-            "recorded {} ticks to {} and {}",
+            "recorded {} ticks to {} and {}{}",
             summary.ticks,
             paths.rrd_label(),
-            paths.csv.display()
+            paths.csv.display(),
+            paths
+                .extra
+                .as_ref()
+                .map(|p| format!(" and {}", p.display()))
+                .unwrap_or_default()
         )?,
         RecordingState::Failed { error, summary, .. } => bail!(
             "{}; the {} ticks before it are in the files",

@@ -69,7 +69,14 @@ pub(crate) fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
             Some(dir) => {
                 let id = format!("{}-{}-seed-{}", exp.id, v.preset, a.sim.seed);
                 let path = dir.join(format!("{}.rrd", v.preset));
-                Some(RrdSink::create(&path, &id, &wp, &plant, 50.0)?)
+                Some(RrdSink::create(
+                    &path,
+                    &id,
+                    &wp,
+                    &plant,
+                    &v.config.params,
+                    50.0,
+                )?)
             }
             None => None,
         };

@@ -98,6 +98,20 @@ enum Command {
     Serve(web::ServeArgs),
     /// A recording (`.rrd`) in the web viewer that contourlab hosts: prints `web viewer: URL`.
     View(web::ViewArgs),
+    /// Converts a recording (`.rrd` that contourlab wrote, all its parts) to CSV, MCAP, MAT or
+    /// Parquet from its own data (nothing re-simulated); docs/recordings.md.
+    Export {
+        /// The recording (its first part).
+        #[arg(value_name = "IN.rrd")]
+        input: PathBuf,
+        /// The file to write (must not exist), by its extension; a CSV comes with
+        /// OUT.events.jsonl and OUT.params.toml.
+        #[arg(value_name = "OUT.{csv,mcap,mat,parquet}")]
+        output: PathBuf,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// The reference pages generated from the code and the check of the docs' command lines
     /// (for the docs test).
     #[command(hide = true)]
@@ -325,6 +339,11 @@ pub(crate) fn main() -> Result<()> {
         Some(Command::Soak(a)) => soak::soak_cmd(a),
         Some(Command::Serve(a)) => web::serve_cmd(a),
         Some(Command::View(a)) => web::view_cmd(a),
+        Some(Command::Export {
+            input,
+            output,
+            json,
+        }) => export_cmd(&input, &output, json),
         Some(Command::RtCheck {
             seconds,
             json,
@@ -348,4 +367,41 @@ pub(crate) fn main() -> Result<()> {
         Some(Command::Params) => params::params_cmd(),
         Some(Command::Docs(a)) => docs::docs_cmd(a),
     }
+}
+
+fn export_cmd(input: &Path, output: &Path, json: bool) -> Result<()> {
+    let e = contourlab::formats::export::export(input, output)?;
+    let files: Vec<String> = e.files.iter().map(|f| f.display().to_string()).collect();
+    if json {
+        out!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({
+                "input": e.parts.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+                "files": files,
+                "rows": e.rows,
+                "events": e.events,
+                "events_in_recording": e.events_in_recording,
+                "metrics": e.metrics,
+            }))?
+        )?;
+        return Ok(());
+    }
+    let parts = e.parts.len();
+    out!(
+        "read {} ({} part{}): {} ticks, {} events{}",
+        input.display(),
+        parts,
+        if parts == 1 { "" } else { "s" },
+        e.rows,
+        e.events_in_recording,
+        if e.metrics { ", the run's metrics" } else { "" }
+    )?;
+    out!("wrote {}", files.join(", "))?;
+    if e.events < e.events_in_recording {
+        out!(
+            "{} events came after the recording's last tick and are not in the export",
+            e.events_in_recording - e.events
+        )?;
+    }
+    Ok(())
 }

@@ -3,7 +3,7 @@
 
 use super::{SetupArgs, SimArgs, out};
 use anyhow::{Result, bail};
-use contourlab::formats::SavedFile;
+use contourlab::formats::{CaptureFormats, ExtraFormat, SavedFile};
 use serde_json::json;
 use sim::capture::{CaptureFile, CaptureSpec, Capturer, Condition};
 use sim::{CsvSink, EventsSink, Metrics, Recording, RunSetup, Tee};
@@ -48,6 +48,10 @@ pub(crate) struct RunArgs {
     /// Folder of the captures (must exist).
     #[arg(long, value_name = "DIR", requires = "capture")]
     capture_dir: Option<PathBuf>,
+    /// Also write each capture in this format beside its CSV (repeatable): mcap, mat,
+    /// parquet.
+    #[arg(long = "capture-format", value_name = "mcap|mat|parquet", requires = "capture", value_parser = parse_extra_format)]
+    capture_format: Vec<ExtraFormat>,
     /// Geometry rate of the recording, Hz (time series are always at 1 kHz).
     #[arg(long, default_value_t = 50.0)]
     geometry_hz: f64,
@@ -84,7 +88,18 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
         _ => None,
     };
     // Every file is created (and checked) before anything runs.
-    let mut capturer = capture_spec.map(Capturer::new).transpose()?;
+    let mut capturer = capture_spec
+        .map(|spec| {
+            let formats = CaptureFormats {
+                formats: a.capture_format.clone(),
+                params: setup.params,
+                plant,
+                workpiece: wp.clone(),
+                geometry_hz: a.geometry_hz,
+            };
+            Capturer::with_output(spec, Box::new(formats))
+        })
+        .transpose()?;
     let mut capture_error = None;
     let csv = a.csv.as_deref().map(CsvSink::create).transpose()?;
     let events = a.events.as_deref().map(EventsSink::create).transpose()?;
@@ -110,7 +125,7 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
                 r.push(s, e);
             }
             if let Some(c) = capturer.as_mut()
-                && let Err(err) = c.push(s)
+                && let Err(err) = c.push(s, e)
             {
                 // A capture that cannot be written ends the capturing, not the run.
                 capture_error = Some(err);
@@ -158,6 +173,7 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
                 },
                 "captures": captures.iter().map(|c| json!({
                     "path": c.path.display().to_string(),
+                    "also": c.also.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
                     "trigger_tick": c.trigger_tick,
                     "trigger_time_s": c.trigger_time_s,
                     "first_tick": c.ticks.0,
@@ -213,9 +229,13 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
         }
         for (i, c) in captures.iter().enumerate() {
             out!(
-                "capture {}: {}, trigger at tick {} ({:.3} s), ticks {} to {}{}",
+                "capture {}: {}{}, trigger at tick {} ({:.3} s), ticks {} to {}{}",
                 i + 1,
                 c.path.display(),
+                c.also
+                    .iter()
+                    .map(|p| format!(" + {}", p.display()))
+                    .collect::<String>(),
                 c.trigger_tick,
                 c.trigger_time_s,
                 c.ticks.0,
@@ -277,4 +297,11 @@ pub(crate) fn print_metrics(m: &Metrics) -> Result<()> {
         out!("  {:34} {v} {}", spec.key, spec.unit)?;
     }
     Ok(())
+}
+
+/// A format captures and recordings are also written in, by its extension.
+pub(crate) fn parse_extra_format(s: &str) -> Result<ExtraFormat, String> {
+    ExtraFormat::of_extension(s.trim_start_matches('.')).ok_or_else(|| {
+        format!("{s:?}: a capture is also written as mcap, mat or parquet (besides its csv)")
+    })
 }

@@ -26,6 +26,9 @@ pub(crate) struct SoakArgs {
     /// at the end when the soak passed).
     #[arg(long)]
     record: Option<PathBuf>,
+    /// Also record in this format beside `.rrd`, CSV and events: mcap, mat or parquet.
+    #[arg(long, value_name = "mcap|mat|parquet", value_parser = super::run::parse_extra_format)]
+    record_format: Option<contourlab::formats::ExtraFormat>,
     /// Resident memory above which the soak fails, MiB.
     #[arg(long, default_value_t = 1024.0)]
     max_rss_mib: f64,
@@ -68,6 +71,7 @@ pub(crate) fn soak_cmd(a: SoakArgs) -> Result<()> {
             seed: a.seed,
             time_scale: a.time_scale,
             record_dir: dir.clone(),
+            record_also: a.record_format,
             action_every_s: a.every,
             max_rss_mib: a.max_rss_mib,
             grpc_port: (!a.no_viewer).then_some(a.grpc_port),

@@ -28,6 +28,9 @@ pub(crate) struct ServeArgs {
     /// Also record into this folder (it must exist), as the window's Record does.
     #[arg(long)]
     record: Option<PathBuf>,
+    /// Also record in this format beside `.rrd`, CSV and events: mcap, mat or parquet.
+    #[arg(long, value_name = "mcap|mat|parquet", requires = "record", value_parser = super::run::parse_extra_format)]
+    record_format: Option<contourlab::formats::ExtraFormat>,
     /// Geometry rate of the stream, Hz (time series are always at 1 kHz).
     #[arg(long, default_value_t = 50.0)]
     geometry_hz: f64,
@@ -74,7 +77,10 @@ pub(crate) fn serve_cmd(a: ServeArgs) -> Result<()> {
         ViewerTarget::Serve {
             grpc_port: a.grpc_port,
         },
-        a.record,
+        a.record.map(|dir| contourlab::telemetry::RecordTo {
+            dir,
+            also: a.record_format,
+        }),
         a.geometry_hz,
         seconds,
         10.0,

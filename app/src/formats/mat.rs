@@ -7,9 +7,10 @@
 //! The columns are kept in memory until the run ends (8 bytes per signal and tick: 47 signals
 //! of a 150 s run are 56 MB), then written whole.
 
+use super::{EventRecord, RowSink};
 use control::{ControllerParams, PARAMS};
-use sim::signals::SIGNALS;
-use sim::{Metrics, RecordError, RunEvent, Sample, TickSink};
+use sim::signals::{Row, SIGNALS};
+use sim::{Metrics, RecordError};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -214,24 +215,26 @@ impl MatSink {
     }
 }
 
-impl TickSink for MatSink {
-    fn push(&mut self, s: &Sample, events: &[RunEvent]) -> Result<(), RecordError> {
+super::tick_sink_by_rows!(MatSink);
+
+impl RowSink for MatSink {
+    fn push_row(&mut self, row: &Row, events: &[EventRecord]) -> Result<(), RecordError> {
         for e in events {
             self.events
-                .push(format!("{} {:.3} s {}", e.tick, e.time_s, e.kind));
+                .push(format!("{} {:.3} s {}", e.tick, e.time_s, e.text));
         }
-        for (c, sig) in self.columns.iter_mut().zip(SIGNALS) {
-            c.push((sig.get)(s));
+        for (c, &v) in self.columns.iter_mut().zip(row) {
+            c.push(v);
         }
         Ok(())
     }
 
-    fn metrics(&mut self, _time_s: f64, m: &Metrics) -> Result<(), RecordError> {
+    fn row_metrics(&mut self, m: &Metrics) -> Result<(), RecordError> {
         self.metrics = Some(m.clone());
         Ok(())
     }
 
-    fn finish(&mut self) -> Result<(), RecordError> {
+    fn finish_rows(&mut self) -> Result<(), RecordError> {
         let Some(mut file) = self.file.take() else {
             return Ok(());
         };

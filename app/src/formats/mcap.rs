@@ -4,10 +4,10 @@
 //! `/contourlab/scene`, each channel with a `jsonschema` schema; the parameter set and the rig
 //! as metadata records (`params`, `rig`).
 
-use super::json_number;
+use super::{EventRecord, RowSink, json_number};
 use control::{ControllerParams, PARAMS};
-use sim::signals::SIGNALS;
-use sim::{Metrics, PlantParams, RecordError, RunEvent, Sample, TickSink};
+use sim::signals::{Row, SIGNALS};
+use sim::{Metrics, PlantParams, RecordError};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::io::BufWriter;
@@ -147,27 +147,30 @@ impl McapSink {
     }
 }
 
-impl TickSink for McapSink {
-    fn push(&mut self, s: &Sample, events: &[RunEvent]) -> Result<(), RecordError> {
+super::tick_sink_by_rows!(McapSink);
+
+impl RowSink for McapSink {
+    fn push_row(&mut self, row: &Row, events: &[EventRecord]) -> Result<(), RecordError> {
         for e in events {
             self.line.clear();
-            self.line
-                .push_str(&serde_json::to_string(e).map_err(|x| failed(&self.path, x))?);
+            self.line.push_str(&e.json);
             self.write(self.event_channel, e.time_s)?;
         }
+        let time_s = row[0];
         self.line.clear();
         self.line.push('{');
-        for (i, sig) in SIGNALS.iter().enumerate() {
+        for (i, (sig, &v)) in SIGNALS.iter().zip(row).enumerate() {
             if i > 0 {
                 self.line.push(',');
             }
             let _ = write!(self.line, "\"{}\":", sig.name);
-            json_number(&mut self.line, (sig.get)(s));
+            json_number(&mut self.line, v);
         }
         self.line.push('}');
-        self.write(self.tick_channel, s.tel.time_s)?;
+        self.write(self.tick_channel, time_s)?;
         if self.ticks.is_multiple_of(self.geometry_every_ticks) {
-            let sc = sim::scene::Scene::of(s, &self.plant.arm, self.plant.contact.tool_radius_m);
+            let sc =
+                sim::scene::Scene::of_row(row, &self.plant.arm, self.plant.contact.tool_radius_m);
             self.line.clear();
             let _ = write!(
                 self.line,
@@ -196,14 +199,13 @@ impl TickSink for McapSink {
                     ",\"contact_mm\":null,\"normal_estimated_deg\":null,\"normal_true_deg\":null}",
                 ),
             }
-            self.write(self.scene_channel, s.tel.time_s)?;
+            self.write(self.scene_channel, time_s)?;
         }
         self.ticks += 1;
         Ok(())
     }
 
-    fn metrics(&mut self, time_s: f64, m: &Metrics) -> Result<(), RecordError> {
-        let _ = time_s;
+    fn row_metrics(&mut self, m: &Metrics) -> Result<(), RecordError> {
         let Some(w) = self.writer.as_mut() else {
             return Ok(());
         };
@@ -218,7 +220,7 @@ impl TickSink for McapSink {
         .map_err(|e| failed(&self.path, e))
     }
 
-    fn finish(&mut self) -> Result<(), RecordError> {
+    fn finish_rows(&mut self) -> Result<(), RecordError> {
         if let Some(mut w) = self.writer.take() {
             w.finish().map_err(|e| failed(&self.path, e))?;
         }

@@ -3,17 +3,84 @@
 //! `.mat` ([`MatSink`]: MATLAB, `scipy.io.loadmat`), `.parquet` ([`ParquetSink`]: pandas,
 //! polars, DuckDB). The layouts are in `docs/recordings.md`.
 
-mod mat;
-mod mcap;
-mod parquet;
-
 pub use self::mat::MatSink;
 pub use self::mcap::McapSink;
 pub use self::parquet::ParquetSink;
 use crate::rerun_log::RrdSink;
 use control::ControllerParams;
+use sim::signals::Row;
 use sim::{Metrics, PlantParams, RecordError, RunEvent, Sample, TickSink, Workpiece};
 use std::path::Path;
+
+/// An event as the format writers take it: from a live run's [`RunEvent`] or read back from a
+/// recording.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EventRecord {
+    /// The tick it belongs to.
+    pub tick: u64,
+    /// Its simulated time, s.
+    pub time_s: f64,
+    /// Its JSON object (the events file's line).
+    pub json: String,
+    /// The line every view shows.
+    pub text: String,
+}
+
+impl EventRecord {
+    /// The record of a run's event.
+    pub fn of(e: &RunEvent) -> Self {
+        Self {
+            tick: e.tick,
+            time_s: e.time_s,
+            json: serde_json::to_string(e).unwrap_or_default(),
+            text: e.kind.to_string(),
+        }
+    }
+}
+
+/// What the MCAP, MAT and Parquet writers take: rows of the signal table with their events,
+/// then the metrics; a live run's ticks ([`TickSink`]) and a recording read back
+/// (`contourlab export`) go the same way.
+pub trait RowSink {
+    /// One tick's row and the events at it.
+    fn push_row(&mut self, row: &Row, events: &[EventRecord]) -> Result<(), RecordError>;
+    /// The run's metrics.
+    fn row_metrics(&mut self, metrics: &Metrics) -> Result<(), RecordError>;
+    /// Completes the file.
+    fn finish_rows(&mut self) -> Result<(), RecordError>;
+}
+
+/// Implements [`TickSink`] for a [`RowSink`]: a tick is its row, an event its record.
+macro_rules! tick_sink_by_rows {
+    ($t:ty) => {
+        impl sim::TickSink for $t {
+            fn push(
+                &mut self,
+                s: &sim::Sample,
+                events: &[sim::RunEvent],
+            ) -> Result<(), sim::RecordError> {
+                let records: Vec<super::EventRecord> =
+                    events.iter().map(super::EventRecord::of).collect();
+                super::RowSink::push_row(self, &sim::signals::row(s), &records)
+            }
+            fn metrics(&mut self, _time_s: f64, m: &sim::Metrics) -> Result<(), sim::RecordError> {
+                super::RowSink::row_metrics(self, m)
+            }
+            fn finish(&mut self) -> Result<(), sim::RecordError> {
+                super::RowSink::finish_rows(self)
+            }
+        }
+    };
+}
+pub(crate) use tick_sink_by_rows;
+
+mod capture;
+pub mod export;
+mod mat;
+mod mcap;
+mod parquet;
+
+pub use capture::CaptureFormats;
 
 /// A format a recorder writes beside its `.rrd`, CSV and events (the window's Record, `serve
 /// --record`, captures).
@@ -101,6 +168,7 @@ impl SavedFile {
                 recording,
                 workpiece,
                 plant,
+                params,
                 geometry_hz,
             )?))),
             Some("mcap") => Ok(Self::Mcap(Box::new(McapSink::create(

@@ -5,13 +5,14 @@
 //! (`events`: one JSON object per line, as the events file) as the file's key-value metadata.
 //! Uncompressed (no codec is built).
 
+use super::{EventRecord, RowSink};
 use arrow_array::{ArrayRef, Float64Array, RecordBatch};
 use arrow_schema::{DataType, Field, Schema};
 use control::ControllerParams;
 use parquet::arrow::ArrowWriter;
 use parquet::file::metadata::KeyValue;
-use sim::signals::SIGNALS;
-use sim::{Metrics, PlantParams, RecordError, RunEvent, Sample, TickSink};
+use sim::signals::{Row, SIGNALS};
+use sim::{Metrics, PlantParams, RecordError};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -97,15 +98,16 @@ impl ParquetSink {
     }
 }
 
-impl TickSink for ParquetSink {
-    fn push(&mut self, s: &Sample, events: &[RunEvent]) -> Result<(), RecordError> {
+super::tick_sink_by_rows!(ParquetSink);
+
+impl RowSink for ParquetSink {
+    fn push_row(&mut self, row: &Row, events: &[EventRecord]) -> Result<(), RecordError> {
         for e in events {
-            let line = serde_json::to_string(e).map_err(|x| failed(&self.path, x))?;
-            self.events.push_str(&line);
+            self.events.push_str(&e.json);
             self.events.push('\n');
         }
-        for (c, sig) in self.columns.iter_mut().zip(SIGNALS) {
-            c.push((sig.get)(s));
+        for (c, &v) in self.columns.iter_mut().zip(row) {
+            c.push(v);
         }
         if self.columns[0].len() >= ROW_GROUP_TICKS {
             self.write_batch()?;
@@ -113,7 +115,7 @@ impl TickSink for ParquetSink {
         Ok(())
     }
 
-    fn metrics(&mut self, _time_s: f64, m: &Metrics) -> Result<(), RecordError> {
+    fn row_metrics(&mut self, m: &Metrics) -> Result<(), RecordError> {
         let json = serde_json::to_string(m).map_err(|e| failed(&self.path, e))?;
         if let Some(w) = self.writer.as_mut() {
             w.append_key_value_metadata(KeyValue::new("metrics".into(), json));
@@ -121,7 +123,7 @@ impl TickSink for ParquetSink {
         Ok(())
     }
 
-    fn finish(&mut self) -> Result<(), RecordError> {
+    fn finish_rows(&mut self) -> Result<(), RecordError> {
         self.write_batch()?;
         if let Some(mut w) = self.writer.take() {
             w.append_key_value_metadata(KeyValue::new(

@@ -22,6 +22,8 @@ pub struct CapturePanel {
     pub captures: u32,
     /// Folder of the files.
     pub dir: String,
+    /// The format each capture is also written in, beside its CSV.
+    pub also: Option<crate::formats::ExtraFormat>,
     /// The bookmark's label (empty: `mark N`).
     pub bookmark: String,
     /// Bookmarks sent so far (numbers the unnamed ones).
@@ -38,6 +40,7 @@ impl Default for CapturePanel {
             post_s: 2.0,
             captures: 1,
             dir: ".".into(),
+            also: None,
             bookmark: String::new(),
             bookmarks_sent: 0,
             message: None,
@@ -58,7 +61,7 @@ impl CapturePanel {
             dir: PathBuf::from(self.dir.trim()),
         };
         spec.check()?;
-        link.telemetry_command(TelemetryCommand::StartCapture(Box::new(spec)));
+        link.telemetry_command(TelemetryCommand::StartCapture(Box::new(spec), self.also));
         Ok(())
     }
 
@@ -133,6 +136,24 @@ impl CapturePanel {
                     ui.add(egui::TextEdit::singleline(&mut self.dir).desired_width(120.0))
                         .labelled_by(l.id);
                     ui.end_row();
+                    let l = ui.label("also as");
+                    let name = |f: Option<crate::formats::ExtraFormat>| {
+                        f.map_or("csv only", |f| f.extension())
+                    };
+                    egui::ComboBox::from_id_salt("capture also as")
+                        .selected_text(name(self.also))
+                        .show_ui(ui, |ui| {
+                            ui.selectable_value(&mut self.also, None, name(None));
+                            for f in crate::formats::ExtraFormat::ALL {
+                                ui.selectable_value(&mut self.also, Some(f), f.extension());
+                            }
+                        })
+                        .response
+                        .labelled_by(l.id)
+                        .on_hover_text(
+                            "each capture-NNN.csv also as capture-NNN.mcap, .mat or .parquet",
+                        );
+                    ui.end_row();
                 });
         });
         ui.horizontal(|ui| {
@@ -179,8 +200,13 @@ impl CapturePanel {
         };
         for c in taken {
             ui.label(format!(
-                "{}: trigger at {:.3} s, ticks {} to {}{}",
+                "{}{}: trigger at {:.3} s, ticks {} to {}{}",
                 c.path.display(),
+                c.also
+                    .iter()
+                    .filter_map(|p| p.extension())
+                    .map(|e| format!(" + .{}", e.to_string_lossy()))
+                    .collect::<String>(),
                 c.trigger_time_s,
                 c.ticks.0,
                 c.ticks.1,

@@ -18,8 +18,20 @@
 //!   as the line every view shows, at its tick;
 //! - `metrics`: the run's metrics as a Markdown document when it ends
 //!   ([`RerunLogger::log_metrics`], from the one [`sim::MetricsObserver`] of the driver).
+//!
+//! A recording to a file ([`RrdSink`], [`RerunLogger::with_table`]) also holds the recording's
+//! own data, read back by `contourlab export` ([`read`]):
+//! - `run/table` ([`TABLE_PATH`]): every tick's row of the signal table (every column, SI, the
+//!   CSV's numbers bit for bit) as one batch of scalars per tick, on `sim_time` and on the
+//!   `tick` timeline (the rig's tick count, which goes on across resets);
+//! - `run/columns`, `run/params`, `run/rig` (static text documents): the table's header (as
+//!   the CSV's), the parameter set in force when the recording began (a parameter file) and
+//!   the rig (a rig file);
+//! - `run/events` ([`EVENTS_JSON_PATH`]): each event's JSON object (as the events file's line)
+//!   and its text, at its tick; `run/metrics`: the metrics as JSON, when the run ends.
 
 mod blueprint;
+pub mod read;
 mod rrd;
 
 pub use blueprint::{Frame, PLOT_WINDOW_S, send_blueprint};
@@ -67,6 +79,43 @@ pub struct RerunLogger {
     path_logged: usize,
     pushed: u64,
     batch_ticks: usize,
+    /// A file's own data ([`RerunLogger::with_table`]).
+    table: Option<TableLog>,
+}
+
+/// What a file recording holds beside the views: the rows of the signal table, their ticks,
+/// and the static documents.
+struct TableLog {
+    rows: Vec<f64>,
+    ticks: Vec<i64>,
+    params_toml: String,
+    rig_toml: String,
+}
+
+/// Entity path of the rows of the signal table in a file recording.
+pub const TABLE_PATH: &str = "run/table";
+/// Entity path of the table's header (the CSV's) in a file recording.
+pub const COLUMNS_PATH: &str = "run/columns";
+/// Entity path of the parameter set (a parameter file) in a file recording.
+pub const PARAMS_PATH: &str = "run/params";
+/// Entity path of the rig (a rig file) in a file recording.
+pub const RIG_PATH: &str = "run/rig";
+/// Entity path of the events' JSON objects and texts in a file recording.
+pub const EVENTS_JSON_PATH: &str = "run/events";
+/// Entity path of the metrics as JSON in a file recording.
+pub const METRICS_JSON_PATH: &str = "run/metrics";
+/// Name of the timeline of the rig's tick count (on [`TABLE_PATH`]).
+pub const TICK_TIMELINE: &str = "tick";
+
+fn text_any(fields: &[(&'static str, &str)]) -> rerun::AnyValues {
+    fields
+        .iter()
+        .fold(rerun::AnyValues::default(), |a, (k, v)| {
+            a.with_component_from_data(
+                *k,
+                std::sync::Arc::new(rerun::external::arrow::array::StringArray::from(vec![*v])),
+            )
+        })
 }
 
 /// Ticks between two geometry frames at `hz` (0.1 to 1000 Hz; 50 Hz if not finite).
@@ -116,12 +165,34 @@ impl RerunLogger {
             path_logged: 0,
             pushed: 0,
             batch_ticks: BATCH_TICKS,
+            table: None,
         })
+    }
+
+    /// Also logs the recording's own data (for a file: [`TABLE_PATH`] and the documents of
+    /// the module's list), with `params` the set in force and `plant` the rig.
+    pub fn with_table(
+        mut self,
+        params: &control::ControllerParams,
+        plant: &PlantParams,
+    ) -> Result<Self, RerunError> {
+        let table = TableLog {
+            rows: Vec::with_capacity(self.batch_ticks * sim::signals::SIGNALS_LEN),
+            ticks: Vec::with_capacity(self.batch_ticks),
+            params_toml: sim::to_toml("recording", params)?,
+            rig_toml: toml::to_string(plant)?,
+        };
+        log_table_statics(&self.rec, &table)?;
+        self.table = Some(table);
+        Ok(self)
     }
 
     /// Sends the time series every `ticks` ticks instead of every [`BATCH_TICKS`].
     pub fn with_batch_ticks(mut self, ticks: usize) -> Self {
         self.batch_ticks = ticks.max(1);
+        if let Some(t) = &mut self.table {
+            t.rows.reserve(self.batch_ticks * sim::signals::SIGNALS_LEN);
+        }
         self
     }
 
@@ -137,6 +208,9 @@ impl RerunLogger {
         self.flush()?;
         self.rec.save(path)?;
         log_statics(&self.rec, &self.outline, &self.frame)?;
+        if let Some(t) = &self.table {
+            log_table_statics(&self.rec, t)?;
+        }
         Ok(())
     }
 
@@ -162,6 +236,10 @@ impl RerunLogger {
             col.push(v);
         }
         self.phases.push(t.phase.code());
+        if let Some(table) = &mut self.table {
+            table.rows.extend_from_slice(&signals::row(s));
+            table.ticks.push(s.tick as i64);
+        }
         self.pushed += 1;
         if s.tick.is_multiple_of(self.geometry_every_ticks) {
             self.geometry(s)?;
@@ -184,7 +262,16 @@ impl RerunLogger {
             Severity::Warning => rerun::TextLogLevel::WARN,
             Severity::Error => rerun::TextLogLevel::ERROR,
         };
-        self.event(e.time_s, &e.kind.to_string(), level)
+        let text = e.kind.to_string();
+        self.event(e.time_s, &text, level)?;
+        if self.table.is_some() {
+            let json = serde_json::to_string(e)?;
+            self.rec.log(
+                EVENTS_JSON_PATH,
+                &text_any(&[("json", json.as_str()), ("text", text.as_str())]),
+            )?;
+        }
+        Ok(())
     }
 
     /// The run's metrics (its summary) as a Markdown document at `metrics`, at `time_s`.
@@ -195,6 +282,11 @@ impl RerunLogger {
             &rerun::TextDocument::new(metrics_markdown(m))
                 .with_media_type(rerun::MediaType::markdown()),
         )?;
+        if self.table.is_some() {
+            let json = serde_json::to_string(m)?;
+            self.rec
+                .log(METRICS_JSON_PATH, &text_any(&[("json", json.as_str())]))?;
+        }
         Ok(())
     }
 
@@ -310,6 +402,18 @@ impl RerunLogger {
             rerun::Scalars::new(self.phases.iter().copied()).columns_of_unit_batches()?,
         )?;
         self.phases.clear();
+        if let Some(table) = &mut self.table {
+            let n = table.ticks.len();
+            let ticks = rerun::TimeColumn::new_sequence(TICK_TIMELINE, table.ticks.iter().copied());
+            self.rec.send_columns(
+                TABLE_PATH,
+                [time.clone(), ticks],
+                rerun::Scalars::new(table.rows.iter().copied())
+                    .columns(std::iter::repeat_n(sim::signals::SIGNALS_LEN, n))?,
+            )?;
+            table.rows.clear();
+            table.ticks.clear();
+        }
         self.times.clear();
         Ok(())
     }
@@ -355,6 +459,17 @@ fn log_statics(
         )?;
     }
     send_blueprint(rec, frame)?;
+    Ok(())
+}
+
+/// What every part of a file recording starts with beside [`log_statics`]: the table's
+/// header, the parameter set and the rig.
+fn log_table_statics(rec: &RecordingStream, t: &TableLog) -> Result<(), RerunError> {
+    let plain =
+        |text: &str| rerun::TextDocument::new(text).with_media_type(rerun::MediaType::plain_text());
+    rec.log_static(COLUMNS_PATH, &plain(&sim::sink::csv_header()))?;
+    rec.log_static(PARAMS_PATH, &plain(&t.params_toml))?;
+    rec.log_static(RIG_PATH, &plain(&t.rig_toml))?;
     Ok(())
 }
 

@@ -2,6 +2,7 @@
 //! parts ([`RrdSink`]).
 
 use super::{APP_ID, RerunError, RerunLogger};
+use control::ControllerParams;
 use rerun::RecordingStream;
 use sim::{Metrics, PlantParams, RecordError, RunEvent, Sample, TickSink, Workpiece};
 use std::path::{Path, PathBuf};
@@ -86,21 +87,27 @@ pub struct RrdSink {
 }
 
 impl RrdSink {
-    /// Creates `path` (never overwriting) for a run on `workpiece` with `plant`.
+    /// Creates `path` (never overwriting) for a run on `workpiece` with `plant`, `params` the
+    /// set in force (the file holds every tick's row of the signal table, the set, the rig
+    /// and the events' JSON: what `contourlab export` reads back).
     pub fn create(
         path: &Path,
         recording_id: &str,
         workpiece: &Workpiece,
         plant: &PlantParams,
+        params: &ControllerParams,
         geometry_hz: f64,
     ) -> Result<Self, RecordError> {
         let rec = file_stream(path, recording_id)?;
+        let rerun_error = |source| RecordError::Rerun {
+            path: path.to_path_buf(),
+            source,
+        };
         let logger = RerunLogger::new(rec, workpiece, plant, geometry_hz)
-            .map_err(|source| RecordError::Rerun {
-                path: path.to_path_buf(),
-                source,
-            })?
-            .with_batch_ticks(FILE_BATCH_TICKS);
+            .map_err(rerun_error)?
+            .with_batch_ticks(FILE_BATCH_TICKS)
+            .with_table(params, plant)
+            .map_err(rerun_error)?;
         Ok(Self {
             logger,
             path: path.to_path_buf(),

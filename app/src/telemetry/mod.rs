@@ -12,7 +12,9 @@ mod stream_check;
 
 pub use live::ViewerTarget;
 pub use recorder::RecordingPaths;
-pub use stream_check::{StreamCheckError, StreamCheckReport, resident_bytes, stream_check};
+pub use stream_check::{
+    RecordTo, StreamCheckError, StreamCheckReport, resident_bytes, stream_check,
+};
 
 use control::ControllerParams;
 use live::{LiveMsg, LiveSender};
@@ -44,8 +46,12 @@ pub enum TelemetryCommand {
     /// The format a recording started from now on writes beside its `.rrd`, CSV and events
     /// (`None`: none).
     SetRecordFormat(Option<crate::formats::ExtraFormat>),
-    /// Arm a triggered capture on the stream (replacing one armed before).
-    StartCapture(Box<sim::capture::CaptureSpec>),
+    /// Arm a triggered capture on the stream (replacing one armed before), each capture as
+    /// CSV and, if given, in that format too.
+    StartCapture(
+        Box<sim::capture::CaptureSpec>,
+        Option<crate::formats::ExtraFormat>,
+    ),
     /// Disarm the capture (a file being written keeps what it has).
     StopCapture,
 }
@@ -471,7 +477,7 @@ impl Worker {
             TelemetryCommand::StopRecording => self.stop_recording(),
             TelemetryCommand::SetViewer(v) => self.set_viewer(&v),
             TelemetryCommand::SetRecordFormat(f) => self.record_extra = f,
-            TelemetryCommand::StartCapture(spec) => self.start_capture(*spec),
+            TelemetryCommand::StartCapture(spec, also) => self.start_capture(*spec, also),
             TelemetryCommand::StopCapture => self.stop_capture(None),
             TelemetryCommand::SetGeometryHz(hz) => {
                 self.geometry_hz = hz;
@@ -485,10 +491,23 @@ impl Worker {
         }
     }
 
-    fn start_capture(&mut self, spec: sim::capture::CaptureSpec) {
+    fn start_capture(
+        &mut self,
+        spec: sim::capture::CaptureSpec,
+        also: Option<crate::formats::ExtraFormat>,
+    ) {
         self.stop_capture(None);
         let (condition, captures) = (spec.condition.text().to_string(), spec.captures);
-        match sim::capture::Capturer::new(spec) {
+        // Each capture as CSV and in the format asked, with the set in force when it was
+        // armed.
+        let formats = crate::formats::CaptureFormats {
+            formats: also.into_iter().collect(),
+            params: self.params,
+            plant: self.plant,
+            workpiece: Arc::new(self.workpiece.clone()),
+            geometry_hz: self.geometry_hz,
+        };
+        match sim::capture::Capturer::with_output(spec, Box::new(formats)) {
             Ok(c) => {
                 self.notice(
                     NoticeLevel::Info,
@@ -533,11 +552,11 @@ impl Worker {
     }
 
     /// One tick for the capture: a trigger is said; the last capture written disarms it.
-    fn capture_tick(&mut self, s: &Sample) {
+    fn capture_tick(&mut self, s: &Sample, events: &[RunEvent]) {
         let Some(c) = &mut self.capturer else {
             return;
         };
-        match c.push(s) {
+        match c.push(s, events) {
             Ok(Some(f)) => {
                 let text = format!(
                     "capture triggered at {:.3} s: {}",
@@ -664,7 +683,7 @@ impl Worker {
         let events = std::mem::take(&mut self.tick_events);
         self.fan_out_events(&events);
         let observed = self.observer.observe(&events, &s);
-        self.capture_tick(&s);
+        self.capture_tick(&s, &events);
         if self.window.push(s).is_err() {
             self.local.window_drops += 1;
         }

@@ -94,6 +94,7 @@ impl Recorder {
             &format!("recording-{n:03}"),
             workpiece,
             plant,
+            params,
             geometry_hz,
         ) {
             Ok(r) => r,

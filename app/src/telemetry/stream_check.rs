@@ -57,6 +57,16 @@ pub struct StreamCheckReport {
     pub rss_mib: f64,
 }
 
+/// Where a headless loop records: the folder (as the window's Record) and the format written
+/// beside `.rrd`, CSV and events, if any.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RecordTo {
+    /// The folder (it must exist).
+    pub dir: PathBuf,
+    /// MCAP, MAT or Parquet too.
+    pub also: Option<crate::formats::ExtraFormat>,
+}
+
 /// Runs loop and telemetry without a window for `seconds`, optionally streaming and recording,
 /// calling `report` every `every_s` seconds; returns the last report. Ctrl+C ends it early. The
 /// recording (if any) is completed before returning. The run starts at once if
@@ -64,7 +74,7 @@ pub struct StreamCheckReport {
 pub fn stream_check(
     cfg: crate::rt::RtConfig,
     viewer: ViewerTarget,
-    record_dir: Option<PathBuf>,
+    record: Option<RecordTo>,
     geometry_hz: f64,
     seconds: f64,
     every_s: f64,
@@ -75,14 +85,15 @@ pub fn stream_check(
         cfg.setup.rig,
         cfg.setup.params,
     );
-    if let Some(d) = &record_dir {
-        sim::sink::check_folder(d)?;
+    if let Some(r) = &record {
+        sim::sink::check_folder(&r.dir)?;
     }
     let mut rt = crate::rt::spawn(cfg)?;
     let (samples, events) = rt.take_streams();
     let mut tel = spawn(samples, events, wp, plant, params, viewer, geometry_hz)?;
-    if let Some(d) = record_dir {
-        tel.send(TelemetryCommand::StartRecording(d));
+    if let Some(r) = record {
+        tel.send(TelemetryCommand::SetRecordFormat(r.also));
+        tel.send(TelemetryCommand::StartRecording(r.dir));
     }
     let start = Instant::now();
     let mut next = every_s;

@@ -31,10 +31,10 @@ mod condition;
 pub use condition::{Condition, ConditionError};
 
 use crate::error::RecordError;
+use crate::events::RunEvent;
 use crate::sample::{CONTROL_DT_SECS, Sample};
-use crate::sink::{csv_header, write_csv_row};
+use crate::sink::{CsvSink, TickSink};
 use std::collections::VecDeque;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// What to capture.
@@ -48,7 +48,8 @@ pub struct CaptureSpec {
     pub post_s: f64,
     /// Captures to take (the capturer disarms after the last).
     pub captures: u32,
-    /// Where the files go (`capture-NNN.csv`).
+    /// Where the files go (`capture-NNN.csv`, and the other formats of the capturer's
+    /// [`CaptureOutput`]).
     pub dir: PathBuf,
 }
 
@@ -78,11 +79,36 @@ impl CaptureSpec {
     }
 }
 
+/// Where a capture's ticks go: the sinks of one capture, opened for its files' stem
+/// (`DIR/capture-NNN`). The capturer gives them every tick of the capture and the run's events
+/// at those ticks, then finishes them.
+pub trait CaptureOutput: Send {
+    /// The files a capture with this stem writes, the CSV first.
+    fn paths(&self, stem: &Path) -> Vec<PathBuf>;
+    /// Creates them (refusing existing files).
+    fn open(&mut self, stem: &Path) -> Result<Box<dyn TickSink + Send>, RecordError>;
+}
+
+/// Captures as CSV only (`capture-NNN.csv`): what the headless crate writes by itself.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CsvCaptures;
+
+impl CaptureOutput for CsvCaptures {
+    fn paths(&self, stem: &Path) -> Vec<PathBuf> {
+        vec![stem.with_extension("csv")]
+    }
+    fn open(&mut self, stem: &Path) -> Result<Box<dyn TickSink + Send>, RecordError> {
+        Ok(Box::new(CsvSink::create(&stem.with_extension("csv"))?))
+    }
+}
+
 /// One capture taken (or being taken).
 #[derive(Clone, Debug, PartialEq)]
 pub struct CaptureFile {
-    /// The file.
+    /// The CSV file.
     pub path: PathBuf,
+    /// Its other files (the other formats), if any.
+    pub also: Vec<PathBuf>,
     /// Tick of the trigger.
     pub trigger_tick: u64,
     /// Simulated time of the trigger, s.
@@ -94,29 +120,44 @@ pub struct CaptureFile {
 }
 
 struct Open {
-    out: std::io::BufWriter<std::fs::File>,
+    out: Box<dyn TickSink + Send>,
     file: CaptureFile,
     post_left: u64,
 }
 
-/// Takes captures from a stream of ticks: keeps the pre-trigger ticks, watches for the
-/// condition's rising edge, writes each capture to the next free `capture-NNN.csv`.
+/// Takes captures from a stream of ticks: keeps the pre-trigger ticks (and their events),
+/// watches for the condition's rising edge, writes each capture to the next free
+/// `capture-NNN` files of its [`CaptureOutput`].
 pub struct Capturer {
     spec: CaptureSpec,
+    output: Box<dyn CaptureOutput>,
     ring: VecDeque<Sample>,
+    /// The events of the ticks in `ring`.
+    ring_events: VecDeque<RunEvent>,
     last: Option<bool>,
     open: Option<Open>,
     taken: Vec<CaptureFile>,
 }
 
 impl Capturer {
-    /// A capturer writing into `spec.dir` (which must be a folder that can be written).
+    /// A capturer writing CSV files into `spec.dir` (which must be a folder that can be
+    /// written).
     pub fn new(spec: CaptureSpec) -> Result<Self, RecordError> {
+        Self::with_output(spec, Box::new(CsvCaptures))
+    }
+
+    /// A capturer writing each capture through `output`.
+    pub fn with_output(
+        spec: CaptureSpec,
+        output: Box<dyn CaptureOutput>,
+    ) -> Result<Self, RecordError> {
         crate::sink::check_folder(&spec.dir)?;
         let cap = spec.pre_ticks();
         Ok(Self {
             ring: VecDeque::with_capacity(cap + 1),
+            ring_events: VecDeque::new(),
             spec,
+            output,
             last: None,
             open: None,
             taken: Vec::new(),
@@ -139,32 +180,41 @@ impl Capturer {
         &self.spec
     }
 
-    /// Takes one tick; returns the capture that began at it, if one did.
-    pub fn push(&mut self, s: &Sample) -> Result<Option<&CaptureFile>, RecordError> {
+    /// Takes one tick and its events; returns the capture that began at it, if one did.
+    pub fn push(
+        &mut self,
+        s: &Sample,
+        events: &[RunEvent],
+    ) -> Result<Option<&CaptureFile>, RecordError> {
         let now = self.spec.condition.holds(s);
         let rising = now && self.last != Some(true);
         self.last = Some(now);
         let mut began = false;
         if let Some(open) = &mut self.open {
-            write_csv_row(&mut open.out, s).map_err(|e| write_error(&open.file.path, e))?;
+            open.out.push(s, events)?;
             open.file.ticks.1 = s.tick;
             open.post_left -= 1;
             if open.post_left == 0 {
                 self.close(true)?;
             }
         } else if rising && (self.taken.len() as u32) < self.spec.captures {
-            let path = next_free(&self.spec.dir)?;
-            let f = crate::sink::create_new(&path)?;
-            let mut out = std::io::BufWriter::new(f);
-            let w = |e| write_error(&path, e);
-            writeln!(out, "{}", csv_header()).map_err(w)?;
+            let stem = next_free(&self.spec.dir, self.output.as_ref())?;
+            let mut paths = self.output.paths(&stem).into_iter();
+            let path = paths.next().unwrap_or_else(|| stem.with_extension("csv"));
+            let mut out = self.output.open(&stem)?;
             let first = self.ring.front().map_or(s.tick, |r| r.tick);
+            let mut pending = self.ring_events.iter().copied().peekable();
             for r in &self.ring {
-                write_csv_row(&mut out, r).map_err(w)?;
+                let mut at = Vec::new();
+                while let Some(e) = pending.next_if(|e| e.tick <= r.tick) {
+                    at.push(e);
+                }
+                out.push(r, &at)?;
             }
-            write_csv_row(&mut out, s).map_err(w)?;
+            out.push(s, events)?;
             let file = CaptureFile {
-                path: path.clone(),
+                path,
+                also: paths.collect(),
                 trigger_tick: s.tick,
                 trigger_time_s: s.tel.time_s,
                 ticks: (first, s.tick),
@@ -187,15 +237,18 @@ impl Capturer {
                 self.ring.pop_front();
             }
             self.ring.push_back(*s);
+            self.ring_events.extend(events.iter().copied());
+            let oldest = self.ring.front().map_or(s.tick, |r| r.tick);
+            while self.ring_events.front().is_some_and(|e| e.tick < oldest) {
+                self.ring_events.pop_front();
+            }
         }
         Ok(if began { self.taken.last() } else { None })
     }
 
     fn close(&mut self, complete: bool) -> Result<(), RecordError> {
         if let Some(mut open) = self.open.take() {
-            open.out
-                .flush()
-                .map_err(|e| write_error(&open.file.path, e))?;
+            open.out.finish()?;
             open.file.complete = complete;
             if let Some(t) = self.taken.last_mut() {
                 *t = open.file;
@@ -211,18 +264,11 @@ impl Capturer {
     }
 }
 
-fn write_error(path: &Path, source: std::io::Error) -> RecordError {
-    RecordError::Write {
-        path: path.to_path_buf(),
-        source,
-    }
-}
-
-/// `DIR/capture-NNN.csv` for the first NNN (from 001) whose file does not exist.
-fn next_free(dir: &Path) -> Result<PathBuf, RecordError> {
+/// `DIR/capture-NNN` for the first NNN (from 001) none of whose files exist.
+fn next_free(dir: &Path, output: &dyn CaptureOutput) -> Result<PathBuf, RecordError> {
     (1..=9999)
-        .map(|n| dir.join(format!("capture-{n:03}.csv")))
-        .find(|p| !p.exists())
+        .map(|n| dir.join(format!("capture-{n:03}")))
+        .find(|stem| output.paths(stem).iter().all(|p| !p.exists()))
         .ok_or_else(|| RecordError::Exists {
             path: dir.join("capture-9999.csv"),
         })
@@ -261,7 +307,10 @@ mod tests {
         let low = |k: u64| (20..=21).contains(&k) || (23..=40).contains(&k) || k == 60 || k == 80;
         let mut began = Vec::new();
         for k in 0..100u64 {
-            if let Some(f) = c.push(&sample(k, if low(k) { 0.0 } else { 10.0 })).unwrap() {
+            if let Some(f) = c
+                .push(&sample(k, if low(k) { 0.0 } else { 10.0 }), &[])
+                .unwrap()
+            {
                 began.push(f.trigger_tick);
             }
         }
@@ -274,7 +323,7 @@ mod tests {
         assert_eq!((t[1].ticks, t[1].complete), ((55, 63), true));
         let text = std::fs::read_to_string(&t[0].path).unwrap();
         let rows: Vec<&str> = text.lines().collect();
-        assert_eq!(rows[0], csv_header());
+        assert_eq!(rows[0], crate::sink::csv_header());
         assert_eq!(rows.len(), 1 + 9, "5 before, the trigger, 3 after");
         assert!(rows[1].starts_with("0.015,"), "{}", rows[1]);
         assert!(t[1].path.ends_with("capture-002.csv"));
