@@ -382,6 +382,7 @@ fn export_cmd(input: &Path, output: &Path, json: bool) -> Result<()> {
                 "events": e.events,
                 "events_in_recording": e.events_in_recording,
                 "metrics": e.metrics,
+                "metrics_in_recording": e.metrics_in_recording,
             }))?
         )?;
         return Ok(());
@@ -394,9 +395,19 @@ fn export_cmd(input: &Path, output: &Path, json: bool) -> Result<()> {
         if parts == 1 { "" } else { "s" },
         e.rows,
         e.events_in_recording,
-        if e.metrics { ", the run's metrics" } else { "" }
+        match e.metrics_in_recording {
+            0 => String::new(),
+            1 => ", the run's metrics".into(),
+            n => format!(", the metrics of {n} runs"),
+        }
     )?;
     out!("wrote {}", files.join(", "))?;
+    if e.metrics < e.metrics_in_recording {
+        out!(
+            "{} of the runs' metrics had a value that was not finite and are not in the export",
+            e.metrics_in_recording - e.metrics
+        )?;
+    }
     if e.events < e.events_in_recording {
         out!(
             "{} events came after the recording's last tick and are not in the export",

@@ -54,8 +54,11 @@ pub struct Exported {
     pub events: usize,
     /// Events the recording holds (those after its last row are not written).
     pub events_in_recording: usize,
-    /// Whether the recording had its run's metrics (and the output got them).
-    pub metrics: bool,
+    /// The runs' metrics written (a recording holds them for each run that ended in it).
+    pub metrics: usize,
+    /// The runs' metrics the recording holds (one with a value that was not finite is `null`
+    /// in its JSON, cannot be read back and is left out).
+    pub metrics_in_recording: usize,
 }
 
 /// A CSV export: the table, the events, the parameter set.
@@ -133,12 +136,13 @@ pub fn export(input: &Path, output: &Path) -> Result<Exported, ExportError> {
         .params;
     let plant = PlantParams::from_toml("run/rig", &rec.rig_toml)
         .map_err(|e| doc_error("its rig (run/rig)", e.to_string()))?;
-    // A metric that was not finite is `null` in the JSON and cannot be read back: the export
-    // then goes without the metrics (said in `Exported::metrics`).
-    let metrics: Option<Metrics> = rec
-        .metrics_json
-        .as_deref()
-        .and_then(|j| serde_json::from_str(j).ok());
+    // A metric that was not finite is `null` in the JSON and cannot be read back: those
+    // metrics are left out (counted in `Exported`).
+    let metrics: Vec<(u64, Metrics)> = rec
+        .metrics
+        .iter()
+        .filter_map(|(after, j)| Some((*after, serde_json::from_str(j).ok()?)))
+        .collect();
     let mut sink: Box<dyn RowSink> = match ext {
         "csv" => {
             let csv = CsvSink::create(output)?;
@@ -160,6 +164,7 @@ pub fn export(input: &Path, output: &Path) -> Result<Exported, ExportError> {
         _ => Box::new(ParquetSink::create(output, &params, &plant)?),
     };
     let mut next_event = 0;
+    let mut next_metrics = 0;
     let mut rows = 0u64;
     let mut write_error = None;
     rec.for_each_row(|tick, row| {
@@ -167,7 +172,15 @@ pub fn export(input: &Path, output: &Path) -> Result<Exported, ExportError> {
         while rec.events.get(next_event).is_some_and(|e| e.tick <= tick) {
             next_event += 1;
         }
-        if let Err(e) = sink.push_row(row, &rec.events[from..next_event]) {
+        let mut written = sink.push_row(row, &rec.events[from..next_event]);
+        while written.is_ok()
+            && let Some((after, m)) = metrics.get(next_metrics)
+            && *after <= tick
+        {
+            written = sink.row_metrics(m);
+            next_metrics += 1;
+        }
+        if let Err(e) = written {
             write_error = Some(e);
             return Err(ReadError::Format {
                 path: output.to_path_buf(),
@@ -181,7 +194,7 @@ pub fn export(input: &Path, output: &Path) -> Result<Exported, ExportError> {
         Some(w) => ExportError::Write(w),
         None => ExportError::Read(e),
     })?;
-    if let Some(m) = &metrics {
+    for (_, m) in &metrics[next_metrics..] {
         sink.row_metrics(m)?;
     }
     sink.finish_rows()?;
@@ -191,6 +204,7 @@ pub fn export(input: &Path, output: &Path) -> Result<Exported, ExportError> {
         rows,
         events: next_event,
         events_in_recording: rec.events.len(),
-        metrics: metrics.is_some(),
+        metrics: metrics.len(),
+        metrics_in_recording: rec.metrics.len(),
     })
 }

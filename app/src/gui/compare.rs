@@ -4,8 +4,10 @@
 //!
 //! What is read: from a CSV, the columns `time_s`, `phase_code` and every plotted signal of the
 //! signal table, by their names in the header (`name [unit]`, any order, other columns
-//! ignored); from an `.rrd` (its first part), the series `plots/<group>/<leaf>` and
-//! `run/phase_code` on `sim_time`, in the order they were written. The run taken is the
+//! ignored); from an `.rrd`, its table of signals (`run/table`, every part, the rows in the
+//! order of their ticks) or, in a recording written before it had one, from its first part the
+//! series `plots/<group>/<leaf>` and `run/phase_code` on `sim_time`, in the order they were
+//! written. The run taken is the
 //! recording's first: from its first tick that is neither idle nor stopped to the tick before
 //! time runs backwards (a Reset or a new Start), at most [`super::HISTORY_SECS`] of it. A run's
 //! `time_s` counts from its Start (a Start rewinds the rig to time 0), so the recording lines
@@ -252,10 +254,67 @@ fn csv_history(path: &Path, capacity: usize) -> Result<History, OpenError> {
     rows.finish(&p)
 }
 
-/// The first run of an `.rrd` recording: its series, chunk by chunk in the order they were
-/// written (the plotted series and the phase codes go out in the same batches, so row k of
-/// each is the same tick).
+/// The first run of an `.rrd` recording: from its table of signals, or, in a recording written
+/// before it had one, from the plotted series (chunk by chunk in the order they were written;
+/// the plotted series and the phase codes go out in the same batches, so row k of each is the
+/// same tick).
 fn rrd_history(path: &Path, capacity: usize) -> Result<History, OpenError> {
+    match crate::rerun_log::read::Recording::open(path) {
+        Ok(rec) => table_history(&rec, path, capacity),
+        // Written before recordings carried the table: its plotted series.
+        Err(_) => series_history(path, capacity),
+    }
+}
+
+/// The first run of an `.rrd` from its table (`run/table`): the rows in the order of their
+/// ticks, so that the runs of a recording over Resets stay apart (rerun keeps each chunk's rows
+/// sorted by `sim_time`, which starts again at every Reset).
+fn table_history(
+    rec: &crate::rerun_log::read::Recording,
+    path: &Path,
+    capacity: usize,
+) -> Result<History, OpenError> {
+    let p = path.display().to_string();
+    let phase_at = signals::index("phase_code").expect("the table has the phase");
+    let plotted: Vec<(usize, f64)> = signals::SIGNALS
+        .iter()
+        .enumerate()
+        .filter_map(|(i, s)| s.plot.map(|plot| (i, plot.scale)))
+        .collect();
+    let mut rows = RunRows::new(capacity);
+    let mut done = false;
+    let mut failed = None;
+    let read = rec.for_each_row(|_, row| {
+        if done {
+            return Ok(());
+        }
+        match rows.take(row[0], row[phase_at], || {
+            let mut values = [0.0f32; PLOTTED_LEN];
+            for (v, &(i, scale)) in values.iter_mut().zip(&plotted) {
+                *v = (row[i] * scale) as f32;
+            }
+            Ok(values)
+        }) {
+            Ok(go_on) => done = !go_on,
+            Err(e) => {
+                failed = Some(e);
+                done = true;
+            }
+        }
+        Ok(())
+    });
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    read.map_err(|e| OpenError::Format {
+        path: p.clone(),
+        why: e.to_string(),
+    })?;
+    rows.finish(&p)
+}
+
+/// The first run of an `.rrd` without a table: its plotted series.
+fn series_history(path: &Path, capacity: usize) -> Result<History, OpenError> {
     use rerun::external::re_log_encoding::DecoderApp;
     use rerun::log::{Chunk, LogMsg};
     let p = path.display().to_string();

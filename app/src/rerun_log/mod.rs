@@ -28,7 +28,8 @@
 //!   the CSV's), the parameter set in force when the recording began (a parameter file) and
 //!   the rig (a rig file);
 //! - `run/events` ([`EVENTS_JSON_PATH`]): each event's JSON object (as the events file's line)
-//!   and its text, at its tick; `run/metrics`: the metrics as JSON, when the run ends.
+//!   and its text, at its tick; `run/metrics`: the metrics as JSON, when a run ends, with the
+//!   tick they follow (`after_tick`; a window recording holds one per run).
 
 mod blueprint;
 pub mod read;
@@ -88,6 +89,8 @@ pub struct RerunLogger {
 struct TableLog {
     rows: Vec<f64>,
     ticks: Vec<i64>,
+    /// The tick pushed last (what a run's metrics follow).
+    last_tick: u64,
     params_toml: String,
     rig_toml: String,
 }
@@ -170,16 +173,19 @@ impl RerunLogger {
     }
 
     /// Also logs the recording's own data (for a file: [`TABLE_PATH`] and the documents of
-    /// the module's list), with `params` the set in force and `plant` the rig.
+    /// the module's list), with `params` the set in force (written as a parameter file
+    /// labelled `label`) and `plant` the rig.
     pub fn with_table(
         mut self,
+        label: &str,
         params: &control::ControllerParams,
         plant: &PlantParams,
     ) -> Result<Self, RerunError> {
         let table = TableLog {
             rows: Vec::with_capacity(self.batch_ticks * sim::signals::SIGNALS_LEN),
             ticks: Vec::with_capacity(self.batch_ticks),
-            params_toml: sim::to_toml("recording", params)?,
+            last_tick: 0,
+            params_toml: sim::to_toml(label, params)?,
             rig_toml: toml::to_string(plant)?,
         };
         log_table_statics(&self.rec, &table)?;
@@ -239,6 +245,7 @@ impl RerunLogger {
         if let Some(table) = &mut self.table {
             table.rows.extend_from_slice(&signals::row(s));
             table.ticks.push(s.tick as i64);
+            table.last_tick = s.tick;
         }
         self.pushed += 1;
         if s.tick.is_multiple_of(self.geometry_every_ticks) {
@@ -282,10 +289,13 @@ impl RerunLogger {
             &rerun::TextDocument::new(metrics_markdown(m))
                 .with_media_type(rerun::MediaType::markdown()),
         )?;
-        if self.table.is_some() {
+        if let Some(t) = &self.table {
             let json = serde_json::to_string(m)?;
-            self.rec
-                .log(METRICS_JSON_PATH, &text_any(&[("json", json.as_str())]))?;
+            let after = t.last_tick.to_string();
+            self.rec.log(
+                METRICS_JSON_PATH,
+                &text_any(&[("json", json.as_str()), ("after_tick", after.as_str())]),
+            )?;
         }
         Ok(())
     }

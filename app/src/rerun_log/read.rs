@@ -50,8 +50,9 @@ pub struct Recording {
     pub rig_toml: String,
     /// The run's events in the order they were written.
     pub events: Vec<EventRecord>,
-    /// The run's metrics as JSON (`run --json`'s), if the recording got them.
-    pub metrics_json: Option<String>,
+    /// The runs' metrics as JSON (`run --json`'s), each with the tick it follows, in the
+    /// order written (one per run that ended while recording).
+    pub metrics: Vec<(u64, String)>,
     /// How many rows the recording holds.
     pub rows: u64,
 }
@@ -157,8 +158,11 @@ impl Recording {
                         }
                     }
                     METRICS_JSON_PATH => {
-                        if let Some(j) = texts(chunk, "json").into_iter().last() {
-                            rec.metrics_json = Some(j);
+                        for (json, after) in texts(chunk, "json")
+                            .into_iter()
+                            .zip(texts(chunk, "after_tick"))
+                        {
+                            rec.metrics.push((after.parse().unwrap_or(u64::MAX), json));
                         }
                     }
                     TABLE_PATH => rec.rows += chunk.num_rows() as u64,
@@ -202,8 +206,16 @@ impl Recording {
                     .get(&timeline)
                     .map(|t| t.times_raw().to_vec())
                     .ok_or_else(|| format_error(part, "the table has no tick timeline"))?;
+                // Rerun keeps a chunk's rows sorted by time, and `sim_time` starts again at
+                // every reset: the tick, which goes on, gives back the order they were written.
+                let mut rows: Vec<(i64, &[f64])> = ticks
+                    .iter()
+                    .copied()
+                    .zip(chunk.iter_slices::<f64>(scalars))
+                    .collect();
+                rows.sort_by_key(|&(tick, _)| tick);
                 let mut row: Row = [0.0; SIGNALS_LEN];
-                for (&tick, values) in ticks.iter().zip(chunk.iter_slices::<f64>(scalars)) {
+                for (tick, values) in rows {
                     if values.len() != SIGNALS_LEN {
                         return Err(format_error(
                             part,

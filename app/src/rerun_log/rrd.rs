@@ -106,7 +106,7 @@ impl RrdSink {
         let logger = RerunLogger::new(rec, workpiece, plant, geometry_hz)
             .map_err(rerun_error)?
             .with_batch_ticks(FILE_BATCH_TICKS)
-            .with_table(params, plant)
+            .with_table(recording_id, params, plant)
             .map_err(rerun_error)?;
         Ok(Self {
             logger,
