@@ -59,7 +59,7 @@ pub use params::{
 pub use phase::{Phase, Sensor, StopKind, StopReason};
 pub use safety::SafetyLimits;
 pub use sequencer::{Fixture, Reference, SequenceTiming, Sequencer};
-pub use supervisor::Supervisor;
+pub use supervisor::{HOLD_RELEASE_SPEED_M_S, HOLD_SPEED_M_S, HOLD_TICKS, Supervisor};
 pub use task::{TaskOutput, TaskSpaceController};
 pub use telemetry::Telemetry;
 pub use trajectory::{Trapezoid, TrapezoidSample};

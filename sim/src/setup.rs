@@ -107,15 +107,18 @@ impl RunSetup {
         cancelled: impl Fn() -> bool,
         on_tick: impl FnMut(&Sample, &[RunEvent]),
     ) -> RunOutcome {
-        self.run_with_bookmarks(duration_secs, cancelled, &[], on_tick)
+        self.run_with_bookmarks(duration_secs, None, cancelled, &[], on_tick)
     }
 
     /// As [`RunSetup::run`], putting each bookmark `(time_s, label)` into the run at the first
     /// tick at or after its time (seconds from the run's start; `bookmarks` sorted by time).
-    /// Bookmarks change no number of the run.
+    /// Bookmarks change no number of the run. With `after_stop_s`, the run goes on for exactly
+    /// that long after its stop (instead of until the arm is at rest), so that what the arm
+    /// does when held can be seen.
     pub fn run_with_bookmarks(
         &self,
         duration_secs: f64,
+        after_stop_s: Option<f64>,
         cancelled: impl Fn() -> bool,
         bookmarks: &[(f64, crate::events::BookmarkLabel)],
         mut on_tick: impl FnMut(&Sample, &[RunEvent]),
@@ -127,6 +130,7 @@ impl RunSetup {
         let mut max_s: f64 = 0.0;
         let mut done = 0;
         let rest_limit = (REST_TIMEOUT_SECS / CONTROL_DT_SECS).round() as u64;
+        let after_stop_ticks = after_stop_s.map(|a| (a.max(0.0) / CONTROL_DT_SECS).round() as u64);
         let mut stop = None::<StopReason>;
         let mut stop_time_s = None::<f64>;
         let mut end_time_s = 0.0;
@@ -161,9 +165,14 @@ impl RunSetup {
             // After the stop's tick (the last tracked one at the end of the contour), the arm
             // brakes to rest.
             if stop.is_some() {
+                if after_stop_ticks.is_some_and(|n| stopped_for >= n) {
+                    break;
+                }
                 stopped_for += 1;
                 at_rest = if rig.at_rest() { at_rest + 1 } else { 0 };
-                if at_rest >= REST_TICKS || stopped_for >= rest_limit {
+                if after_stop_ticks.is_none()
+                    && (at_rest >= REST_TICKS || stopped_for >= rest_limit)
+                {
                     break;
                 }
             }

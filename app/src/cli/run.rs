@@ -52,6 +52,10 @@ pub(crate) struct RunArgs {
     /// parquet.
     #[arg(long = "capture-format", value_name = "mcap|mat|parquet", requires = "capture", value_parser = parse_extra_format)]
     capture_format: Vec<ExtraFormat>,
+    /// After the run's stop, simulate exactly SECS more (the arm held), instead of until the
+    /// arm is at rest (at most 5 s): what the arm does after a stop, in the files.
+    #[arg(long, value_name = "SECS")]
+    after_stop: Option<f64>,
     /// Geometry rate of the recording, Hz (time series are always at 1 kHz).
     #[arg(long, default_value_t = 50.0)]
     geometry_hz: f64,
@@ -116,8 +120,14 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
     };
     let any = csv.is_some() || rrd.is_some() || events.is_some();
     let mut recording = any.then(|| Recording::new(Tee(Tee(csv, events), rrd)));
+    if let Some(a) = a.after_stop
+        && !(a.is_finite() && (0.0..=3600.0).contains(&a))
+    {
+        bail!("--after-stop {a}: must be 0 to 3600 s");
+    }
     let out = setup.run_with_bookmarks(
         a.sim.duration,
+        a.after_stop,
         contourlab::interrupted,
         &bookmarks,
         |s, e| {

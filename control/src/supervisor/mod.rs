@@ -82,7 +82,20 @@ pub struct Supervisor {
     recovery: RecoveryState,
     /// The sensor and loop monitor.
     monitor: SensorMonitor,
+    /// Ticks in a row a stopped arm has been under [`HOLD_SPEED_M_S`].
+    rest_ticks: u32,
+    /// Whether a stopped arm is at rest with its drives quiet ([`Supervisor::brake`]).
+    resting: bool,
 }
+
+/// Tip speed (the controller's own estimate) under which a stopped arm counts as coming to
+/// rest, m/s (1 mm/s; the estimate's noise at rest is about 0.3 mm/s).
+pub const HOLD_SPEED_M_S: f64 = 1e-3;
+/// Ticks in a row under [`HOLD_SPEED_M_S`] after which the brake lets go (100 ms).
+pub const HOLD_TICKS: u32 = 100;
+/// Tip speed above which an arm at rest is braked again, m/s (5 mm/s: moved by a push, not
+/// by the estimate's noise).
+pub const HOLD_RELEASE_SPEED_M_S: f64 = 5e-3;
 
 /// Where the contact-loss reaction stands.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -133,6 +146,8 @@ impl Supervisor {
             tracking_start_s: None,
             recovery: RecoveryState::default(),
             monitor: SensorMonitor::default(),
+            rest_ticks: 0,
+            resting: false,
         }
     }
 
@@ -450,12 +465,38 @@ impl Supervisor {
 
     /// After a stop: joint damping to rest, or nothing at all after an emergency stop or a stop
     /// whose reason leaves no velocity to brake on ([`StopReason::drives_off`]).
-    fn brake(&self, m: &Measurement) -> Vec2 {
+    /// The stopped arm's torques: drives off for a stop that says so (the emergency stop);
+    /// otherwise a viscous brake on the velocity estimate until the arm has been under
+    /// [`HOLD_SPEED_M_S`] for [`HOLD_TICKS`], then nothing (drives quiet, as a real drive
+    /// idles at rest: the brake on a noisy estimate at rest only hums), and the brake again if
+    /// the arm is moved faster than [`HOLD_RELEASE_SPEED_M_S`]. Beyond the thesis, which does
+    /// not say what its rig did after a stop.
+    fn brake(&mut self, m: &Measurement) -> Vec2 {
         if self.stop.is_some_and(|s| s.drives_off()) {
-            Vec2::zeros()
-        } else {
-            -m.qd * self.si.brake_nm_s_rad
+            return Vec2::zeros();
         }
+        let speed = m.xd.norm();
+        if self.resting {
+            if speed <= HOLD_RELEASE_SPEED_M_S {
+                return Vec2::zeros();
+            }
+            self.resting = false;
+            self.rest_ticks = 0;
+        } else if self.phase == Phase::Stopped && speed < HOLD_SPEED_M_S {
+            self.rest_ticks += 1;
+            if self.rest_ticks >= HOLD_TICKS {
+                self.resting = true;
+                return Vec2::zeros();
+            }
+        } else {
+            self.rest_ticks = 0;
+        }
+        -m.qd * self.si.brake_nm_s_rad
+    }
+
+    /// Whether the stopped arm is at rest with its drives quiet ([`Supervisor::brake`]).
+    pub fn resting(&self) -> bool {
+        self.resting
     }
 
     /// Torques to drive commands (3.1)-(3.2); a non-finite torque stops the run with drives at
@@ -484,6 +525,10 @@ impl Supervisor {
     }
 
     fn enter(&mut self, phase: Phase) {
+        if phase != self.phase {
+            self.rest_ticks = 0;
+            self.resting = false;
+        }
         self.phase = phase;
         self.phase_tick = self.tick;
     }

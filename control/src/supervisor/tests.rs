@@ -83,3 +83,50 @@ fn the_first_stop_reason_is_kept() {
         (Phase::Stopped, Some(StopReason::EndOfContour))
     );
 }
+
+/// A stopped arm is braked while it moves, goes quiet once at rest (zero torque, not a brake
+/// humming on the estimate's noise), and is braked again when something moves it.
+#[test]
+fn a_stopped_arm_goes_quiet_at_rest_and_is_braked_again_when_moved() {
+    let mut sup = supervisor(&ControllerParams::default());
+    sup.start();
+    let q0 = [0.5, 2.0];
+    let mut tick = 0u32;
+    let mut step = |sup: &mut Supervisor, q: [f64; 2]| {
+        tick += 1;
+        sup.step(&SensorReadings::new(q, [0.0, 0.0], tick))
+    };
+    for _ in 0..20 {
+        step(&mut sup, q0);
+    }
+    sup.finish();
+    // At rest from the first stopped tick, the encoders jittering by a microradian: the brake
+    // acts on the estimate's noise for HOLD_TICKS, then lets go.
+    let mut torques = Vec::new();
+    for k in 0..HOLD_TICKS + 50 {
+        let jitter = if k % 3 == 0 { 1e-6 } else { 0.0 };
+        let t = step(&mut sup, [q0[0] + jitter, q0[1] - jitter]);
+        torques.push((t.tau1_nm, t.tau2_nm));
+    }
+    assert!(sup.resting());
+    let hold = HOLD_TICKS as usize - 1;
+    assert!(
+        torques[10..hold].iter().all(|&t| t != (0.0, 0.0)),
+        "the brake hums on the noise"
+    );
+    assert!(torques[hold..].iter().all(|&t| t == (0.0, 0.0)));
+    // Pushed: joint 1 turning at 0.05 rad/s (about 20 mm/s at the tip). Once the estimate is
+    // past the release speed the brake acts against the motion.
+    let mut q = q0;
+    let mut braked = None;
+    for k in 0..500 {
+        q[0] += 0.05e-3;
+        let t = step(&mut sup, q);
+        if t.tau1_nm < 0.0 {
+            braked = Some(k);
+            break;
+        }
+    }
+    assert!(braked.is_some(), "never braked again");
+    assert!(!sup.resting());
+}
