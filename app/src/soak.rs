@@ -42,6 +42,9 @@ pub struct SoakOptions {
     pub action_every_s: f64,
     /// Resident memory above which the soak counts a violation, MiB.
     pub max_rss_mib: f64,
+    /// Growth of resident memory after the first minute above which the soak fails, MiB a
+    /// minute ([`SoakSummary::rss_growth_mib_per_min`]).
+    pub max_growth_mib_per_min: f64,
     /// The gRPC port the viewer connects to while it is on (`None`: no viewer toggles).
     pub grpc_port: Option<u16>,
 }
@@ -97,12 +100,37 @@ pub struct SoakSummary {
     pub rss_mib_max: f64,
     /// Resident memory at the end (before the recording is closed), MiB.
     pub rss_mib_end: f64,
+    /// Resident memory at the first sample a minute or more into the soak, MiB (`None` for a
+    /// soak shorter than that).
+    pub rss_mib_after_1min: Option<f64>,
+    /// Growth of resident memory after the first minute: the least-squares slope over the
+    /// samples from one minute on, MiB a minute (`None` when they span less than a minute:
+    /// a soak of under two minutes).
+    pub rss_growth_mib_per_min: Option<f64>,
+    /// Resident memory every [`RSS_SAMPLE_EVERY_S`] of wall time: `[wall s, MiB]`.
+    pub rss_samples: Vec<[f64; 2]>,
     /// The recording's files.
     pub recording: Vec<String>,
     /// Every broken invariant, in words.
     pub violations: Vec<String>,
     /// Whether no invariant was broken.
     pub ok: bool,
+}
+
+/// Wall seconds between two samples of resident memory.
+pub const RSS_SAMPLE_EVERY_S: f64 = 5.0;
+
+/// The least-squares slope of `points` (x, y), y per x; `None` with fewer than two distinct x.
+fn slope(points: &[[f64; 2]]) -> Option<f64> {
+    let n = points.len() as f64;
+    if points.len() < 2 {
+        return None;
+    }
+    let mx = points.iter().map(|p| p[0]).sum::<f64>() / n;
+    let my = points.iter().map(|p| p[1]).sum::<f64>() / n;
+    let sxx: f64 = points.iter().map(|p| (p[0] - mx).powi(2)).sum();
+    let sxy: f64 = points.iter().map(|p| (p[0] - mx) * (p[1] - my)).sum();
+    (sxx > 0.0).then(|| sxy / sxx)
 }
 
 /// Why a soak could not run.
@@ -144,6 +172,7 @@ pub fn soak(
     let start = Instant::now();
     let mut next_action = opts.action_every_s;
     let mut next_report = 10.0;
+    let mut next_rss_sample = RSS_SAMPLE_EVERY_S;
     let mut next_tick: Option<u64> = None;
     let mut window_drops_seen = 0u64;
     let mut loop_stats = LoopStats::default();
@@ -180,6 +209,13 @@ pub fn soak(
         let elapsed = start.elapsed().as_secs_f64();
         if sum.rss_mib_start == 0.0 && elapsed >= 1.0 {
             sum.rss_mib_start = rss;
+        }
+        if elapsed >= next_rss_sample {
+            next_rss_sample = elapsed + RSS_SAMPLE_EVERY_S;
+            sum.rss_samples.push([elapsed, rss]);
+            if elapsed >= 60.0 && sum.rss_mib_after_1min.is_none() {
+                sum.rss_mib_after_1min = Some(rss);
+            }
         }
         if elapsed >= next_action {
             next_action += opts.action_every_s * (0.5 + unit(&mut rng));
@@ -233,6 +269,22 @@ pub fn soak(
         std::thread::sleep(Duration::from_millis(10));
     }
     sum.rss_mib_end = resident_bytes() as f64 / (1024.0 * 1024.0);
+    let after_1min: Vec<[f64; 2]> = sum
+        .rss_samples
+        .iter()
+        .filter(|p| p[0] >= 60.0)
+        .map(|p| [p[0] / 60.0, p[1]])
+        .collect();
+    // Over a minute of samples at least: two samples 5 s apart would read a wobble as growth.
+    let span_min = after_1min
+        .last()
+        .zip(after_1min.first())
+        .map_or(0.0, |(l, f)| l[0] - f[0]);
+    sum.rss_growth_mib_per_min = if span_min >= 1.0 {
+        slope(&after_1min)
+    } else {
+        None
+    };
     rt.shutdown();
     while let Ok(s) = rt.stats.pop() {
         loop_stats = s;
@@ -302,6 +354,14 @@ pub fn soak(
             sum.rss_mib_max, opts.max_rss_mib
         ));
     }
+    if let Some(g) = sum.rss_growth_mib_per_min
+        && g > opts.max_growth_mib_per_min
+    {
+        v.push(format!(
+            "resident memory grew {g:.2} MiB a minute after the first minute (bound {:.2})",
+            opts.max_growth_mib_per_min
+        ));
+    }
     sum.ok = v.is_empty();
     sum.violations = v;
     Ok(sum)
@@ -344,4 +404,22 @@ fn read_events(sum: &mut SoakSummary, msgs: &mut rtrb::Consumer<WindowMsg>, sent
 /// A uniform number in [0, 1).
 fn unit(rng: &mut Xoshiro256PlusPlus) -> f64 {
     (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::slope;
+
+    #[test]
+    fn the_growth_is_the_least_squares_slope() {
+        assert_eq!(slope(&[[1.0, 5.0]]), None);
+        assert_eq!(slope(&[[1.0, 5.0], [1.0, 6.0]]), None);
+        let line: Vec<[f64; 2]> = (0..10)
+            .map(|k| [f64::from(k), 3.0 + 0.5 * f64::from(k)])
+            .collect();
+        assert!((slope(&line).unwrap() - 0.5).abs() < 1e-12);
+        // A step of noise either way does not tilt a flat series.
+        let flat = [[1.0, 10.0], [2.0, 11.0], [3.0, 9.0], [4.0, 10.0]];
+        assert!(slope(&flat).unwrap().abs() < 0.31);
+    }
 }

@@ -383,6 +383,7 @@ fn export_cmd(input: &Path, output: &Path, json: bool) -> Result<()> {
                 "events_in_recording": e.events_in_recording,
                 "metrics": e.metrics,
                 "metrics_in_recording": e.metrics_in_recording,
+                "metrics_unreadable": e.metrics_unreadable,
             }))?
         )?;
         return Ok(());
@@ -402,10 +403,10 @@ fn export_cmd(input: &Path, output: &Path, json: bool) -> Result<()> {
         }
     )?;
     out!("wrote {}", files.join(", "))?;
-    if e.metrics < e.metrics_in_recording {
+    if e.metrics_unreadable > 0 {
         out!(
             "{} of the runs' metrics had a value that was not finite and are not in the export",
-            e.metrics_in_recording - e.metrics
+            e.metrics_unreadable
         )?;
     }
     if e.events < e.events_in_recording {

@@ -65,6 +65,11 @@ pub(crate) struct RunArgs {
 }
 
 pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
+    if let Some(a) = a.after_stop
+        && !(a.is_finite() && (0.0..=3600.0).contains(&a))
+    {
+        bail!("--after-stop {a}: must be 0 to 3600 s");
+    }
     let cfg = a.setup.config()?;
     let plant = a.sim.plant()?;
     let wp = a.setup.workpiece(&plant)?;
@@ -94,8 +99,11 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
     // Every file is created (and checked) before anything runs.
     let mut capturer = capture_spec
         .map(|spec| {
+            let mut formats = a.capture_format.clone();
+            formats.sort_by_key(|f| f.extension());
+            formats.dedup();
             let formats = CaptureFormats {
-                formats: a.capture_format.clone(),
+                formats,
                 params: setup.params,
                 plant,
                 workpiece: wp.clone(),
@@ -120,11 +128,6 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
     };
     let any = csv.is_some() || rrd.is_some() || events.is_some();
     let mut recording = any.then(|| Recording::new(Tee(Tee(csv, events), rrd)));
-    if let Some(a) = a.after_stop
-        && !(a.is_finite() && (0.0..=3600.0).contains(&a))
-    {
-        bail!("--after-stop {a}: must be 0 to 3600 s");
-    }
     let out = setup.run_with_bookmarks(
         a.sim.duration,
         a.after_stop,

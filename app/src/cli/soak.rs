@@ -32,6 +32,10 @@ pub(crate) struct SoakArgs {
     /// Resident memory above which the soak fails, MiB.
     #[arg(long, default_value_t = 1024.0)]
     max_rss_mib: f64,
+    /// Growth of resident memory after the first minute above which the soak fails, MiB a
+    /// minute (the least-squares slope of its samples; soaks of two minutes or more).
+    #[arg(long, default_value_t = 1.0)]
+    max_growth_mib_per_min: f64,
     /// The gRPC port the viewer connects to while it is on.
     #[arg(long, default_value_t = 9878)]
     grpc_port: u16,
@@ -74,6 +78,7 @@ pub(crate) fn soak_cmd(a: SoakArgs) -> Result<()> {
             record_also: a.record_format,
             action_every_s: a.every,
             max_rss_mib: a.max_rss_mib,
+            max_growth_mib_per_min: a.max_growth_mib_per_min,
             grpc_port: (!a.no_viewer).then_some(a.grpc_port),
         },
         |s| {

@@ -58,8 +58,12 @@ impl CaptureOutput for CaptureFormats {
             .collect()
     }
 
+    /// Creates the capture's files; when one cannot be created, the ones created before it are
+    /// removed again (nothing was written to them).
     fn open(&mut self, stem: &Path) -> Result<Box<dyn TickSink + Send>, RecordError> {
-        let csv = CsvSink::create(&stem.with_extension("csv"))?;
+        let csv_path = stem.with_extension("csv");
+        let csv = CsvSink::create(&csv_path)?;
+        let mut created = vec![csv_path];
         let mut others = Vec::with_capacity(self.formats.len());
         let name = stem
             .file_name()
@@ -80,8 +84,20 @@ impl CaptureOutput for CaptureFormats {
                     path: path.clone(),
                     source: std::io::Error::other(other.to_string()),
                 },
-            })?;
-            others.push(file);
+            });
+            match file {
+                Ok(file) => {
+                    others.push(file);
+                    created.push(path);
+                }
+                Err(e) => {
+                    drop((csv, others));
+                    for p in &created {
+                        let _ = std::fs::remove_file(p);
+                    }
+                    return Err(e);
+                }
+            }
         }
         Ok(Box::new(CaptureSinks { csv, others }))
     }

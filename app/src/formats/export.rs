@@ -54,11 +54,14 @@ pub struct Exported {
     pub events: usize,
     /// Events the recording holds (those after its last row are not written).
     pub events_in_recording: usize,
-    /// The runs' metrics written (a recording holds them for each run that ended in it).
+    /// The runs' metrics written (a recording holds them for each run that ended in it; a CSV
+    /// has no place for them, a `.mat` keeps the last run's).
     pub metrics: usize,
-    /// The runs' metrics the recording holds (one with a value that was not finite is `null`
-    /// in its JSON, cannot be read back and is left out).
+    /// The runs' metrics the recording holds.
     pub metrics_in_recording: usize,
+    /// Those that could not be read back (a value that was not finite is `null` in the JSON)
+    /// and are left out.
+    pub metrics_unreadable: usize,
 }
 
 /// A CSV export: the table, the events, the parameter set.
@@ -108,6 +111,30 @@ pub fn output_files(output: &Path) -> Vec<PathBuf> {
 /// Converts the recording whose first part is `input` (a `.rrd` contourlab wrote) to `output`,
 /// in the format of its extension; refuses existing output files before anything is written.
 pub fn export(input: &Path, output: &Path) -> Result<Exported, ExportError> {
+    let result = export_files(input, output);
+    if let Err(e) = &result
+        && !matches!(e, ExportError::Usage(_))
+    {
+        // A failure after the files were created leaves no half file behind (they did not
+        // exist before: they were checked).
+        if !matches!(e, ExportError::Write(RecordError::Exists { .. })) {
+            for f in output_files(output) {
+                if created_here(&f, input) {
+                    let _ = std::fs::remove_file(f);
+                }
+            }
+        }
+    }
+    result
+}
+
+/// Whether `f` is a file an export from `input` may have created (exists, and is not the input
+/// itself).
+fn created_here(f: &Path, input: &Path) -> bool {
+    f.exists() && f != input
+}
+
+fn export_files(input: &Path, output: &Path) -> Result<Exported, ExportError> {
     if input.extension().and_then(|e| e.to_str()) != Some("rrd") {
         return Err(ExportError::Usage(format!(
             "{}: export reads a Rerun recording (.rrd) that contourlab wrote",
@@ -204,7 +231,13 @@ pub fn export(input: &Path, output: &Path) -> Result<Exported, ExportError> {
         rows,
         events: next_event,
         events_in_recording: rec.events.len(),
-        metrics: metrics.len(),
+        // A CSV has no place for them; a .mat keeps the last run's.
+        metrics: match ext {
+            "csv" => 0,
+            "mat" => metrics.len().min(1),
+            _ => metrics.len(),
+        },
         metrics_in_recording: rec.metrics.len(),
+        metrics_unreadable: rec.metrics.len() - metrics.len(),
     })
 }

@@ -259,15 +259,36 @@ fn csv_history(path: &Path, capacity: usize) -> Result<History, OpenError> {
 /// the plotted series and the phase codes go out in the same batches, so row k of each is the
 /// same tick).
 fn rrd_history(path: &Path, capacity: usize) -> Result<History, OpenError> {
-    match crate::rerun_log::read::Recording::open(path) {
+    use crate::rerun_log::read::{ReadError, Recording};
+    match Recording::open(path) {
         Ok(rec) => table_history(&rec, path, capacity),
         // Written before recordings carried the table: its plotted series.
-        Err(_) => series_history(path, capacity),
+        Err(ReadError::NoTable { .. }) => series_history(path, capacity),
+        Err(e) => Err(open_error(e)),
+    }
+}
+
+/// A read error as the Compare box says it, naming the part that failed.
+fn open_error(e: crate::rerun_log::read::ReadError) -> OpenError {
+    use crate::rerun_log::read::ReadError;
+    match e {
+        ReadError::Io { path, source } => OpenError::Read {
+            path: path.display().to_string(),
+            source,
+        },
+        ReadError::Format { path, why } => OpenError::Format {
+            path: path.display().to_string(),
+            why,
+        },
+        ReadError::NoTable { path } => OpenError::Format {
+            path: path.display().to_string(),
+            why: "holds no table of signals (run/table)".into(),
+        },
     }
 }
 
 /// The first run of an `.rrd` from its table (`run/table`): the rows in the order of their
-/// ticks, so that the runs of a recording over Resets stay apart (rerun keeps each chunk's rows
+/// ticks, so that the runs of a recording over Resets stay apart (a chunk's rows come back
 /// sorted by `sim_time`, which starts again at every Reset).
 fn table_history(
     rec: &crate::rerun_log::read::Recording,
@@ -306,10 +327,7 @@ fn table_history(
     if let Some(e) = failed {
         return Err(e);
     }
-    read.map_err(|e| OpenError::Format {
-        path: p.clone(),
-        why: e.to_string(),
-    })?;
+    read.map_err(open_error)?;
     rows.finish(&p)
 }
 

@@ -29,6 +29,16 @@ pub enum ReadError {
         #[source]
         source: std::io::Error,
     },
+    /// A Rerun recording without the table of signals (`run/table`).
+    #[error(
+        "{path}: holds no table of signals (`run/table`): not a file recording of this \
+         version of contourlab (an older one's, or another program's; a contourlab \
+         recording's CSV has every column)"
+    )]
+    NoTable {
+        /// The file.
+        path: PathBuf,
+    },
     /// Not a Rerun recording, or one whose contents are not what contourlab writes.
     #[error("{path}: {why}")]
     Format {
@@ -173,11 +183,9 @@ impl Recording {
         }
         let header = sim::sink::csv_header();
         match columns {
-            None => Err(format_error(
-                first,
-                "holds no table of signals (`run/table`): it was written by a contourlab \
-                 before recordings carried every column; its CSV has them",
-            )),
+            None => Err(ReadError::NoTable {
+                path: first.to_path_buf(),
+            }),
             Some(c) if c != header => Err(format_error(
                 first,
                 format!(
@@ -189,11 +197,13 @@ impl Recording {
         }
     }
 
-    /// Every row of the table in the order written, with its tick, given to `f`.
+    /// Every row of the table in the order written, with its tick, given to `f`; an error if
+    /// fewer rows could be read than the table holds (a component of another type).
     pub fn for_each_row(
         &self,
         mut f: impl FnMut(u64, &Row) -> Result<(), ReadError>,
     ) -> Result<(), ReadError> {
+        let mut read = 0u64;
         let scalars = rerun::Scalars::descriptor_scalars().component;
         let timeline = rerun::TimelineName::from(TICK_TIMELINE);
         for part in &self.parts {
@@ -206,8 +216,9 @@ impl Recording {
                     .get(&timeline)
                     .map(|t| t.times_raw().to_vec())
                     .ok_or_else(|| format_error(part, "the table has no tick timeline"))?;
-                // Rerun keeps a chunk's rows sorted by time, and `sim_time` starts again at
-                // every reset: the tick, which goes on, gives back the order they were written.
+                // A chunk's rows do not come back in the order they were sent (seen: sorted by
+                // `sim_time`, which starts again at every Reset): the tick, which goes on,
+                // gives back the order they were written.
                 let mut rows: Vec<(i64, &[f64])> = ticks
                     .iter()
                     .copied()
@@ -226,10 +237,20 @@ impl Recording {
                         ));
                     }
                     row.copy_from_slice(values);
+                    read += 1;
                     f(tick as u64, &row)?;
                 }
                 Ok(())
             })?;
+        }
+        if read != self.rows {
+            return Err(format_error(
+                &self.parts[0],
+                format!(
+                    "{read} rows of the table could be read of the {} it holds",
+                    self.rows
+                ),
+            ));
         }
         Ok(())
     }

@@ -463,9 +463,8 @@ impl Supervisor {
         out.tau_nm
     }
 
-    /// After a stop: joint damping to rest, or nothing at all after an emergency stop or a stop
-    /// whose reason leaves no velocity to brake on ([`StopReason::drives_off`]).
-    /// The stopped arm's torques: drives off for a stop that says so (the emergency stop);
+    /// The stopped arm's torques: nothing after an emergency stop or a stop whose reason leaves
+    /// no velocity to brake on ([`StopReason::drives_off`]);
     /// otherwise a viscous brake on the velocity estimate until the arm has been under
     /// [`HOLD_SPEED_M_S`] for [`HOLD_TICKS`], then nothing (drives quiet, as a real drive
     /// idles at rest: the brake on a noisy estimate at rest only hums), and the brake again if
@@ -494,7 +493,8 @@ impl Supervisor {
         -m.qd * self.si.brake_nm_s_rad
     }
 
-    /// Whether the stopped arm is at rest with its drives quiet ([`Supervisor::brake`]).
+    /// Whether the stopped arm is at rest with its drives quiet (under [`HOLD_SPEED_M_S`] for
+    /// [`HOLD_TICKS`], and not moved faster than [`HOLD_RELEASE_SPEED_M_S`] since).
     pub fn resting(&self) -> bool {
         self.resting
     }

@@ -191,7 +191,12 @@ impl Capturer {
         self.last = Some(now);
         let mut began = false;
         if let Some(open) = &mut self.open {
-            open.out.push(s, events)?;
+            if let Err(e) = open.out.push(s, events) {
+                // The files keep what they got, completed as far as they can be.
+                let _ = open.out.finish();
+                self.open = None;
+                return Err(e);
+            }
             open.file.ticks.1 = s.tick;
             open.post_left -= 1;
             if open.post_left == 0 {
