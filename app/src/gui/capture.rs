@@ -137,22 +137,16 @@ impl CapturePanel {
                         .labelled_by(l.id);
                     ui.end_row();
                     let l = ui.label("also as");
-                    let name = |f: Option<crate::formats::ExtraFormat>| {
-                        f.map_or("csv only", |f| f.extension())
-                    };
-                    egui::ComboBox::from_id_salt("capture also as")
-                        .selected_text(name(self.also))
-                        .show_ui(ui, |ui| {
-                            ui.selectable_value(&mut self.also, None, name(None));
-                            for f in crate::formats::ExtraFormat::ALL {
-                                ui.selectable_value(&mut self.also, Some(f), f.extension());
-                            }
-                        })
-                        .response
-                        .labelled_by(l.id)
-                        .on_hover_text(
-                            "each capture-NNN.csv also as capture-NNN.mcap, .mat or .parquet",
-                        );
+                    super::rerun_box::extra_format_box(
+                        ui,
+                        "capture also as",
+                        &mut self.also,
+                        "csv only",
+                    )
+                    .labelled_by(l.id)
+                    .on_hover_text(
+                        "each capture-NNN.csv also as capture-NNN.mcap, .mat or .parquet",
+                    );
                     ui.end_row();
                 });
         });

@@ -333,13 +333,7 @@ fn table_history(
 
 /// The first run of an `.rrd` without a table: its plotted series.
 fn series_history(path: &Path, capacity: usize) -> Result<History, OpenError> {
-    use rerun::external::re_log_encoding::DecoderApp;
-    use rerun::log::{Chunk, LogMsg};
     let p = path.display().to_string();
-    let file = std::fs::File::open(path).map_err(|source| OpenError::Read {
-        path: p.clone(),
-        source,
-    })?;
     let not_rrd = |e: &dyn std::fmt::Display| OpenError::Format {
         path: p.clone(),
         why: format!("not a Rerun recording: {e}"),
@@ -351,35 +345,24 @@ fn series_history(path: &Path, capacity: usize) -> Result<History, OpenError> {
     // (times in ns, values) per wanted series, in the order written.
     let mut series: Vec<(Vec<i64>, Vec<f64>)> = vec![Default::default(); wanted.len()];
     let scalars = rerun::Scalars::descriptor_scalars().component;
-    let decoder =
-        DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|e| not_rrd(&e))?;
-    for msg in decoder {
-        let msg = msg.map_err(|e| not_rrd(&e))?;
-        let LogMsg::ArrowMsg(store_id, arrow_msg) = msg else {
-            continue;
-        };
-        if store_id.kind() != rerun::StoreKind::Recording {
-            continue;
-        }
-        let chunk = Chunk::from_arrow_msg(&arrow_msg).map_err(|e| not_rrd(&e))?;
-        let entity = chunk.entity_path().to_string();
-        let Some(k) = wanted
-            .iter()
-            .position(|w| entity.trim_start_matches('/') == w)
-        else {
-            continue;
+    crate::rerun_log::read::for_each_chunk(path, |chunk| {
+        let entity = crate::rerun_log::read::entity(chunk);
+        let Some(k) = wanted.iter().position(|w| entity == *w) else {
+            return Ok(());
         };
         let Some(times) = chunk
             .timelines()
             .get(&rerun::TimelineName::from("sim_time"))
             .map(|t| t.times_raw().to_vec())
         else {
-            continue;
+            return Ok(());
         };
         let (ts, vs) = &mut series[k];
         ts.extend(times);
         vs.extend(chunk.iter_slices::<f64>(scalars).flat_map(|s| s.to_vec()));
-    }
+        Ok(())
+    })
+    .map_err(open_error)?;
     for (w, (ts, vs)) in wanted.iter().zip(&series) {
         if ts.is_empty() && w == crate::rerun_log::PHASE_PATH {
             return Err(not_rrd(&format!(

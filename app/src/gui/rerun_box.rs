@@ -198,16 +198,7 @@ impl RerunPanel {
         });
         ui.horizontal(|ui| {
             let l = ui.label("record also as");
-            let name = |f: Option<crate::formats::ExtraFormat>| f.map_or("nothing more", |f| f.extension());
-            egui::ComboBox::from_id_salt("record also as")
-                .selected_text(name(self.record_extra))
-                .show_ui(ui, |ui| {
-                    ui.selectable_value(&mut self.record_extra, None, name(None));
-                    for f in crate::formats::ExtraFormat::ALL {
-                        ui.selectable_value(&mut self.record_extra, Some(f), f.extension());
-                    }
-                })
-                .response
+            extra_format_box(ui, "record also as", &mut self.record_extra, "nothing more")
                 .labelled_by(l.id)
                 .on_hover_text("a fourth recording of every tick, in MCAP, MAT or Parquet (docs/recordings.md)");
         });
@@ -277,4 +268,24 @@ fn recording_ui(ui: &mut egui::Ui, state: &RecordingState) {
             .color(RED),
         );
     }
+}
+
+/// A choice of the extra format of a recording or a capture (`none`: the label of no extra
+/// format).
+pub(super) fn extra_format_box(
+    ui: &mut egui::Ui,
+    id_salt: &str,
+    value: &mut Option<crate::formats::ExtraFormat>,
+    none: &str,
+) -> egui::Response {
+    let name = |f: Option<crate::formats::ExtraFormat>| f.map_or(none, |f| f.extension());
+    egui::ComboBox::from_id_salt(id_salt)
+        .selected_text(name(*value))
+        .show_ui(ui, |ui| {
+            ui.selectable_value(value, None, name(None));
+            for f in crate::formats::ExtraFormat::ALL {
+                ui.selectable_value(value, Some(f), f.extension());
+            }
+        })
+        .response
 }

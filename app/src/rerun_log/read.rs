@@ -74,8 +74,9 @@ fn format_error(path: &Path, why: impl std::fmt::Display) -> ReadError {
     }
 }
 
-/// Every chunk of a recording's stores of kind Recording, in the order written.
-fn for_each_chunk(
+/// Every chunk of a recording's stores of kind Recording, in the order written (what every
+/// reader of an `.rrd` here goes through).
+pub(crate) fn for_each_chunk(
     path: &Path,
     mut f: impl FnMut(&Chunk) -> Result<(), ReadError>,
 ) -> Result<(), ReadError> {
@@ -101,7 +102,8 @@ fn for_each_chunk(
     Ok(())
 }
 
-fn entity(chunk: &Chunk) -> String {
+/// A chunk's entity path without its leading `/` (`run/table`).
+pub(crate) fn entity(chunk: &Chunk) -> String {
     chunk
         .entity_path()
         .to_string()
