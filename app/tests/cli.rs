@@ -812,3 +812,204 @@ fn mcap_contents(
         .collect();
     (messages, metadata)
 }
+
+/// `contourlab` with only the given environment variables of the sort an array task sees
+/// (every `SLURM_*` and `JOB_COMPLETION_INDEX` of this process removed first, so a test run
+/// inside a Slurm job is not taken for a task).
+fn contourlab_in(env: &[(&str, &str)], args: &[&str]) -> (i32, String, String) {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_contourlab"));
+    for (k, _) in std::env::vars() {
+        if k.starts_with("SLURM") || k == "JOB_COMPLETION_INDEX" || k == "JOB_NAME" {
+            cmd.env_remove(k);
+        }
+    }
+    let out = cmd
+        .envs(env.iter().copied())
+        .args(args)
+        .output()
+        .expect("run contourlab");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// `--shard auto` takes K and N from a Slurm array task or a Kubernetes Indexed Job, each
+/// report says where it ran, and the shards so made merge into the sweep run in one piece.
+#[test]
+fn shard_auto_takes_the_task_from_the_environment_and_says_where_it_ran() {
+    let sweep = [
+        "sweep",
+        "--param",
+        "velocity.k_v=6:18:3",
+        "--seeds",
+        "1",
+        "--duration",
+        "2",
+        "--json",
+    ];
+    let json = |env: &[(&str, &str)], extra: &[&str]| -> serde_json::Value {
+        let all: Vec<&str> = sweep.iter().chain(extra).copied().collect();
+        let (code, out, err) = contourlab_in(env, &all);
+        assert_eq!(code, 0, "{err}");
+        serde_json::from_str(&out).expect("sweep JSON")
+    };
+    let whole = json(&[], &[]);
+    assert_eq!(whole["engine"]["kind"], "local");
+    let slurm = json(
+        &[
+            ("SLURM_ARRAY_TASK_ID", "2"),
+            ("SLURM_ARRAY_TASK_COUNT", "2"),
+            ("SLURM_ARRAY_JOB_ID", "77"),
+            ("SLURM_JOB_ID", "79"),
+            ("SLURMD_NODENAME", "node7"),
+        ],
+        &["--shard", "auto"],
+    );
+    assert_eq!(slurm["sweep"]["shard"], serde_json::json!({"k": 2, "n": 2}));
+    assert_eq!(
+        slurm["engine"],
+        serde_json::json!({"kind": "slurm", "job_id": "77", "array_task_id": 2, "host": "node7"})
+    );
+    // Kubernetes: the index is 0-based and the count is given.
+    let k8s = json(
+        &[("JOB_COMPLETION_INDEX", "0")],
+        &["--shard", "auto", "--shard-count", "2"],
+    );
+    assert_eq!(k8s["sweep"]["shard"], serde_json::json!({"k": 1, "n": 2}));
+    assert_eq!(k8s["engine"]["kind"], "kubernetes");
+    assert_eq!(k8s["engine"]["array_task_id"], 0);
+    let dir = temp("unused-auto", "").parent().expect("dir").to_path_buf();
+    let files: Vec<String> = [("auto-1.json", &k8s), ("auto-2.json", &slurm)]
+        .iter()
+        .map(|(name, r)| {
+            let f = dir.join(name);
+            std::fs::write(&f, r.to_string()).expect("shard file");
+            f.display().to_string()
+        })
+        .collect();
+    let (code, out, err) = contourlab_in(&[], &["sweep", "merge", &files[0], &files[1], "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let merged: serde_json::Value = serde_json::from_str(&out).expect("merged JSON");
+    assert_eq!(merged["runs"], whole["runs"]);
+    let kinds: Vec<&serde_json::Value> = merged["shards"]
+        .as_array()
+        .expect("shards")
+        .iter()
+        .map(|s| &s["engine"]["kind"])
+        .collect();
+    assert_eq!(kinds, ["kubernetes", "slurm"]);
+    // What cannot be a shard is refused, saying why.
+    for (env, extra, says) in [
+        (
+            &[][..],
+            &["--shard", "auto"][..],
+            "neither SLURM_ARRAY_TASK_ID nor JOB_COMPLETION_INDEX",
+        ),
+        (
+            &[
+                ("SLURM_ARRAY_TASK_ID", "0"),
+                ("SLURM_ARRAY_TASK_COUNT", "2"),
+            ][..],
+            &["--shard", "auto"][..],
+            "shards are numbered 1 to 2",
+        ),
+        (
+            &[("JOB_COMPLETION_INDEX", "1")][..],
+            &["--shard", "auto"][..],
+            "needs --shard-count N",
+        ),
+        (
+            &[][..],
+            &["--shard", "1/2", "--shard-count", "2"][..],
+            "--shard-count goes with --shard auto",
+        ),
+    ] {
+        let all: Vec<&str> = sweep.iter().chain(extra).copied().collect();
+        let (code, out, err) = contourlab_in(env, &all);
+        assert_ne!(code, 0, "{extra:?}");
+        assert!(out.is_empty());
+        assert!(err.contains(says), "{extra:?}: {err}");
+    }
+}
+
+/// The rig as an axis: a run of a rig sweep is `run --rig` with that value in the rig file, and
+/// the CSV and Parquet files hold a row per run with the rig's values and draw.
+#[test]
+fn a_rig_sweep_runs_plain_runs_and_writes_a_row_per_run() {
+    let dir = temp("unused-rig", "")
+        .parent()
+        .expect("dir")
+        .join("rig-sweep");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let (csv, pq) = (dir.join("runs.csv"), dir.join("runs.parquet"));
+    let (code, out, err) = contourlab_in(
+        &[],
+        &[
+            "sweep",
+            "--rig-param",
+            "contact.stiffness_n_m=1e5:4e5:2",
+            "--rig-sample",
+            "friction.coulomb_nm.1=uniform:1.0:1.3",
+            "--rig-samples",
+            "2",
+            "--seeds",
+            "1",
+            "--duration",
+            "20",
+            "--json",
+            "--csv",
+            csv.to_str().expect("path"),
+            "--parquet",
+            pq.to_str().expect("path"),
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    let report: serde_json::Value = serde_json::from_str(&out).expect("sweep JSON");
+    let runs = report["runs"].as_array().expect("runs");
+    assert_eq!(runs.len(), 4);
+    let text = std::fs::read_to_string(&csv).expect("csv");
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 5);
+    assert!(
+        lines[0].starts_with("index,contact.stiffness_n_m,friction.coulomb_nm.1,rig_sample,seed,"),
+        "{}",
+        lines[0]
+    );
+    let file = std::fs::File::open(&pq).expect("parquet");
+    use parquet::file::reader::FileReader as _;
+    let reader = parquet::file::reader::SerializedFileReader::new(file).expect("parquet reader");
+    assert_eq!(reader.metadata().file_metadata().num_rows(), 4);
+    // The last run, made alone on its rig.
+    let last = &runs[3];
+    assert_eq!(last["rig_sample"], 1);
+    let (k, c) = (
+        last["rig"]["contact.stiffness_n_m"].as_f64().expect("k"),
+        last["rig"]["friction.coulomb_nm.1"].as_f64().expect("c"),
+    );
+    assert_eq!(k, 4e5);
+    let shipped =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/rig.toml"))
+            .expect("shipped rig");
+    let mut rig: toml::Value = toml::from_str(&shipped).expect("rig TOML");
+    rig["contact"]["stiffness_n_m"] = toml::Value::Float(k);
+    rig["friction"]["coulomb_nm"][1] = toml::Value::Float(c);
+    let rig_file = dir.join("rig.toml");
+    std::fs::write(&rig_file, toml::to_string(&rig).expect("rig text")).expect("rig file");
+    let (code, out, err) = contourlab_in(
+        &[],
+        &[
+            "run",
+            "--rig",
+            rig_file.to_str().expect("path"),
+            "--duration",
+            "20",
+            "--json",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    let run: serde_json::Value = serde_json::from_str(&out).expect("run JSON");
+    assert_eq!(run["metrics"], last["metrics"]);
+}

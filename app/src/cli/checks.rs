@@ -125,6 +125,8 @@ fn background_sweep(seconds: f64) -> Result<SweepTask> {
                 to: 20.0,
                 count,
             }],
+            rig_axes: Vec::new(),
+            rig_sampling: None,
             seeds: vec![1, 2, 3, 4],
             duration_s: 150.0,
         },

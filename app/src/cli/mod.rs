@@ -7,6 +7,7 @@ mod docs;
 mod experiment;
 mod params;
 mod run;
+mod slurm;
 mod soak;
 mod sweep;
 mod web;
@@ -53,8 +54,9 @@ enum Command {
         #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=100))]
         repeats: u32,
     },
-    /// What-if sweep: a grid of one or two parameters times seeds, each point a headless run,
-    /// in parallel; `sweep merge` joins shards.
+    /// What-if sweep: a grid of one or two parameters, times rigs (rig values on a grid and
+    /// drawn at random), times seeds, each point a headless run, in parallel; `sweep merge`
+    /// joins shards, `--slurm` runs them as a Slurm job array.
     Sweep(sweep::SweepArgs),
     /// Searches rig values for the rig whose runs show what targets ask (Section 3.3 by default).
     Calibrate(calibrate::CalibrateArgs),

@@ -1,17 +1,21 @@
-//! `contourlab sweep`: a grid of one or two parameters times seeds, every point a whole headless
-//! run, in parallel on every core; a table, JSON or CSV. `sweep merge` joins shard reports.
+//! `contourlab sweep`: a grid of one or two parameters, times rigs (a grid of rig values and
+//! Monte Carlo draws of them), times seeds, every point a whole headless run, in parallel on
+//! every core; a table, JSON, CSV or Parquet. `sweep merge` joins shard reports; `--slurm DIR`
+//! runs the shards as a Slurm job array ([`super::slurm`]).
 
 use super::calibrate::{SeedList, parse_seeds};
 use super::{out, parse_duration};
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use sim::sweep::{
-    Axis, Shard, Sweep, SweepHeader, SweepReport, SweepRun, SweepSpec, merge, spread,
+    Axis, Engine, EngineKind, RigAxis, RigDraw, RigSampling, Shard, Sweep, SweepHeader,
+    SweepReport, SweepRun, SweepSpec, merge,
 };
 use sim::{PlantParams, RunSetup};
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Metrics in the table when `--metric` is not given.
@@ -30,8 +34,25 @@ pub(crate) struct SweepArgs {
     /// A parameter and its values, PATH=FROM:TO:COUNT (`velocity.k_v=5:20:4`: 5, 10, 15, 20);
     /// once for a line, twice for a grid. PATH is the key of a parameter file
     /// (`contourlab params`).
-    #[arg(long = "param", value_name = "PATH=FROM:TO:COUNT", required = true, value_parser = parse_axis)]
+    #[arg(long = "param", value_name = "PATH=FROM:TO:COUNT",
+          required_unless_present_any = ["rig_axes", "rig_draws"], value_parser = parse_axis)]
     axes: Vec<Axis>,
+    /// A number of the rig file and its values, PATH=FROM:TO:COUNT
+    /// (`contact.stiffness_n_m=1e5:4e5:4`; arrays by index: `friction.coulomb_nm.1`); up to
+    /// two, beside the parameters. Every point runs on every rig.
+    #[arg(long = "rig-param", value_name = "PATH=FROM:TO:COUNT", value_parser = parse_rig_axis)]
+    rig_axes: Vec<RigAxis>,
+    /// A number of the rig file drawn at random for each of `--rig-samples` rigs:
+    /// PATH=uniform:LOW:HIGH or PATH=normal:MEAN:SD (repeatable, each drawn independently).
+    #[arg(long = "rig-sample", value_name = "PATH=DIST:A:B", value_parser = parse_rig_draw)]
+    rig_draws: Vec<RigDraw>,
+    /// How many rigs are drawn (with --rig-sample; default 8).
+    #[arg(long, value_name = "N", requires = "rig_draws",
+          value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    rig_samples: Option<u32>,
+    /// Seed of the rig draws (the runs' sensor noise has --seeds).
+    #[arg(long, value_name = "SEED", default_value_t = 1, requires = "rig_draws")]
+    rig_seed: u64,
     /// The parameter set the other parameters come from, and the workpiece.
     #[command(flatten)]
     setup: super::SetupArgs,
@@ -48,23 +69,155 @@ pub(crate) struct SweepArgs {
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     jobs: Option<u32>,
     /// Run only the runs numbered K-1 modulo N (1 <= K <= N), to spread a sweep over machines;
-    /// join the JSON reports with `contourlab sweep merge`.
-    #[arg(long, value_name = "K/N", value_parser = parse_shard)]
-    shard: Option<Shard>,
+    /// join the JSON reports with `contourlab sweep merge`. `--shard auto`: K and N from a Slurm array
+    /// task (`SLURM_ARRAY_TASK_ID` is K, tasks numbered 1 to N; N from --shard-count or
+    /// `SLURM_ARRAY_TASK_COUNT`) or a Kubernetes Indexed Job (K = `JOB_COMPLETION_INDEX` + 1,
+    /// N from --shard-count).
+    #[arg(long, value_name = "K/N", value_parser = parse_shard_arg)]
+    shard: Option<ShardArg>,
+    /// N for `--shard auto`.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    shard_count: Option<u32>,
+    #[command(flatten)]
+    slurm: super::slurm::SlurmArgs,
     #[command(flatten)]
     output: OutputArgs,
 }
 
+/// `--shard K/N` or `--shard auto`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum ShardArg {
+    /// This shard.
+    Fixed(Shard),
+    /// From the environment of an array task.
+    Auto,
+}
+
+fn parse_shard_arg(s: &str) -> Result<ShardArg, String> {
+    if s == "auto" {
+        Ok(ShardArg::Auto)
+    } else {
+        parse_shard(s).map(ShardArg::Fixed)
+    }
+}
+
+fn env_number(name: &str) -> Result<Option<u64>> {
+    match std::env::var(name) {
+        Err(_) => Ok(None),
+        Ok(v) => v
+            .trim()
+            .parse()
+            .map(Some)
+            .with_context(|| format!("{name}={v:?}: not a whole number")),
+    }
+}
+
+/// The machine's host name (`SLURMD_NODENAME` inside Slurm).
+pub(crate) fn host_name() -> String {
+    if let Ok(n) = std::env::var("SLURMD_NODENAME") {
+        return n;
+    }
+    gethostname::gethostname().to_string_lossy().into_owned()
+}
+
+/// Where this process runs: a Slurm task or job, a Kubernetes Indexed Job's pod, or this
+/// machine.
+pub(crate) fn this_engine() -> Engine {
+    let var = |n: &str| std::env::var(n).ok();
+    let host = host_name();
+    if let Some(task) = var("SLURM_ARRAY_TASK_ID") {
+        return Engine {
+            kind: EngineKind::Slurm,
+            job_id: var("SLURM_ARRAY_JOB_ID").or_else(|| var("SLURM_JOB_ID")),
+            array_task_id: task.trim().parse().ok(),
+            host,
+        };
+    }
+    if let Some(job) = var("SLURM_JOB_ID") {
+        return Engine {
+            kind: EngineKind::Slurm,
+            job_id: Some(job),
+            array_task_id: None,
+            host,
+        };
+    }
+    if let Some(index) = var("JOB_COMPLETION_INDEX") {
+        return Engine {
+            kind: EngineKind::Kubernetes,
+            job_id: var("JOB_NAME"),
+            array_task_id: index.trim().parse().ok(),
+            host,
+        };
+    }
+    Engine {
+        kind: EngineKind::Local,
+        job_id: None,
+        array_task_id: None,
+        host,
+    }
+}
+
+/// The CPUs Slurm gave this job (`SLURM_CPUS_PER_TASK`, else `SLURM_JOB_CPUS_PER_NODE`), so
+/// that a task without `--jobs` runs as many threads as it was given cores.
+fn slurm_cpus() -> Option<usize> {
+    ["SLURM_CPUS_PER_TASK", "SLURM_JOB_CPUS_PER_NODE"]
+        .iter()
+        .find_map(|n| {
+            let v = std::env::var(n).ok()?;
+            let digits: String = v.chars().take_while(char::is_ascii_digit).collect();
+            digits.parse().ok().filter(|c| *c > 0)
+        })
+}
+
+/// The shard `--shard auto` stands for, from the array task's environment.
+fn auto_shard(count: Option<u32>) -> Result<Shard> {
+    let count = count.map(|c| c as usize);
+    let (k, n, from) = if let Some(id) = env_number("SLURM_ARRAY_TASK_ID")? {
+        let n = match count {
+            Some(n) => n,
+            None => env_number("SLURM_ARRAY_TASK_COUNT")?
+                .context("--shard auto: SLURM_ARRAY_TASK_COUNT is not set; give --shard-count N")?
+                as usize,
+        };
+        (id as usize, n, "SLURM_ARRAY_TASK_ID")
+    } else if let Some(index) = env_number("JOB_COMPLETION_INDEX")? {
+        let n = count.context(
+            "--shard auto in a Kubernetes Indexed Job needs --shard-count N (the job's \
+             completions)",
+        )?;
+        (index as usize + 1, n, "JOB_COMPLETION_INDEX + 1")
+    } else {
+        bail!(
+            "--shard auto: neither SLURM_ARRAY_TASK_ID nor JOB_COMPLETION_INDEX is set (it \
+             takes the shard from a Slurm array task or a Kubernetes Indexed Job; elsewhere give \
+             --shard K/N)"
+        );
+    };
+    if k == 0 || k > n {
+        bail!(
+            "--shard auto: {from} gives shard {k}, but shards are numbered 1 to {n} (submit \
+             the array as --array=1-{n})"
+        );
+    }
+    Ok(Shard { k, n })
+}
+
 /// How a sweep (or a merge) is reported.
 #[derive(clap::Args)]
-struct OutputArgs {
-    /// Print one JSON object: {"sweep": {...}, "wall_s", "runs": [{"index", "params", "seed",
-    /// "metrics"}]}.
+pub(crate) struct OutputArgs {
+    /// Print one JSON object: {"sweep": {...}, "engine": {"kind", "job_id", "array_task_id",
+    /// "host"}, "wall_s", "runs": [{"index", "params", "rig", "rig_sample", "seed", "metrics"}]}
+    /// (a merge adds "shards": each shard's file, engine, wall_s and runs).
     #[arg(long)]
     json: bool,
     /// Also write one row per run to this CSV file (must not exist).
     #[arg(long)]
     csv: Option<PathBuf>,
+    /// Also write one row per run to this Parquet file (must not exist): the CSV's columns,
+    /// values as doubles (index, seed and rig draw as integers, flags as booleans, text as
+    /// strings), units in the fields' metadata.
+    #[arg(long)]
+    parquet: Option<PathBuf>,
     /// A metric in the table (repeatable; default: the RMS tangent velocity and force errors,
     /// the overshoot and the chatter). Keys as in `contourlab run --json`.
     #[arg(long = "metric", value_name = "KEY", value_parser = parse_metric)]
@@ -85,6 +238,14 @@ enum SweepCommand {
 
 fn parse_axis(s: &str) -> Result<Axis, String> {
     Axis::parse(s).map_err(|e| sim::report(&e))
+}
+
+fn parse_rig_axis(s: &str) -> Result<RigAxis, String> {
+    RigAxis::parse(s).map_err(|e| sim::report(&e))
+}
+
+fn parse_rig_draw(s: &str) -> Result<RigDraw, String> {
+    RigDraw::parse(s).map_err(|e| sim::report(&e))
 }
 
 fn parse_shard(s: &str) -> Result<Shard, String> {
@@ -113,20 +274,42 @@ pub(crate) fn sweep_cmd(a: SweepArgs) -> Result<()> {
         None => PlantParams::shipped()?,
     };
     let wp = a.setup.workpiece(&plant)?;
+    let rig_sampling = (!a.rig_draws.is_empty()).then(|| RigSampling {
+        draws: a.rig_draws.clone(),
+        count: a.rig_samples.unwrap_or(8) as usize,
+        seed: a.rig_seed,
+    });
     let spec = SweepSpec {
-        axes: a.axes,
-        seeds: a.seeds.0,
+        axes: a.axes.clone(),
+        rig_axes: a.rig_axes.clone(),
+        rig_sampling,
+        seeds: a.seeds.0.clone(),
         duration_s: a.duration,
     };
     let base = RunSetup::new(cfg.params, plant, wp, 1).with_faults(a.setup.fault_plan()?);
     let sweep = Sweep::new(spec, base).map_err(|e| anyhow::anyhow!(sim::report(&e)))?;
-    if let Some(p) = &a.output.csv {
-        sim::sink::check_new_file(p)?;
+    a.output.check_new_files()?;
+    if a.slurm.dir.is_some() {
+        if a.shard.is_some() {
+            bail!("--slurm cuts the sweep into shards itself: leave out --shard");
+        }
+        let header = SweepHeader::new(&sweep, &cfg.meta.label, None);
+        return super::slurm::submit(&a.slurm, &header, a.output.json, |report| {
+            write_report(report, &a.output)
+        });
     }
-    let jobs = sweep.jobs(a.shard);
+    let shard = match a.shard {
+        None => None,
+        Some(ShardArg::Fixed(s)) => Some(s),
+        Some(ShardArg::Auto) => Some(auto_shard(a.shard_count)?),
+    };
+    if a.shard_count.is_some() && !matches!(a.shard, Some(ShardArg::Auto)) {
+        bail!("--shard-count goes with --shard auto");
+    }
+    let jobs = sweep.jobs(shard);
     let mut pool = rayon::ThreadPoolBuilder::new().thread_name(|i| format!("sweep-{i}"));
-    if let Some(j) = a.jobs {
-        pool = pool.num_threads(j as usize);
+    if let Some(j) = a.jobs.map(|j| j as usize).or_else(slurm_cpus) {
+        pool = pool.num_threads(j);
     }
     let pool = pool.build().context("cannot start the sweep threads")?;
     let threads = pool.current_num_threads();
@@ -145,8 +328,10 @@ pub(crate) fn sweep_cmd(a: SweepArgs) -> Result<()> {
     let wall_s = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
     let report = SweepReport {
-        sweep: SweepHeader::new(&sweep, &cfg.meta.label, a.shard),
+        sweep: SweepHeader::new(&sweep, &cfg.meta.label, shard),
+        engine: this_engine(),
         wall_s,
+        shards: Vec::new(),
         runs,
     };
     write_report(&report, &a.output)?;
@@ -155,7 +340,7 @@ pub(crate) fn sweep_cmd(a: SweepArgs) -> Result<()> {
             "{} runs in {wall_s:.2} s on {threads} threads ({:.1} runs/s){}",
             report.runs.len(),
             report.runs.len() as f64 / wall_s.max(1e-9),
-            a.shard.map_or(String::new(), |s| format!(
+            shard.map_or(String::new(), |s| format!(
                 "; shard {s} of {} runs",
                 report.sweep.total_runs
             ))
@@ -186,54 +371,132 @@ fn merge_cmd(files: &[PathBuf], output: &OutputArgs) -> Result<()> {
             Ok((p.display().to_string(), report))
         })
         .collect::<Result<Vec<_>>>()?;
-    if let Some(p) = &output.csv {
-        sim::sink::check_new_file(p)?;
-    }
-    let merged = merge(&parts).map_err(|e| anyhow::anyhow!(e))?;
+    output.check_new_files()?;
+    let merged = merge(&parts, this_engine()).map_err(|e| anyhow::anyhow!(e))?;
     write_report(&merged, output)
 }
 
-/// The report as JSON or a table on stdout, and the CSV file if asked.
-fn write_report(report: &SweepReport, output: &OutputArgs) -> Result<()> {
-    if let Some(p) = &output.csv {
-        write_csv(p, report)?;
+impl OutputArgs {
+    /// The CSV and Parquet files asked for do not exist yet.
+    fn check_new_files(&self) -> Result<()> {
+        for p in [&self.csv, &self.parquet].into_iter().flatten() {
+            sim::sink::check_new_file(p)?;
+        }
+        Ok(())
+    }
+}
+
+/// The report as JSON or a table on stdout, and the CSV and Parquet files if asked.
+pub(crate) fn write_report(report: &SweepReport, output: &OutputArgs) -> Result<()> {
+    if output.csv.is_some() || output.parquet.is_some() {
+        let table = RunTable::of(report)?;
+        if let Some(p) = &output.csv {
+            table.write_csv(p)?;
+        }
+        if let Some(p) = &output.parquet {
+            table.write_parquet(p)?;
+        }
     }
     if output.json {
         out!("{}", serde_json::to_string_pretty(report)?)?;
         return Ok(());
     }
     print_table(report, &output.metrics)?;
-    if let Some(p) = &output.csv {
+    for p in [&output.csv, &output.parquet].into_iter().flatten() {
         out!("wrote {} runs to {}", report.runs.len(), p.display())?;
     }
     Ok(())
 }
 
-/// The swept parameters' paths.
-fn axis_paths(report: &SweepReport) -> Vec<&str> {
-    report
-        .sweep
-        .spec
-        .axes
+/// The swept parameters' paths, then the rig's varied paths, then its drawn paths.
+fn axis_paths(report: &SweepReport) -> (Vec<&str>, Vec<&str>) {
+    let spec = &report.sweep.spec;
+    let params = spec.axes.iter().map(|a| a.path.as_str()).collect();
+    let rig = spec
+        .rig_axes
         .iter()
         .map(|a| a.path.as_str())
-        .collect()
+        .chain(
+            spec.rig_sampling
+                .iter()
+                .flat_map(|s| s.draws.iter().map(|d| d.path.as_str())),
+        )
+        .collect();
+    (params, rig)
 }
 
-/// One row per grid point: the values, then each metric's mean and [min, max] over the seeds,
-/// and how many runs reached the end of the contour.
+/// A row of the table: a grid point of the parameters and of the rig axes (the draws and seeds
+/// are spread over).
+type TableKey = (BTreeMap<String, f64>, Vec<(String, f64)>);
+
+fn table_key(report: &SweepReport, r: &SweepRun) -> TableKey {
+    let rig = report
+        .sweep
+        .spec
+        .rig_axes
+        .iter()
+        .map(|a| {
+            (
+                a.path.clone(),
+                r.rig.get(&a.path).copied().unwrap_or(f64::NAN),
+            )
+        })
+        .collect();
+    (r.params.clone(), rig)
+}
+
+/// Mean, smallest and largest of a metric over some runs.
+fn spread_of<'a>(
+    runs: impl Iterator<Item = &'a SweepRun>,
+    metric: &str,
+) -> Option<(f64, f64, f64)> {
+    let values: Vec<f64> = runs
+        .filter_map(|r| sim::sweep::metric_value(&r.metrics, metric))
+        .collect();
+    if values.is_empty() {
+        return None;
+    }
+    Some((
+        values.iter().sum::<f64>() / values.len() as f64,
+        values.iter().copied().fold(f64::INFINITY, f64::min),
+        values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    ))
+}
+
+/// One row per grid point (of the parameters and the rig axes): the values, then each metric's
+/// mean and [min, max] over the seeds and the rig draws, and how many runs reached the end of
+/// the contour.
 fn print_table(report: &SweepReport, metrics: &[String]) -> Result<()> {
     let metrics: Vec<&str> = if metrics.is_empty() {
         DEFAULT_TABLE_METRICS.to_vec()
     } else {
         metrics.iter().map(String::as_str).collect()
     };
-    let axes = axis_paths(report);
-    let mut points: Vec<&BTreeMap<String, f64>> = Vec::new();
+    let spec = &report.sweep.spec;
+    let axes: Vec<&str> = spec
+        .axes
+        .iter()
+        .map(|a| a.path.as_str())
+        .chain(spec.rig_axes.iter().map(|a| a.path.as_str()))
+        .collect();
+    let mut keys: Vec<TableKey> = Vec::new();
     for r in &report.runs {
-        if !points.contains(&&r.params) {
-            points.push(&r.params);
+        let k = table_key(report, r);
+        if !keys.contains(&k) {
+            keys.push(k);
         }
+    }
+    if let Some(s) = &spec.rig_sampling {
+        out!(
+            "each row: {} seeds x {} rigs drawn ({})",
+            spec.seeds.len(),
+            s.count,
+            s.draws
+                .iter()
+                .map(|d| d.path.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )?;
     }
     let mut rows: Vec<Vec<String>> = vec![
         axes.iter()
@@ -242,20 +505,26 @@ fn print_table(report: &SweepReport, metrics: &[String]) -> Result<()> {
             .chain(["end reached".to_string()])
             .collect(),
     ];
-    for p in points {
-        let mut row: Vec<String> = axes
+    for key in &keys {
+        let of_key: Vec<&SweepRun> = report
+            .runs
             .iter()
-            .map(|a| p.get(*a).map_or("?".into(), |v| format!("{v}")))
+            .filter(|r| &table_key(report, r) == key)
+            .collect();
+        let mut row: Vec<String> = key
+            .0
+            .values()
+            .map(|v| format!("{v}"))
+            .chain(key.1.iter().map(|(_, v)| format!("{v}")))
             .collect();
         for m in &metrics {
-            row.push(match spread(&report.runs, p, m) {
-                Some(s) => format!("{:.3} [{:.3}, {:.3}]", s.mean, s.min, s.max),
+            row.push(match spread_of(of_key.iter().copied(), m) {
+                Some((mean, min, max)) => format!("{mean:.3} [{min:.3}, {max:.3}]"),
                 None => "-".into(),
             });
         }
-        let of_point: Vec<&SweepRun> = report.runs.iter().filter(|r| &r.params == p).collect();
-        let ended = of_point.iter().filter(|r| r.metrics.end_reached).count();
-        row.push(format!("{ended}/{}", of_point.len()));
+        let ended = of_key.iter().filter(|r| r.metrics.end_reached).count();
+        row.push(format!("{ended}/{}", of_key.len()));
         rows.push(row);
     }
     let widths: Vec<usize> = (0..rows[0].len())
@@ -292,44 +561,191 @@ fn csv_field(s: &str) -> String {
     }
 }
 
-/// One row per run: number, the axes' values, the seed, every metric (empty when absent).
-fn write_csv(path: &Path, report: &SweepReport) -> Result<()> {
-    let axes = axis_paths(report);
-    let mut text = String::new();
-    let mut keys: Vec<String> = Vec::new();
-    for (i, r) in report.runs.iter().enumerate() {
-        let v = serde_json::to_value(&r.metrics)?;
-        let obj = v.as_object().context("metrics are an object")?;
-        if i == 0 {
-            keys = obj.keys().cloned().collect();
-            let header: Vec<String> = ["index"]
+/// One value of the run table.
+#[derive(Clone, Debug, PartialEq)]
+enum Cell {
+    Number(f64),
+    /// A metric's number, with its JSON text (which the CSV keeps).
+    Metric(f64, String),
+    Flag(bool),
+    Text(String),
+    Missing,
+}
+
+/// One row per run: number, the parameters' values, the rig's values (and its draw), the
+/// seed, every metric (as the metrics' JSON has them: numbers, flags and text; lists as JSON
+/// text). The CSV and Parquet files of a sweep are written from it.
+struct RunTable {
+    columns: Vec<String>,
+    rows: Vec<Vec<Cell>>,
+}
+
+impl RunTable {
+    fn of(report: &SweepReport) -> Result<Self> {
+        let (params, rig) = axis_paths(report);
+        let drawn = report.sweep.spec.rig_sampling.is_some();
+        let mut columns: Vec<String> = ["index"]
+            .iter()
+            .chain(params.iter())
+            .chain(rig.iter())
+            .map(|s| (*s).to_string())
+            .collect();
+        if drawn {
+            columns.push("rig_sample".into());
+        }
+        columns.push("seed".into());
+        let fixed = columns.len();
+        let mut rows = Vec::with_capacity(report.runs.len());
+        for (i, r) in report.runs.iter().enumerate() {
+            let v = serde_json::to_value(&r.metrics)?;
+            let obj = v.as_object().context("metrics are an object")?;
+            if i == 0 {
+                columns.extend(obj.keys().cloned());
+            }
+            let mut row = vec![Cell::Number(r.index as f64)];
+            row.extend(
+                params
+                    .iter()
+                    .map(|a| r.params.get(*a).map_or(Cell::Missing, |v| Cell::Number(*v))),
+            );
+            row.extend(
+                rig.iter()
+                    .map(|a| r.rig.get(*a).map_or(Cell::Missing, |v| Cell::Number(*v))),
+            );
+            if drawn {
+                row.push(
+                    r.rig_sample
+                        .map_or(Cell::Missing, |d| Cell::Number(d as f64)),
+                );
+            }
+            row.push(Cell::Number(r.seed as f64));
+            for k in &columns[fixed..] {
+                row.push(match obj.get(k) {
+                    None | Some(serde_json::Value::Null) => Cell::Missing,
+                    Some(serde_json::Value::String(s)) => Cell::Text(s.clone()),
+                    Some(serde_json::Value::Bool(b)) => Cell::Flag(*b),
+                    Some(serde_json::Value::Number(n)) => n
+                        .as_f64()
+                        .map_or(Cell::Missing, |v| Cell::Metric(v, n.to_string())),
+                    Some(x) => Cell::Text(x.to_string()),
+                });
+            }
+            rows.push(row);
+        }
+        Ok(Self { columns, rows })
+    }
+
+    fn write_csv(&self, path: &Path) -> Result<()> {
+        let mut text = self.columns.join(",");
+        text.push('\n');
+        for row in &self.rows {
+            let cells: Vec<String> = row
                 .iter()
-                .chain(axes.iter())
-                .chain(["seed"].iter())
-                .map(|s| (*s).to_string())
-                .chain(keys.iter().cloned())
+                .map(|c| match c {
+                    Cell::Number(v) => format!("{v}"),
+                    Cell::Metric(_, text) => text.clone(),
+                    Cell::Flag(b) => b.to_string(),
+                    Cell::Text(s) => csv_field(s),
+                    Cell::Missing => String::new(),
+                })
                 .collect();
-            text.push_str(&header.join(","));
+            text.push_str(&cells.join(","));
             text.push('\n');
         }
-        let mut row = vec![r.index.to_string()];
-        row.extend(
-            axes.iter()
-                .map(|a| r.params.get(*a).map_or(String::new(), |v| format!("{v}"))),
-        );
-        row.push(r.seed.to_string());
-        for k in &keys {
-            row.push(match obj.get(k) {
-                None | Some(serde_json::Value::Null) => String::new(),
-                Some(serde_json::Value::String(s)) => csv_field(s),
-                Some(x) => x.to_string(),
-            });
-        }
-        text.push_str(&row.join(","));
-        text.push('\n');
+        let mut f = sim::sink::create_new(path)?;
+        f.write_all(text.as_bytes())
+            .with_context(|| format!("{}: write failed", path.display()))?;
+        Ok(())
     }
-    let mut f = sim::sink::create_new(path)?;
-    f.write_all(text.as_bytes())
-        .with_context(|| format!("{}: write failed", path.display()))?;
-    Ok(())
+
+    /// Numbers as nullable doubles (index, seed and draw as unsigned integers), flags as
+    /// booleans, text as UTF-8; a column's type is that of its first value present.
+    fn write_parquet(&self, path: &Path) -> Result<()> {
+        use arrow_array::{
+            ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt64Array,
+        };
+        use arrow_schema::{DataType, Field, Schema};
+        use sim::metrics::MetricType;
+        let whole = ["index", "seed", "rig_sample"];
+        let mut fields = Vec::with_capacity(self.columns.len());
+        let mut arrays: Vec<ArrayRef> = Vec::with_capacity(self.columns.len());
+        for (c, name) in self.columns.iter().enumerate() {
+            let cells = self.rows.iter().map(|r| &r[c]);
+            let spec = sim::metrics::metric_spec(name);
+            // A metric's type is the table's (a column absent in every run keeps it); any other
+            // column's, its first value's.
+            let first = match spec.map(|m| m.kind) {
+                Some(MetricType::Flag) => Some(&Cell::Flag(false)),
+                Some(MetricType::Text) => Some(&Cell::Text(String::new())),
+                Some(_) => Some(&Cell::Number(0.0)),
+                None => cells.clone().find(|x| **x != Cell::Missing),
+            };
+            let (ty, array): (DataType, ArrayRef) = match first {
+                Some(Cell::Flag(_)) => (
+                    DataType::Boolean,
+                    Arc::new(
+                        cells
+                            .map(|x| match x {
+                                Cell::Flag(b) => Some(*b),
+                                _ => None,
+                            })
+                            .collect::<BooleanArray>(),
+                    ),
+                ),
+                Some(Cell::Text(_)) => (
+                    DataType::Utf8,
+                    Arc::new(
+                        cells
+                            .map(|x| match x {
+                                Cell::Text(s) => Some(s.clone()),
+                                Cell::Number(v) => Some(format!("{v}")),
+                                Cell::Metric(_, text) => Some(text.clone()),
+                                Cell::Flag(b) => Some(b.to_string()),
+                                Cell::Missing => None,
+                            })
+                            .collect::<StringArray>(),
+                    ),
+                ),
+                _ if whole.contains(&name.as_str()) => (
+                    DataType::UInt64,
+                    Arc::new(
+                        cells
+                            .map(|x| match x {
+                                Cell::Number(v) | Cell::Metric(v, _) => Some(*v as u64),
+                                _ => None,
+                            })
+                            .collect::<UInt64Array>(),
+                    ),
+                ),
+                _ => (
+                    DataType::Float64,
+                    Arc::new(
+                        cells
+                            .map(|x| match x {
+                                Cell::Number(v) | Cell::Metric(v, _) => Some(*v),
+                                Cell::Flag(b) => Some(f64::from(u8::from(*b))),
+                                _ => None,
+                            })
+                            .collect::<Float64Array>(),
+                    ),
+                ),
+            };
+            let mut field = Field::new(name, ty, true);
+            if let Some(m) = spec.filter(|m| !m.unit.is_empty()) {
+                field = field.with_metadata([("unit".to_string(), m.unit.to_string())].into());
+            }
+            fields.push(field);
+            arrays.push(array);
+        }
+        let schema = Arc::new(Schema::new(fields));
+        let batch = RecordBatch::try_new(schema.clone(), arrays)
+            .with_context(|| format!("{}: cannot make the table", path.display()))?;
+        let file = sim::sink::create_new(path)?;
+        let mut w = parquet::arrow::ArrowWriter::try_new(file, schema, None)
+            .with_context(|| format!("{}: cannot start the Parquet file", path.display()))?;
+        w.write(&batch)
+            .and_then(|()| w.close().map(|_| ()))
+            .with_context(|| format!("{}: write failed", path.display()))?;
+        Ok(())
+    }
 }

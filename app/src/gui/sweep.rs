@@ -149,6 +149,8 @@ impl SweepPanel {
                 to: p.to,
                 count: p.count,
             }],
+            rig_axes: Vec::new(),
+            rig_sampling: None,
             seeds,
             duration_s: p.duration_s,
         };

@@ -12,7 +12,7 @@ mod space;
 mod targets;
 
 pub use evaluate::{Evaluation, TargetResult, evaluate};
-pub use space::{Dimension, SPACE_TOML, Space};
+pub use space::{Dimension, SPACE_TOML, Space, rig_number, rig_with};
 pub use targets::{
     Condition, SECTION_3_3_TOML, Target, TargetWorkpieces, Targets, is_shipped_workpiece,
 };

@@ -199,6 +199,42 @@ impl Space {
     }
 }
 
+/// The number at a dotted path of a rig (arrays by index: `friction.static_nm.0`), or `None`
+/// where the path names no floating-point number of the rig file.
+pub fn rig_number(rig: &PlantParams, path: &str) -> Option<f64> {
+    let v = toml::Value::try_from(rig).ok()?;
+    lookup(&v, path).and_then(toml::Value::as_float)
+}
+
+/// `base` with the numbers at these paths replaced, validated (`what` names the change in an
+/// error: `--rig-param contact.stiffness_n_m=...`).
+pub fn rig_with(
+    base: &PlantParams,
+    values: &[(&str, f64)],
+    what: &str,
+) -> Result<PlantParams, FileError> {
+    let mut v = toml::Value::try_from(base)
+        .map_err(|e| invalid(what, "rig", "", format!("cannot be written as TOML: {e}")))?;
+    for (path, x) in values {
+        let slot = lookup_mut(&mut v, path)
+            .filter(|s| s.is_float())
+            .ok_or_else(|| {
+                invalid(
+                    what,
+                    *path,
+                    x,
+                    "not a number of the rig file (arrays by index: friction.static_nm.0)",
+                )
+            })?;
+        *slot = toml::Value::Float(*x);
+    }
+    let rig: PlantParams = v
+        .try_into()
+        .map_err(|e: toml::de::Error| invalid(what, "rig", "", e.to_string()))?;
+    rig.validate(what)?;
+    Ok(rig)
+}
+
 fn lookup<'a>(v: &'a toml::Value, path: &str) -> Option<&'a toml::Value> {
     path.split('.')
         .try_fold(v, |v, k| match k.parse::<usize>() {

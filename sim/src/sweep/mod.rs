@@ -1,8 +1,9 @@
-//! What-if sweeps: a grid of one or two controller parameters times a list of seeds, each point
-//! a whole headless run of the same [`RunSetup`], run in parallel on rayon's pool.
+//! What-if sweeps: a grid of one or two controller parameters, times rigs (values of the rig
+//! file on a grid and Monte Carlo draws of them, [`rig`]), times a list of seeds, each point a
+//! whole headless run of the same [`RunSetup`], run in parallel on rayon's pool.
 //!
 //! The runs of a sweep are numbered in a fixed order (grid points in row-major order of the
-//! axes, the seeds inside each point), so a sweep can be cut into shards ([`Shard`]: run `K` of
+//! axes, the rigs inside each point, the seeds inside each rig), so a sweep can be cut into shards ([`Shard`]: run `K` of
 //! `N` takes the runs whose number is `K - 1` modulo `N`, which spreads every parameter value
 //! over all shards) and the shards joined again ([`merge`]) into exactly the report one machine
 //! would have made. A run inside a sweep is [`RunSetup::run`] with the point's values set: the
@@ -15,7 +16,11 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// Most parameters a sweep varies at once (a line or a grid).
+pub mod rig;
+pub use rig::{RigAxis, RigCell, RigDistribution, RigDraw, RigSampling};
+
+/// Most controller parameters a sweep varies at once (a line or a grid); as many rig values
+/// again can vary beside them.
 pub const MAX_AXES: usize = 2;
 /// Most values on one axis.
 pub const MAX_COUNT: usize = 1000;
@@ -29,6 +34,17 @@ pub enum SweepError {
     /// `PATH=FROM:TO:COUNT` written otherwise.
     #[error("--param {text:?}: {reason}")]
     Syntax {
+        /// What was given.
+        text: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// `--rig-param` or `--rig-sample` written otherwise, or a path that names no number of the
+    /// rig file.
+    #[error("{flag} {text:?}: {reason}")]
+    RigSyntax {
+        /// The option.
+        flag: &'static str,
         /// What was given.
         text: String,
         /// What is wrong.
@@ -156,21 +172,29 @@ impl Axis {
 /// What a sweep varies and over which seeds, for how long each run goes.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SweepSpec {
-    /// One or two axes.
+    /// Up to two controller parameters (none if the rig varies).
     pub axes: Vec<Axis>,
+    /// Up to two numbers of the rig file on a grid.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rig_axes: Vec<RigAxis>,
+    /// Rigs drawn at random, each run at every point (and every rig grid point).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rig_sampling: Option<RigSampling>,
     /// The seeds every point runs on.
     pub seeds: Vec<u64>,
     /// Simulated duration of each run, s.
     pub duration_s: f64,
 }
 
-/// One run of a sweep: its number, its grid point and its seed.
+/// One run of a sweep: its number, its grid point, its rig and its seed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Job {
     /// Number in the sweep's fixed order.
     pub index: usize,
     /// Index of the grid point.
     pub point: usize,
+    /// Index of the rig ([`Sweep::rigs`]).
+    pub rig: usize,
     /// The seed.
     pub seed: u64,
 }
@@ -254,6 +278,7 @@ pub struct Sweep {
     pub base: RunSetup,
     specs: Vec<&'static ParamSpec>,
     points: Vec<Vec<f64>>,
+    rigs: Vec<RigCell>,
 }
 
 /// One finished run of a sweep.
@@ -263,6 +288,12 @@ pub struct SweepRun {
     pub index: usize,
     /// The point's values by path.
     pub params: BTreeMap<String, f64>,
+    /// The rig's varied and drawn values by path (empty when the rig does not vary).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub rig: BTreeMap<String, f64>,
+    /// Which rig draw (with `--rig-samples`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rig_sample: Option<usize>,
     /// The seed.
     pub seed: u64,
     /// The run's metrics (the keys of `contourlab run --json`).
@@ -270,20 +301,42 @@ pub struct SweepRun {
 }
 
 impl Sweep {
-    /// Checks the grid (one or two distinct axes, at most [`MAX_RUNS`] runs, at least one
-    /// seed) and every point's parameter set.
+    /// Checks the grid (at most two distinct controller axes and two rig axes, something
+    /// varied, at most [`MAX_RUNS`] runs, at least one seed), every point's parameter set and
+    /// every rig.
     pub fn new(spec: SweepSpec, base: RunSetup) -> Result<Self, SweepError> {
-        if spec.axes.is_empty() || spec.axes.len() > MAX_AXES {
+        let varies_rig = !spec.rig_axes.is_empty() || spec.rig_sampling.is_some();
+        if (spec.axes.is_empty() && !varies_rig) || spec.axes.len() > MAX_AXES {
             return Err(SweepError::Grid(format!(
-                "a sweep varies one or two parameters ({} given)",
+                "a sweep varies one or two parameters, or the rig ({} parameters given)",
                 spec.axes.len()
             )));
         }
-        if spec.axes.len() == 2 && spec.axes[0].path == spec.axes[1].path {
+        if spec.rig_axes.len() > MAX_AXES {
             return Err(SweepError::Grid(format!(
-                "{} is given twice",
-                spec.axes[0].path
+                "a sweep varies at most {MAX_AXES} rig values on a grid ({} given); draw more \
+                 with --rig-sample",
+                spec.rig_axes.len()
             )));
+        }
+        let mut paths: Vec<&str> = spec.axes.iter().map(|a| a.path.as_str()).collect();
+        paths.extend(spec.rig_axes.iter().map(|a| a.path.as_str()));
+        if let Some(s) = &spec.rig_sampling {
+            if s.draws.is_empty() || s.count == 0 || s.count > rig::MAX_RIG_SAMPLES {
+                return Err(SweepError::Grid(format!(
+                    "rig samples: {} values drawn {} times: a draw needs at least one \
+                     --rig-sample and 1 to {} --rig-samples",
+                    s.draws.len(),
+                    s.count,
+                    rig::MAX_RIG_SAMPLES
+                )));
+            }
+            paths.extend(s.draws.iter().map(|d| d.path.as_str()));
+        }
+        for (i, p) in paths.iter().enumerate() {
+            if paths[..i].contains(p) {
+                return Err(SweepError::Grid(format!("{p} is given twice")));
+            }
         }
         if spec.seeds.is_empty() {
             return Err(SweepError::NoSeeds);
@@ -293,11 +346,18 @@ impl Sweep {
             .iter()
             .map(Axis::check)
             .collect::<Result<Vec<_>, _>>()?;
+        let rig_count = spec
+            .rig_axes
+            .iter()
+            .map(|a| a.count)
+            .fold(1usize, usize::saturating_mul)
+            .saturating_mul(spec.rig_sampling.as_ref().map_or(1, |s| s.count));
         let runs = spec
             .axes
             .iter()
             .map(|a| a.count)
-            .product::<usize>()
+            .fold(1usize, usize::saturating_mul)
+            .saturating_mul(rig_count)
             .saturating_mul(spec.seeds.len());
         if runs > MAX_RUNS {
             return Err(SweepError::Grid(format!(
@@ -318,11 +378,13 @@ impl Sweep {
                 })
                 .collect();
         }
+        let rigs = rig::rig_cells(&base.rig, &spec.rig_axes, spec.rig_sampling.as_ref())?;
         let sweep = Self {
             spec,
             base,
             specs,
             points,
+            rigs,
         };
         for i in 0..sweep.points.len() {
             sweep
@@ -350,6 +412,16 @@ impl Sweep {
         p
     }
 
+    /// The rigs every point runs on (one, the base rig, when the rig does not vary).
+    pub fn rigs(&self) -> &[RigCell] {
+        &self.rigs
+    }
+
+    /// Runs in the whole sweep.
+    pub fn total_runs(&self) -> usize {
+        self.points.len() * self.rigs.len() * self.spec.seeds.len()
+    }
+
     /// Point `i` as `path=value, ...`.
     pub fn describe(&self, i: usize) -> String {
         self.specs
@@ -363,11 +435,18 @@ impl Sweep {
     /// Every run (or the shard's), in the sweep's fixed order.
     pub fn jobs(&self, shard: Option<Shard>) -> Vec<Job> {
         let seeds = &self.spec.seeds;
+        let rigs = self.rigs.len();
         (0..self.points.len())
-            .flat_map(|point| seeds.iter().map(move |&seed| (point, seed)))
+            .flat_map(|point| (0..rigs).map(move |rig| (point, rig)))
+            .flat_map(|(point, rig)| seeds.iter().map(move |&seed| (point, rig, seed)))
             .enumerate()
             .filter(|(index, _)| shard.is_none_or(|s| s.takes(*index)))
-            .map(|(index, (point, seed))| Job { index, point, seed })
+            .map(|(index, (point, rig, seed))| Job {
+                index,
+                point,
+                rig,
+                seed,
+            })
             .collect()
     }
 
@@ -376,6 +455,10 @@ impl Sweep {
     pub fn run_job(&self, job: Job, cancelled: &(dyn Fn() -> bool + Sync)) -> Option<SweepRun> {
         let mut setup = self.base.with_params(self.params_at(job.point));
         setup.seed = job.seed;
+        let cell = &self.rigs[job.rig];
+        if !cell.values.is_empty() {
+            setup.rig = cell.rig;
+        }
         let out = setup.run(self.spec.duration_s, cancelled, |_, _| {});
         if cancelled() {
             return None;
@@ -388,6 +471,8 @@ impl Sweep {
                 .zip(&self.points[job.point])
                 .map(|(s, v)| (s.path.to_string(), *v))
                 .collect(),
+            rig: cell.values.iter().cloned().collect(),
+            rig_sample: cell.sample,
             seed: job.seed,
             metrics: out.metrics,
         })
@@ -478,13 +563,64 @@ pub struct SweepHeader {
     pub shard: Option<Shard>,
 }
 
-/// A sweep's report: `{"sweep": {...}, "wall_s", "runs": [...]}`.
+/// What ran a sweep or a shard of it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EngineKind {
+    /// A process started by hand (or by a script) on one machine.
+    #[default]
+    Local,
+    /// A task of a Slurm job array (`SLURM_ARRAY_TASK_ID`).
+    Slurm,
+    /// A pod of a Kubernetes Indexed Job (`JOB_COMPLETION_INDEX`).
+    Kubernetes,
+}
+
+/// Where a report's runs were made: `{"kind": "slurm", "job_id", "array_task_id", "host"}`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Engine {
+    /// Local, Slurm or Kubernetes.
+    pub kind: EngineKind,
+    /// The Slurm array job's ID (`SLURM_ARRAY_JOB_ID`), or the Kubernetes job's name.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub job_id: Option<String>,
+    /// The task's index in the array (`SLURM_ARRAY_TASK_ID`, `JOB_COMPLETION_INDEX`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub array_task_id: Option<u64>,
+    /// The machine's host name.
+    #[serde(default)]
+    pub host: String,
+}
+
+/// One shard a merged report was joined from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ShardSource {
+    /// The shard's file, as given to the merge.
+    pub file: String,
+    /// Which shard.
+    pub shard: Option<Shard>,
+    /// Where it ran.
+    pub engine: Engine,
+    /// Its wall-clock time, s.
+    pub wall_s: f64,
+    /// How many runs it held.
+    pub runs: usize,
+}
+
+/// A sweep's report: `{"sweep": {...}, "engine": {...}, "wall_s", "runs": [...]}`, and for a
+/// merge the `"shards"` it was joined from.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SweepReport {
     /// What was swept.
     pub sweep: SweepHeader,
+    /// Where the runs were made (of a merge: where the merge ran).
+    #[serde(default)]
+    pub engine: Engine,
     /// Wall-clock time of the runs, s (of a merge: the longest shard's).
     pub wall_s: f64,
+    /// Of a merge: every shard, in the order given, with where it ran.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub shards: Vec<ShardSource>,
     /// The runs, in the sweep's order.
     pub runs: Vec<SweepRun>,
 }
@@ -510,16 +646,16 @@ impl SweepHeader {
             base_params: sweep.base.params,
             workpiece: sweep.base.workpiece.name.clone(),
             rig_digest: rig_digest(&sweep.base.rig),
-            total_runs: sweep.points.len() * sweep.spec.seeds.len(),
+            total_runs: sweep.total_runs(),
             shard,
         }
     }
 }
 
 /// Joins shard reports (`name`, report) into the report of the whole sweep: same header but
-/// for the shard, every run exactly once. Names the shard that differs, a run found twice, or
-/// the runs missing.
-pub fn merge(parts: &[(String, SweepReport)]) -> Result<SweepReport, SweepError> {
+/// for the shard, every run exactly once, each shard's engine kept in `shards`; `engine` is
+/// where the merge runs. Names the shard that differs, a run found twice, or the runs missing.
+pub fn merge(parts: &[(String, SweepReport)], engine: Engine) -> Result<SweepReport, SweepError> {
     let Some((first_name, first)) = parts.first() else {
         return Err(SweepError::Merge("no shard files given".into()));
     };
@@ -529,6 +665,7 @@ pub fn merge(parts: &[(String, SweepReport)]) -> Result<SweepReport, SweepError>
     };
     let mut runs: Vec<Option<SweepRun>> = vec![None; whole.total_runs];
     let mut wall_s: f64 = 0.0;
+    let mut shards = Vec::with_capacity(parts.len());
     for (name, part) in parts {
         let header = SweepHeader {
             shard: None,
@@ -541,6 +678,13 @@ pub fn merge(parts: &[(String, SweepReport)]) -> Result<SweepReport, SweepError>
             )));
         }
         wall_s = wall_s.max(part.wall_s);
+        shards.push(ShardSource {
+            file: name.clone(),
+            shard: part.sweep.shard,
+            engine: part.engine.clone(),
+            wall_s: part.wall_s,
+            runs: part.runs.len(),
+        });
         for r in &part.runs {
             let slot = runs.get_mut(r.index).ok_or_else(|| {
                 SweepError::Merge(format!(
@@ -575,7 +719,9 @@ pub fn merge(parts: &[(String, SweepReport)]) -> Result<SweepReport, SweepError>
     }
     Ok(SweepReport {
         sweep: whole,
+        engine,
         wall_s,
+        shards,
         runs: runs.into_iter().flatten().collect(),
     })
 }
