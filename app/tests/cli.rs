@@ -1013,3 +1013,118 @@ fn a_rig_sweep_runs_plain_runs_and_writes_a_row_per_run() {
     let run: serde_json::Value = serde_json::from_str(&out).expect("run JSON");
     assert_eq!(run["metrics"], last["metrics"]);
 }
+
+/// `tune` scores its starting set as `run` scores it, writes a best set that `run --params`
+/// loads and that runs as the search scored it, and refuses bad files and flags by name.
+#[test]
+fn tune_finds_a_set_that_runs_as_it_was_scored() {
+    let dir = temp("unused-tune", "").parent().expect("dir").join("tune");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let out = dir.join("tuned.toml");
+    let (code, stdout, err) = contourlab_in(
+        &[],
+        &[
+            "tune",
+            "--seeds",
+            "1",
+            "--budget",
+            "6",
+            "--json",
+            "--out",
+            out.to_str().expect("path"),
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    let t: serde_json::Value = serde_json::from_str(&stdout).expect("tune JSON");
+    assert_eq!(t["evaluations"], 6);
+    assert_eq!(t["runs_per_candidate"], 1);
+    let (base, best) = (&t["baseline"], &t["best"]);
+    assert!(best["score"].as_f64() <= base["score"].as_f64(), "{t}");
+    assert_eq!(base["params"]["velocity.k_v"], 10.0);
+    let metrics_of = |args: &[&str]| -> serde_json::Value {
+        let (code, out, err) = contourlab_in(&[], args);
+        assert_eq!(code, 0, "{err}");
+        serde_json::from_str::<serde_json::Value>(&out).expect("run JSON")["metrics"].clone()
+    };
+    // The starting set's terms are the default run's metrics.
+    let run = metrics_of(&["run", "--seed", "1", "--json"]);
+    for k in [
+        "rms_tangent_velocity_error_mm_s",
+        "rms_force_error_n",
+        "torque_chatter_nm",
+    ] {
+        assert_eq!(base["metrics"][k], run[k], "{k}");
+    }
+    // The file holds the best set: it loads, and runs as scored.
+    let text = std::fs::read_to_string(&out).expect("tuned file");
+    assert!(text.starts_with("# contourlab tune, "), "{text}");
+    let tuned = metrics_of(&[
+        "run",
+        "--params",
+        out.to_str().expect("path"),
+        "--seed",
+        "1",
+        "--json",
+    ]);
+    for k in [
+        "rms_tangent_velocity_error_mm_s",
+        "rms_force_error_n",
+        "contact_loss_time_s",
+    ] {
+        assert_eq!(best["metrics"][k], tuned[k], "{k}");
+    }
+    // An existing output, a bad space and a rig-uncertainty file without draws are refused.
+    let (code, _, err) = contourlab_in(&[], &["tune", "--out", out.to_str().expect("path")]);
+    assert_ne!(code, 0);
+    assert!(err.contains("tuned.toml"), "{err}");
+    let space = temp(
+        "bad-space.toml",
+        "[[vary]]\npath = \"velocity.kv\"\nmin = 1.0\nmax = 2.0\n",
+    );
+    let (code, _, err) = contourlab_in(&[], &["tune", "--space", space.to_str().expect("path")]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("bad-space.toml") && err.contains("vary 1 (velocity.kv).path"),
+        "{err}"
+    );
+    let (code, _, err) = contourlab_in(
+        &[],
+        &["tune", "--rig-uncertainty", space.to_str().expect("path")],
+    );
+    assert_ne!(code, 0);
+    assert!(err.contains("with --rig-samples N"), "{err}");
+}
+
+/// `tune --rig-samples N` runs every candidate on N rigs drawn from the shipped rig
+/// uncertainty (or the --rig-sample values), the same rigs every time.
+#[test]
+fn tune_on_drawn_rigs_is_deterministic() {
+    let args = [
+        "tune",
+        "--seeds",
+        "1",
+        "--budget",
+        "3",
+        "--rig-samples",
+        "2",
+        "--duration",
+        "150",
+        "--json",
+    ];
+    let run = || -> serde_json::Value {
+        let (code, out, err) = contourlab_in(&[], &args);
+        assert_eq!(code, 0, "{err}");
+        serde_json::from_str(&out).expect("tune JSON")
+    };
+    let (a, b) = (run(), run());
+    assert_eq!(a["rigs"], 2);
+    assert_eq!(a["runs_per_candidate"], 2);
+    assert_eq!(a["best"], b["best"]);
+    assert_eq!(a["baseline"], b["baseline"]);
+    // Drawn rigs are not the shipped rig: the starting set scores otherwise than on it alone.
+    let (code, out, err) = contourlab_in(&[], &["tune", "--seeds", "1", "--budget", "1", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let alone: serde_json::Value = serde_json::from_str(&out).expect("tune JSON");
+    assert_ne!(alone["baseline"]["score"], a["baseline"]["score"]);
+}

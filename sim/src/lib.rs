@@ -48,6 +48,7 @@ mod setup;
 pub mod signals;
 pub mod sink;
 pub mod sweep;
+pub mod tune;
 mod workpiece;
 
 pub use error::{FileError, RecordError, report};

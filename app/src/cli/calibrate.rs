@@ -56,7 +56,7 @@ pub(crate) fn parse_seeds(s: &str) -> Result<SeedList, sim::sweep::SeedsError> {
 }
 
 /// Today's date (UTC), YYYY-MM-DD, from the system clock.
-fn today() -> String {
+pub(crate) fn today() -> String {
     let days = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs() / 86_400) as i64;

@@ -10,6 +10,7 @@ mod run;
 mod slurm;
 mod soak;
 mod sweep;
+mod tune;
 mod web;
 
 use anyhow::{Context, Result, bail};
@@ -60,6 +61,9 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Searches rig values for the rig whose runs show what targets ask (Section 3.3 by default).
     Calibrate(calibrate::CalibrateArgs),
+    /// Searches controller parameters on the twin for the set that minimises an objective of
+    /// run metrics over the workpieces, rigs and seeds given (docs/tuning.md).
+    Tune(tune::TuneArgs),
     /// Lists the shipped presets.
     Presets,
     /// Lists the shipped workpieces (`--workpiece NAME` takes any of them) and what each
@@ -363,6 +367,7 @@ pub(crate) fn main() -> Result<()> {
         Some(Command::Experiment(a)) => experiment::experiment_cmd(a),
         Some(Command::Bench { json, repeats }) => checks::bench_cmd(json, repeats),
         Some(Command::Calibrate(a)) => calibrate::calibrate_cmd(a),
+        Some(Command::Tune(a)) => tune::tune_cmd(a),
         Some(Command::Sweep(a)) => sweep::sweep_cmd(a),
         Some(Command::Presets) => checks::presets_cmd(),
         Some(Command::Workpieces) => checks::workpieces_cmd(),

@@ -37,22 +37,8 @@ pub(crate) struct SweepArgs {
     #[arg(long = "param", value_name = "PATH=FROM:TO:COUNT",
           required_unless_present_any = ["rig_axes", "rig_draws"], value_parser = parse_axis)]
     axes: Vec<Axis>,
-    /// A number of the rig file and its values, PATH=FROM:TO:COUNT
-    /// (`contact.stiffness_n_m=1e5:4e5:4`; arrays by index: `friction.coulomb_nm.1`); up to
-    /// two, beside the parameters. Every point runs on every rig.
-    #[arg(long = "rig-param", value_name = "PATH=FROM:TO:COUNT", value_parser = parse_rig_axis)]
-    rig_axes: Vec<RigAxis>,
-    /// A number of the rig file drawn at random for each of `--rig-samples` rigs:
-    /// PATH=uniform:LOW:HIGH or PATH=normal:MEAN:SD (repeatable, each drawn independently).
-    #[arg(long = "rig-sample", value_name = "PATH=DIST:A:B", value_parser = parse_rig_draw)]
-    rig_draws: Vec<RigDraw>,
-    /// How many rigs are drawn (with --rig-sample; default 8).
-    #[arg(long, value_name = "N", requires = "rig_draws",
-          value_parser = clap::value_parser!(u32).range(1..=10_000))]
-    rig_samples: Option<u32>,
-    /// Seed of the rig draws (the runs' sensor noise has --seeds).
-    #[arg(long, value_name = "SEED", default_value_t = 1, requires = "rig_draws")]
-    rig_seed: u64,
+    #[command(flatten)]
+    rig_vary: RigVaryArgs,
     /// The parameter set the other parameters come from, and the workpiece.
     #[command(flatten)]
     setup: super::SetupArgs,
@@ -82,6 +68,53 @@ pub(crate) struct SweepArgs {
     slurm: super::slurm::SlurmArgs,
     #[command(flatten)]
     output: OutputArgs,
+}
+
+/// The rig as an axis: a grid of rig values and draws of them (sweep and tune).
+#[derive(clap::Args)]
+pub(crate) struct RigVaryArgs {
+    /// A number of the rig file and its values, PATH=FROM:TO:COUNT
+    /// (`contact.stiffness_n_m=1e5:4e5:4`; arrays by index: `friction.coulomb_nm.1`); up to
+    /// two. Every point (candidate) runs on every rig.
+    #[arg(long = "rig-param", value_name = "PATH=FROM:TO:COUNT", value_parser = parse_rig_axis)]
+    pub(crate) rig_axes: Vec<RigAxis>,
+    /// A number of the rig file drawn at random for each of `--rig-samples` rigs:
+    /// PATH=uniform:LOW:HIGH or PATH=normal:MEAN:SD (repeatable, each drawn independently).
+    #[arg(long = "rig-sample", value_name = "PATH=DIST:A:B", value_parser = parse_rig_draw)]
+    pub(crate) rig_draws: Vec<RigDraw>,
+    /// How many rigs are drawn (default 8 with --rig-sample).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    pub(crate) rig_samples: Option<u32>,
+    /// Seed of the rig draws (the runs' sensor noise has --seeds).
+    #[arg(long, value_name = "SEED", default_value_t = 1)]
+    pub(crate) rig_seed: u64,
+}
+
+impl RigVaryArgs {
+    /// The draws: `--rig-sample`s, else `fallback` (tune's rig-uncertainty file) when
+    /// `--rig-samples` is given; `None` without either.
+    pub(crate) fn sampling(
+        &self,
+        fallback: Option<&dyn Fn() -> Result<Vec<RigDraw>>>,
+    ) -> Result<Option<RigSampling>> {
+        let draws = if !self.rig_draws.is_empty() {
+            self.rig_draws.clone()
+        } else if self.rig_samples.is_some() {
+            match fallback {
+                Some(f) => f()?,
+                None => {
+                    bail!("--rig-samples N draws the rig values given by --rig-sample: give one")
+                }
+            }
+        } else {
+            return Ok(None);
+        };
+        Ok(Some(RigSampling {
+            draws,
+            count: self.rig_samples.unwrap_or(8) as usize,
+            seed: self.rig_seed,
+        }))
+    }
 }
 
 /// `--shard K/N` or `--shard auto`.
@@ -274,14 +307,10 @@ pub(crate) fn sweep_cmd(a: SweepArgs) -> Result<()> {
         None => PlantParams::shipped()?,
     };
     let wp = a.setup.workpiece(&plant)?;
-    let rig_sampling = (!a.rig_draws.is_empty()).then(|| RigSampling {
-        draws: a.rig_draws.clone(),
-        count: a.rig_samples.unwrap_or(8) as usize,
-        seed: a.rig_seed,
-    });
+    let rig_sampling = a.rig_vary.sampling(None)?;
     let spec = SweepSpec {
         axes: a.axes.clone(),
-        rig_axes: a.rig_axes.clone(),
+        rig_axes: a.rig_vary.rig_axes.clone(),
         rig_sampling,
         seeds: a.seeds.0.clone(),
         duration_s: a.duration,
