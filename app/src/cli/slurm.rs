@@ -63,6 +63,13 @@ pub(crate) struct SlurmArgs {
     slurm_bin: Option<PathBuf>,
 }
 
+impl SlurmArgs {
+    /// Whether `--wait` was given.
+    pub(crate) fn waits(&self) -> bool {
+        self.wait
+    }
+}
+
 /// One `sbatch` of the array (or of the merge alone) and its merge.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 struct Submission {
@@ -189,7 +196,11 @@ fn shard_done(dir: &Path, k: usize, n: usize, header: &SweepHeader) -> bool {
     let Ok(r) = serde_json::from_str::<SweepReport>(&text) else {
         return false;
     };
-    r.sweep.shard == Some(sim::sweep::Shard { k, n })
+    let shard = sim::sweep::Shard { k, n };
+    let expected = (0..header.total_runs).filter(|i| shard.takes(*i)).count();
+    r.sweep.shard == Some(shard)
+        && r.runs.len() == expected
+        && r.runs.iter().all(|run| shard.takes(run.index))
         && SweepHeader {
             shard: None,
             ..r.sweep
@@ -222,10 +233,14 @@ fn ranges(ks: &[usize]) -> String {
 }
 
 fn write_script(path: &Path, text: &str) -> Result<()> {
-    use std::os::unix::fs::PermissionsExt;
     std::fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))?;
-    std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o755))
-        .with_context(|| format!("{}: cannot make it executable", path.display()))
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o755))
+            .with_context(|| format!("{}: cannot make it executable", path.display()))?;
+    }
+    Ok(())
 }
 
 fn sbatch(args: &[String], script: &Path) -> Result<String> {
@@ -246,7 +261,7 @@ fn sbatch(args: &[String], script: &Path) -> Result<String> {
 /// The states of the jobs' tasks as the queue has them: `(job, task) -> state`, `task` the
 /// array task's ID or `None` for a job of its own. Jobs that have left the queue are asked of
 /// `sacct` (which needs Slurm's accounting).
-fn job_states(sub: &Submission) -> BTreeMap<(String, Option<usize>), String> {
+fn job_states(sub: &Submission) -> (BTreeMap<(String, Option<usize>), String>, bool) {
     let ids: Vec<&str> = sub
         .array_job_id
         .iter()
@@ -254,12 +269,16 @@ fn job_states(sub: &Submission) -> BTreeMap<(String, Option<usize>), String> {
         .chain([sub.merge_job_id.as_str()])
         .collect();
     let ids = ids.join(",");
-    let mut states = run_tool(
+    let queue = run_tool(
         Command::new("squeue").args(["-h", "-r", "-t", "all", "-o", "%i|%T", "-j", &ids]),
         "squeue",
-    )
-    .map(|t| parse_states(&t))
-    .unwrap_or_default();
+    );
+    // squeue refuses job IDs it no longer knows ("Invalid job id"): read, and nothing there.
+    let read = match &queue {
+        Ok(_) => true,
+        Err(e) => e.to_string().contains("Invalid job id"),
+    };
+    let mut states = queue.map(|t| parse_states(&t)).unwrap_or_default();
     let seen_merge = states.contains_key(&(sub.merge_job_id.clone(), None));
     let seen_tasks = sub.array_job_id.as_ref().is_none_or(|a| {
         sub.shards
@@ -276,7 +295,7 @@ fn job_states(sub: &Submission) -> BTreeMap<(String, Option<usize>), String> {
             states.entry(k).or_insert(v);
         }
     }
-    states
+    (states, read)
 }
 
 /// `JOB[_TASK]|STATE` lines; pending ranges such as `12_[2-4]` are left out.
@@ -329,7 +348,7 @@ fn follow(dir: &Path, sub: &Submission, n: usize) -> Result<()> {
                  follows them again"
             );
         }
-        let states = job_states(sub);
+        let (states, read) = job_states(sub);
         let task_state = |k: usize| -> Option<&String> {
             let a = sub.array_job_id.as_ref()?;
             states.get(&(a.clone(), Some(k)))
@@ -349,13 +368,20 @@ fn follow(dir: &Path, sub: &Submission, n: usize) -> Result<()> {
         bar.set_position(over as u64);
         bar.set_message(format!("{running} running"));
         let merge = states.get(&(sub.merge_job_id.clone(), None));
-        let merge_over = merge.is_some_and(|s| is_final(s));
-        // A merge job no command can see any more (it left the queue, no accounting) is over
-        // once its file is there, or after a while.
-        if merge.is_none() {
+        // Over when the merge is, and no task is still queued or running (a failed task
+        // cancels the merge at once while the others go on).
+        let tasks_active = states
+            .iter()
+            .any(|((j, t), s)| t.is_some() && Some(j) == sub.array_job_id.as_ref() && !is_final(s));
+        let merge_over = merge.is_some_and(|s| is_final(s)) && !tasks_active;
+        // A merge job the queue, read, no longer shows (it left the queue, and there is no
+        // accounting to ask) is over once its file is there, or after a minute of polls.
+        if merge.is_some() {
+            gone_polls = 0;
+        } else if read {
             gone_polls += 1;
         }
-        if merge_over || dir.join("sweep.json").exists() || gone_polls > 30 {
+        if merge_over || dir.join("sweep.json").exists() || gone_polls > 60 {
             bar.finish_and_clear();
             if merge.is_some_and(|s| s.starts_with("COMPLETED")) || dir.join("sweep.json").exists()
             {
@@ -429,6 +455,16 @@ pub(crate) fn submit(
                 dir.display()
             );
         }
+        let raw: Vec<OsString> = std::env::args_os().collect();
+        let now = task_args(&raw)?;
+        if s.task_args != now {
+            bail!(
+                "{}: holds a sweep submitted with other arguments ({}): choose another --slurm \
+                 DIR",
+                dir.display(),
+                s.task_args.join(" ")
+            );
+        }
         if s.array != n {
             bail!(
                 "{}: holds this sweep cut into {} shards, not {n}: give --array {} (or another \
@@ -460,7 +496,20 @@ pub(crate) fn submit(
 
     // Jobs of an earlier submission still in the queue: follow them, do not submit twice.
     if let Some(last) = state.submissions.last().cloned() {
-        let states = job_states(&last);
+        let (states, read) = job_states(&last);
+        if !read && states.is_empty() {
+            bail!(
+                "{}: cannot read the queue (squeue) to see whether jobs {} of the last \
+                 submission still run; not submitting again",
+                dir.display(),
+                last.array_job_id
+                    .iter()
+                    .chain([&last.merge_job_id])
+                    .cloned()
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
         let active: Vec<String> = states
             .iter()
             .filter(|(_, s)| !is_final(s))
@@ -517,7 +566,7 @@ pub(crate) fn submit(
             "#!/bin/sh\n# Written by `contourlab sweep --slurm`: array task K (1 to {n}) runs \
              shard K of {n} of the sweep and writes shard-K.json here.\nset -e\nout={dir}/shard-\
              \"$SLURM_ARRAY_TASK_ID\".json\n{bin} sweep {args} --shard auto --shard-count {n} \
-             --json > \"$out.part\"\nmv \"$out.part\" \"$out\"\n",
+             --json > \"$out.$SLURM_JOB_ID.part\"\nmv \"$out.$SLURM_JOB_ID.part\" \"$out\"\n",
             dir = q(&dir),
             bin = q(&state.bin),
             args = task_words.join(" "),
@@ -556,7 +605,20 @@ pub(crate) fn submit(
         m.push(format!("--dependency=afterok:{id}"));
         m.push("--kill-on-invalid-dep=yes".into());
     }
-    let merge_job_id = sbatch(&m, &dir.join("merge.sh"))?;
+    let merge_job_id = match sbatch(&m, &dir.join("merge.sh")) {
+        Ok(id) => id,
+        Err(e) => {
+            // Not left running unrecorded: the array goes too.
+            if let Some(a) = &array_job_id {
+                let _ = run_tool(Command::new("scancel").arg(a), "scancel");
+            }
+            bail!(
+                "the merge job (merge.sh) could not be submitted, so array job {} was cancelled: \
+                 {e}",
+                array_job_id.as_deref().unwrap_or("-")
+            );
+        }
+    };
     let sub = Submission {
         array_job_id,
         merge_job_id,

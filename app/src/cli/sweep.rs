@@ -208,9 +208,22 @@ fn auto_shard(count: Option<u32>) -> Result<Shard> {
     let (k, n, from) = if let Some(id) = env_number("SLURM_ARRAY_TASK_ID")? {
         let n = match count {
             Some(n) => n,
-            None => env_number("SLURM_ARRAY_TASK_COUNT")?
-                .context("--shard auto: SLURM_ARRAY_TASK_COUNT is not set; give --shard-count N")?
-                as usize,
+            None => {
+                // Without --shard-count the array must be the whole sweep, 1 to N.
+                let (tasks, min, max) = (
+                    env_number("SLURM_ARRAY_TASK_COUNT")?,
+                    env_number("SLURM_ARRAY_TASK_MIN")?,
+                    env_number("SLURM_ARRAY_TASK_MAX")?,
+                );
+                match (tasks, min, max) {
+                    (Some(t), Some(1), Some(m)) if t == m => m as usize,
+                    (Some(t), None, None) => t as usize,
+                    _ => bail!(
+                        "--shard auto: the array is not the tasks 1 to N (SLURM_ARRAY_TASK_MIN, \
+                         _MAX and _COUNT say otherwise); give --shard-count N"
+                    ),
+                }
+            }
         };
         (id as usize, n, "SLURM_ARRAY_TASK_ID")
     } else if let Some(index) = env_number("JOB_COMPLETION_INDEX")? {
@@ -319,8 +332,18 @@ pub(crate) fn sweep_cmd(a: SweepArgs) -> Result<()> {
     let sweep = Sweep::new(spec, base).map_err(|e| anyhow::anyhow!(sim::report(&e)))?;
     a.output.check_new_files()?;
     if a.slurm.dir.is_some() {
-        if a.shard.is_some() {
-            bail!("--slurm cuts the sweep into shards itself: leave out --shard");
+        if a.shard.is_some() || a.shard_count.is_some() {
+            bail!("--slurm cuts the sweep into shards itself: leave out --shard and --shard-count");
+        }
+        if !a.slurm.waits()
+            && (a.output.csv.is_some()
+                || a.output.parquet.is_some()
+                || !a.output.metrics.is_empty())
+        {
+            bail!(
+                "--csv, --parquet and --metric show the merged report: with --slurm they need \
+                 --wait (or run `sweep merge DIR/shard-*.json` with them later)"
+            );
         }
         let header = SweepHeader::new(&sweep, &cfg.meta.label, None);
         return super::slurm::submit(&a.slurm, &header, a.output.json, |report| {
@@ -540,10 +563,10 @@ fn print_table(report: &SweepReport, metrics: &[String]) -> Result<()> {
             .iter()
             .filter(|r| &table_key(report, r) == key)
             .collect();
-        let mut row: Vec<String> = key
-            .0
-            .values()
-            .map(|v| format!("{v}"))
+        let mut row: Vec<String> = spec
+            .axes
+            .iter()
+            .map(|a| key.0.get(&a.path).map_or("?".into(), |v| format!("{v}")))
             .chain(key.1.iter().map(|(_, v)| format!("{v}")))
             .collect();
         for m in &metrics {

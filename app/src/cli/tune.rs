@@ -88,6 +88,26 @@ pub(crate) fn tune_cmd(a: TuneArgs) -> Result<()> {
         None => Objective::shipped()?,
     };
     let cfg = super::load_config(a.preset.as_deref(), a.params.as_deref())?;
+    // The search moves from the starting set; a starting value outside the space would stand
+    // for a corner of it that it is not.
+    for d in &space.dims {
+        let v = (d.spec.get)(&cfg.params);
+        if !(d.min..=d.max).contains(&v) {
+            bail!(
+                "{} = {v} of the starting set ({}) is outside the space's [{}, {}] ({}): widen \
+                 the space or start from a set inside it",
+                d.spec.path,
+                cfg.meta.label,
+                d.min,
+                d.max,
+                a.space
+                    .as_ref()
+                    .map_or("assets/tuning/space.toml".to_string(), |p| p
+                        .display()
+                        .to_string())
+            );
+        }
+    }
     let rig = match &a.rig {
         Some(p) => PlantParams::load(p)?,
         None => PlantParams::shipped()?,

@@ -37,6 +37,10 @@ pub(crate) struct ServeArgs {
     /// Stop serving after this many wall-clock seconds (default: until Ctrl+C).
     #[arg(long)]
     seconds: Option<f64>,
+    /// Print a JSON line every SECS seconds: wall and simulated time, the live stream's and
+    /// the loop's counters, memory (as `stream-check --report`).
+    #[arg(long, value_name = "SECS")]
+    report: Option<f64>,
 }
 
 pub(crate) fn serve_cmd(a: ServeArgs) -> Result<()> {
@@ -83,8 +87,12 @@ pub(crate) fn serve_cmd(a: ServeArgs) -> Result<()> {
         }),
         a.geometry_hz,
         seconds,
-        10.0,
-        |_| {},
+        a.report.unwrap_or(10.0).max(0.1),
+        |r| {
+            if a.report.is_some() {
+                let _ = out!("{}", serde_json::to_string(r).unwrap_or_default());
+            }
+        },
     )?;
     out!(
         "served {} ticks ({} s simulated), {} live drops, resident {:.0} MiB",

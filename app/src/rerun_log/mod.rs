@@ -12,7 +12,8 @@
 //! - `workspace/path/NNN`: the traversed path in pieces of [`PATH_CHUNK_POINTS`] points, each
 //!   logged as it grows and then left alone;
 //! - `plots/<group>/<leaf>`: every plotted signal of `sim::signals` at 1 kHz, in its plot's
-//!   unit; `run/phase_code` ([`PHASE_PATH`]): the ticks' phase codes, in the same batches;
+//!   unit (a live stream: each 20 ms as its smallest and largest value, [`RerunLogger::decimated`]);
+//!   `run/phase_code` ([`PHASE_PATH`]): the ticks' phase codes, in the same batches;
 //! - `events`: the run's events ([`sim::RunEvent`]: start, phases, parameter sets with every
 //!   change old → new, faults, end of contour, stops with their kind, resets, bookmarks), each
 //!   as the line every view shows, at its tick;
@@ -32,10 +33,12 @@
 //!   tick they follow (`after_tick`; a window recording holds one per run).
 
 mod blueprint;
+mod decimate;
 pub mod read;
 mod rrd;
 
 pub use blueprint::{Frame, PLOT_WINDOW_S, send_blueprint};
+pub use decimate::LIVE_INTERVAL_TICKS;
 pub use rrd::{
     FILE_BATCH_TICKS, FILE_BATCHER, ROLL_EVERY_TICKS, RrdSink, file_stream, part_path, parts_label,
 };
@@ -52,6 +55,10 @@ pub const APP_ID: &str = "contourlab";
 
 /// Batch size of `send_columns`, ticks (one second at 1 kHz).
 pub const BATCH_TICKS: usize = 1000;
+
+/// Most ticks a live stream with [`RerunLogger::flushed_every`] holds before it sends them
+/// (20 s at 1 kHz: its period at any time scale up to 20).
+pub const MAX_BATCH_TICKS: usize = 20_000;
 
 /// Points per piece of the logged path (10 s at 20 Hz).
 pub const PATH_CHUNK_POINTS: usize = 200;
@@ -82,6 +89,12 @@ pub struct RerunLogger {
     batch_ticks: usize,
     /// A file's own data ([`RerunLogger::with_table`]).
     table: Option<TableLog>,
+    /// A live stream's series at display rate ([`RerunLogger::decimated`]): the plotted
+    /// signals, then the phase code.
+    decimated: Option<decimate::Decimator>,
+    /// A live stream's series are sent every this much wall time (whatever the time scale),
+    /// with [`RerunLogger::decimated`]; and when it was last.
+    flush_every: Option<(std::time::Duration, std::time::Instant)>,
 }
 
 /// What a file recording holds beside the views: the rows of the signal table, their ticks,
@@ -169,7 +182,27 @@ impl RerunLogger {
             pushed: 0,
             batch_ticks: BATCH_TICKS,
             table: None,
+            decimated: None,
+            flush_every: None,
         })
+    }
+
+    /// Sends the series at display rate: each interval of `interval_ticks` ticks as its
+    /// smallest and largest value ([`LIVE_INTERVAL_TICKS`] for the live streams); the geometry
+    /// at its rate and every event as before. For live views only: a recording keeps every
+    /// tick.
+    pub fn decimated(mut self, interval_ticks: u32) -> Self {
+        self.decimated = Some(decimate::Decimator::new(PLOTTED_LEN + 1, interval_ticks));
+        self
+    }
+
+    /// Sends the series every `period` of wall time (and at most every [`MAX_BATCH_TICKS`]
+    /// ticks) rather than every [`BATCH_TICKS`] ticks: a live stream's messages a second stay
+    /// the same at any time scale.
+    pub fn flushed_every(mut self, period: std::time::Duration) -> Self {
+        self.flush_every = Some((period, std::time::Instant::now()));
+        self.batch_ticks = MAX_BATCH_TICKS;
+        self
     }
 
     /// Also logs the recording's own data (for a file: [`TABLE_PATH`] and the documents of
@@ -238,10 +271,17 @@ impl RerunLogger {
             self.run_event(e)?;
         }
         self.times.push(t.time_s);
-        for (col, v) in self.columns.iter_mut().zip(signals::plotted_row(s)) {
-            col.push(v);
+        if let Some(d) = &mut self.decimated {
+            let mut row = [0.0; PLOTTED_LEN + 1];
+            row[..PLOTTED_LEN].copy_from_slice(&signals::plotted_row(s));
+            row[PLOTTED_LEN] = t.phase.code();
+            d.push(t.time_s, &row);
+        } else {
+            for (col, v) in self.columns.iter_mut().zip(signals::plotted_row(s)) {
+                col.push(v);
+            }
+            self.phases.push(t.phase.code());
         }
-        self.phases.push(t.phase.code());
         if let Some(table) = &mut self.table {
             table.rows.extend_from_slice(&signals::row(s));
             table.ticks.push(s.tick as i64);
@@ -255,7 +295,14 @@ impl RerunLogger {
         if s.tick.is_multiple_of(PATH_LOG_EVERY_TICKS) {
             self.log_path(t.time_s)?;
         }
-        if self.times.len() >= self.batch_ticks {
+        let due = match &mut self.flush_every {
+            Some((period, last)) if last.elapsed() >= *period => {
+                *last = std::time::Instant::now();
+                true
+            }
+            _ => false,
+        };
+        if due || self.times.len() >= self.batch_ticks {
             self.flush()?;
         }
         Ok(())
@@ -395,6 +442,27 @@ impl RerunLogger {
             self.log_path(t)?;
         }
         if self.times.is_empty() {
+            return Ok(());
+        }
+        if let Some(d) = &mut self.decimated {
+            d.close();
+            let paths = signals::plotted()
+                .map(|(_, p)| series_path(p))
+                .chain([PHASE_PATH.to_string()]);
+            for ((path, times), values) in paths.zip(&mut d.times).zip(&mut d.values) {
+                if times.is_empty() {
+                    continue;
+                }
+                let time = rerun::TimeColumn::new_duration_secs("sim_time", times.iter().copied());
+                self.rec.send_columns(
+                    path,
+                    [time],
+                    rerun::Scalars::new(values.iter().copied()).columns_of_unit_batches()?,
+                )?;
+                times.clear();
+                values.clear();
+            }
+            self.times.clear();
             return Ok(());
         }
         let time = rerun::TimeColumn::new_duration_secs("sim_time", self.times.iter().copied());

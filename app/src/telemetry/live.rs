@@ -40,6 +40,22 @@ impl ViewerTarget {
     }
 }
 
+/// How a live stream batches what it logs into chunks: every [`LIVE_FLUSH`], instead of the
+/// gRPC sinks' default of 8 ms (rerun's `LOW_LATENCY`), which turns nearly every geometry
+/// update of every entity into a chunk of its own (450 a second at 50 Hz) that a browser's
+/// viewer must take one by one.
+pub const LIVE_BATCHER: rerun::log::ChunkBatcherConfig = rerun::log::ChunkBatcherConfig {
+    flush_tick: LIVE_FLUSH,
+    ..rerun::log::ChunkBatcherConfig::DEFAULT
+};
+
+/// How often a live stream sends what it has logged.
+pub const LIVE_FLUSH: Duration = Duration::from_millis(1000);
+
+fn live_builder() -> rerun::RecordingStreamBuilder {
+    rerun::RecordingStreamBuilder::new(APP_ID).batcher_config(LIVE_BATCHER)
+}
+
 /// What the live thread is asked to do.
 pub(super) enum LiveMsg {
     /// Samples to send, and the events of their ticks (in tick order).
@@ -78,10 +94,8 @@ impl LiveSender {
     ) -> Result<Option<Self>, String> {
         let stream = match target {
             ViewerTarget::None => return Ok(None),
-            ViewerTarget::Spawn => rerun::RecordingStreamBuilder::new(APP_ID).spawn(),
-            ViewerTarget::Connect(url) => {
-                rerun::RecordingStreamBuilder::new(APP_ID).connect_grpc_opts(url.clone())
-            }
+            ViewerTarget::Spawn => live_builder().spawn(),
+            ViewerTarget::Connect(url) => live_builder().connect_grpc_opts(url.clone()),
             ViewerTarget::Serve { grpc_port } => {
                 // The server of a stream this process just closed (the window changing
                 // workpiece) lets go of the port a moment later: wait up to 3 s for it.
@@ -94,7 +108,7 @@ impl LiveSender {
                     free = crate::web::check_port("gRPC", *grpc_port);
                 }
                 free.map_err(|e| e.to_string())?;
-                rerun::RecordingStreamBuilder::new(APP_ID).serve_grpc_opts(
+                live_builder().serve_grpc_opts(
                     crate::web::BIND_IP,
                     *grpc_port,
                     crate::web::server_options(),
@@ -105,7 +119,9 @@ impl LiveSender {
         let name = target.describe();
         let rec = stream.map_err(|e| format!("live viewer ({name}): {e}"))?;
         let logger = RerunLogger::new(rec, workpiece, plant, geometry_hz)
-            .map_err(|e| format!("live viewer ({name}): {e}"))?;
+            .map_err(|e| format!("live viewer ({name}): {e}"))?
+            .decimated(crate::rerun_log::LIVE_INTERVAL_TICKS)
+            .flushed_every(LIVE_FLUSH);
         let (tx, rx) = sync_channel::<LiveMsg>(32);
         let shared = Arc::new(LiveShared::default());
         let s2 = shared.clone();

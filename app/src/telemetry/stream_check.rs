@@ -35,6 +35,11 @@ pub fn resident_bytes() -> u64 {
 pub struct StreamCheckReport {
     /// Wall seconds since start.
     pub wall_s: f64,
+    /// The wall clock when the report was made, seconds since 1970 (to line a report up with
+    /// what another program saw at that moment: the browser check's screenshots).
+    pub unix_s: f64,
+    /// Simulated time of the last tick the telemetry thread passed on, s (0 before the first).
+    pub sim_time_s: f64,
     /// Loop ticks.
     pub ticks: u64,
     /// Loop tick compute p99, µs.
@@ -99,29 +104,37 @@ pub fn stream_check(
     let mut next = every_s;
     let mut loop_stats = crate::rt::LoopStats::default();
     let mut last = None;
-    let make = |st: &TelemetryStatus, ls: &crate::rt::LoopStats| StreamCheckReport {
-        wall_s: start.elapsed().as_secs_f64(),
-        ticks: ls.ticks,
-        tick_compute_p99_us: ls.tick_compute_p99_us,
-        telemetry_drops: ls.telemetry_drops,
-        telemetry_busy_fraction: st.busy_fraction,
-        live_sent: st.live_sent,
-        live_drops: st.live_drops,
-        connected: st.connected,
-        recorded_ticks: st.recording.ticks(),
-        recording_gaps: st.recording.gaps(),
-        rss_mib: resident_bytes() as f64 / (1024.0 * 1024.0),
-    };
+    let mut sim_time_s = 0.0;
+    let make =
+        |st: &TelemetryStatus, ls: &crate::rt::LoopStats, sim_time_s: f64| StreamCheckReport {
+            wall_s: start.elapsed().as_secs_f64(),
+            unix_s: std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0.0, |d| d.as_secs_f64()),
+            sim_time_s,
+            ticks: ls.ticks,
+            tick_compute_p99_us: ls.tick_compute_p99_us,
+            telemetry_drops: ls.telemetry_drops,
+            telemetry_busy_fraction: st.busy_fraction,
+            live_sent: st.live_sent,
+            live_drops: st.live_drops,
+            connected: st.connected,
+            recorded_ticks: st.recording.ticks(),
+            recording_gaps: st.recording.gaps(),
+            rss_mib: resident_bytes() as f64 / (1024.0 * 1024.0),
+        };
     // Ctrl+C ends the check early, as it ends a run: the recording is completed below.
     while start.elapsed().as_secs_f64() < seconds && !crate::interrupted() {
-        while tel.window.pop().is_ok() {}
+        while let Ok(s) = tel.window.pop() {
+            sim_time_s = s.tel.time_s;
+        }
         while tel.window_msgs.pop().is_ok() {}
         while let Ok(s) = rt.stats.pop() {
             loop_stats = s;
         }
         if start.elapsed().as_secs_f64() >= next {
             next += every_s;
-            let r = make(&tel.status(), &loop_stats);
+            let r = make(&tel.status(), &loop_stats, sim_time_s);
             report(&r);
             last = Some(r);
         }
@@ -133,7 +146,7 @@ pub fn stream_check(
     }
     tel.shutdown();
     let st = tel.status();
-    let r = make(&st, &loop_stats);
+    let r = make(&st, &loop_stats, sim_time_s);
     let _ = last;
     Ok((r, st))
 }

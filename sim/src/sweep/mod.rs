@@ -555,6 +555,12 @@ pub struct SweepHeader {
     pub base_params: ControllerParams,
     /// The workpiece's name.
     pub workpiece: String,
+    /// A digest of the workpiece (its contour and fixture), to tell two files of one name apart.
+    #[serde(default)]
+    pub workpiece_digest: String,
+    /// The faults injected into every run, as the plan reads (empty: none).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub faults: String,
     /// The rig (a digest of its parameters: `{:?}` hashed, to tell rigs apart).
     pub rig_digest: String,
     /// Runs in the whole sweep.
@@ -628,7 +634,11 @@ pub struct SweepReport {
 /// A short, stable digest of a rig's parameters (FNV-1a of their `Debug` text), so that shards
 /// run on different rigs are not merged.
 pub fn rig_digest(rig: &crate::PlantParams) -> String {
-    let text = format!("{rig:?}");
+    digest(&format!("{rig:?}"))
+}
+
+/// FNV-1a of a text, as 16 hex digits.
+fn digest(text: &str) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for b in text.bytes() {
         h ^= u64::from(b);
@@ -645,6 +655,15 @@ impl SweepHeader {
             label: label.to_string(),
             base_params: sweep.base.params,
             workpiece: sweep.base.workpiece.name.clone(),
+            workpiece_digest: digest(&format!(
+                "{:?}{:?}",
+                sweep.base.workpiece.contour, sweep.base.workpiece.fixture
+            )),
+            faults: if sweep.base.faults == crate::FaultPlan::default() {
+                String::new()
+            } else {
+                format!("{:?}", sweep.base.faults)
+            },
             rig_digest: rig_digest(&sweep.base.rig),
             total_runs: sweep.total_runs(),
             shard,
@@ -695,6 +714,14 @@ pub fn merge(parts: &[(String, SweepReport)], engine: Engine) -> Result<SweepRep
             if slot.is_some() {
                 return Err(SweepError::Merge(format!(
                     "{name}: run {} is also in another file",
+                    r.index
+                )));
+            }
+            if let Some(sh) = part.sweep.shard
+                && !sh.takes(r.index)
+            {
+                return Err(SweepError::Merge(format!(
+                    "{name}: run {} does not belong to shard {sh} the file says it is",
                     r.index
                 )));
             }

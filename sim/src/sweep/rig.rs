@@ -251,6 +251,19 @@ pub fn rig_cells(
     axes: &[RigAxis],
     sampling: Option<&RigSampling>,
 ) -> Result<Vec<RigCell>, SweepError> {
+    let mut paths: Vec<&str> = axes.iter().map(|a| a.path.as_str()).collect();
+    paths.extend(
+        sampling
+            .iter()
+            .flat_map(|s| s.draws.iter().map(|d| d.path.as_str())),
+    );
+    for (i, p) in paths.iter().enumerate() {
+        if paths[..i].contains(p) {
+            return Err(SweepError::Grid(format!(
+                "{p} is given twice (as a rig axis and a draw, or twice as either)"
+            )));
+        }
+    }
     let mut grid: Vec<Vec<(String, f64)>> = vec![Vec::new()];
     for axis in axes {
         let values = axis.values();

@@ -391,7 +391,7 @@ impl Objective {
             stops,
             not_ended,
             runs: runs.len(),
-            feasible: violating == 0,
+            feasible: violating == 0 && score.is_finite(),
         }
     }
 }

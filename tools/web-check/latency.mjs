@@ -1,0 +1,57 @@
+// Opens the web viewer's URL in Debian's Chromium (headless, software GL: SwiftShader) with
+// playwright-core and takes a screenshot at each of the given moments, T0 + OFFSET seconds
+// (T0 in seconds since 1970, the moment the served run started), writing OUTDIR/at-OFFSET.png
+// and a line of JSON per shot to OUTDIR/shots.jsonl: the offset and the wall clock when the
+// screenshot was asked for and when it was done. Usage: node latency.mjs URL OUTDIR T0 OFFSET...
+import { chromium } from 'playwright-core';
+import { appendFileSync } from 'node:fs';
+
+const [url, outdir, t0, ...offsets] = process.argv.slice(2);
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
+  headless: true,
+  args: [
+    '--no-sandbox',
+    '--use-gl=angle',
+    '--use-angle=swiftshader',
+    '--enable-unsafe-swiftshader',
+    '--disable-background-networking',
+    '--disable-component-update',
+    '--disable-sync',
+    '--no-first-run',
+    '--disable-quic',
+  ],
+});
+const page = await browser.newPage({ viewport: { width: 1600, height: 1000 } });
+page.on('pageerror', (e) => console.error(`page error: ${e.message}`));
+await page.goto(url, { waitUntil: 'load', timeout: 60000 });
+// A clock drawn into every frame the page paints, beside the timeline's label, so that a
+// screenshot says when the frame it holds was drawn: the viewer's label and the wall clock of
+// one and the same frame.
+await page.evaluate(() => {
+  const c = document.createElement('div');
+  c.id = 'wall-clock';
+  c.style.cssText = 'position:fixed;left:480px;top:748px;z-index:99999;background:#fff;' +
+    'color:#000;font:bold 22px monospace;padding:2px 6px;pointer-events:none';
+  document.body.appendChild(c);
+  const tick = () => {
+    c.textContent = (Date.now() / 1000).toFixed(2);
+    requestAnimationFrame(tick);
+  };
+  tick();
+});
+for (const off of offsets) {
+  const at = (Number(t0) + Number(off)) * 1000;
+  if (Date.now() < at) await page.waitForTimeout(at - Date.now());
+  const start = Date.now() / 1000;
+  const file = `${outdir}/at-${off}.png`;
+  try {
+    await page.screenshot({ path: file, timeout: 90000, clip: { x: 0, y: 740, width: 700, height: 50 } });
+  } catch (e) {
+    console.error(`screenshot at ${off} s: ${e.message}`);
+    continue;
+  }
+  const end = Date.now() / 1000;
+  appendFileSync(`${outdir}/shots.jsonl`, JSON.stringify({ offset: Number(off), start, end, file }) + '\n');
+}
+await browser.close();
