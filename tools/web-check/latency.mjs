@@ -1,8 +1,9 @@
 // Opens the web viewer's URL in Debian's Chromium (headless, software GL: SwiftShader) with
 // playwright-core and takes a screenshot at each of the given moments, T0 + OFFSET seconds
-// (T0 in seconds since 1970, the moment the served run started), writing OUTDIR/at-OFFSET.png
-// and a line of JSON per shot to OUTDIR/shots.jsonl: the offset and the wall clock when the
-// screenshot was asked for and when it was done. Usage: node latency.mjs URL OUTDIR T0 OFFSET...
+// (T0 in seconds since 1970, the moment the served run started), and two more right after it
+// (for the reading: one of them may not OCR cleanly), writing OUTDIR/at-OFFSET-K.png and a line
+// of JSON per shot to OUTDIR/shots.jsonl: the offset and the wall clock when the screenshot was
+// asked for and when it was done. Usage: node latency.mjs URL OUTDIR T0 OFFSET...
 import { chromium } from 'playwright-core';
 import { appendFileSync } from 'node:fs';
 
@@ -43,15 +44,17 @@ await page.evaluate(() => {
 for (const off of offsets) {
   const at = (Number(t0) + Number(off)) * 1000;
   if (Date.now() < at) await page.waitForTimeout(at - Date.now());
-  const start = Date.now() / 1000;
-  const file = `${outdir}/at-${off}.png`;
-  try {
-    await page.screenshot({ path: file, timeout: 90000, clip: { x: 0, y: 740, width: 700, height: 50 } });
-  } catch (e) {
-    console.error(`screenshot at ${off} s: ${e.message}`);
-    continue;
+  for (const k of [1, 2, 3]) {
+    const start = Date.now() / 1000;
+    const file = `${outdir}/at-${off}-${k}.png`;
+    try {
+      await page.screenshot({ path: file, timeout: 90000, clip: { x: 0, y: 740, width: 700, height: 50 } });
+    } catch (e) {
+      console.error(`screenshot ${k} at ${off} s: ${e.message}`);
+      continue;
+    }
+    const end = Date.now() / 1000;
+    appendFileSync(`${outdir}/shots.jsonl`, JSON.stringify({ offset: Number(off), start, end, file }) + '\n');
   }
-  const end = Date.now() / 1000;
-  appendFileSync(`${outdir}/shots.jsonl`, JSON.stringify({ offset: Number(off), start, end, file }) + '\n');
 }
 await browser.close();

@@ -4,9 +4,12 @@ into the same frame, both read by Debian's tesseract-ocr from cropped, enlarged,
 thresholded boxes (imagemagick's convert), against the run's simulated time at that wall
 clock, from `serve --report`'s JSON lines (unix_s, sim_time_s), interpolated.
 
-Prints one JSON line per shot: how far behind, in simulated seconds and in wall seconds (the
-simulated ones over the time scale); exits 1 if a shot is more than MAX_WALL_S wall seconds
-behind, or unreadable. Usage: python3 latency.py SERVE_LOG SHOTS.jsonl SCALE MAX_WALL_S
+Of the shots at one offset the first that reads cleanly counts: a label with its decimals, a
+clock within the screenshot's own time, and a viewer not ahead of the run by more than a wall
+second (which would be a misreading). Prints one JSON line per offset: how far behind, in
+simulated seconds and in wall seconds (the simulated ones over the time scale); exits 1 if an
+offset is more than MAX_WALL_S wall seconds behind, or if no shot at it reads cleanly.
+Usage: python3 latency.py SERVE_LOG SHOTS.jsonl SCALE MAX_WALL_S
 """
 import json
 import re
@@ -42,7 +45,7 @@ def clock_seconds(png):
 
 def label_seconds(png):
     text = ocr(png, CROP, "label")
-    m = re.fullmatch(r"\+(?:(\d+)m\s*)?(\d+(?:\.\d+)?)s", text.replace(" ", ""))
+    m = re.fullmatch(r"\+(?:(\d+)m\s*)?(\d+\.\d+)s", text.replace(" ", ""))
     if not m:
         return None, text
     minutes = int(m.group(1) or 0)
@@ -79,8 +82,22 @@ def main():
             if "unix_s" in r:
                 reports.append(r)
     ok = True
+    by_offset = {}
     for line in open(shots):
         s = json.loads(line)
+        by_offset.setdefault(s["offset"], []).append(s)
+    for offset, tries in by_offset.items():
+        out = read_offset(reports, tries, scale, max_s)
+        ok &= out["ok"]
+        print(json.dumps(out))
+    ok &= len(by_offset) > 0
+    sys.exit(0 if ok else 1)
+
+
+def read_offset(reports, tries, scale, max_s):
+    """The first shot of an offset that reads cleanly, judged; else the last, marked unread."""
+    out = None
+    for s in tries:
         shown, text = label_seconds(s["file"])
         clock, clock_text = clock_seconds(s["file"])
         ok_clock = clock is not None and s["start"] - 1 <= clock <= s["end"] + 1
@@ -93,15 +110,16 @@ def main():
             "run_s_at_frame": run_at,
             "screenshot_s": round(s["end"] - s["start"], 2),
         }
-        if shown is None or run_at is None:
+        # A viewer ahead of the run by more than a wall second is a misreading.
+        if shown is None or run_at is None or shown > run_at + 1.0 * scale:
             out["ok"] = False
-        else:
-            out["behind_s"] = round(run_at - shown, 3)
-            out["behind_wall_s"] = round((run_at - shown) / scale, 3)
-            out["ok"] = (run_at - shown) / scale <= max_s
-        ok &= out["ok"]
-        print(json.dumps(out))
-    sys.exit(0 if ok else 1)
+            out["read"] = False
+            continue
+        out["behind_s"] = round(run_at - shown, 3)
+        out["behind_wall_s"] = round((run_at - shown) / scale, 3)
+        out["ok"] = (run_at - shown) / scale <= max_s
+        return out
+    return out
 
 
 if __name__ == "__main__":
