@@ -4,27 +4,11 @@
 // (for the reading: one of them may not OCR cleanly), writing OUTDIR/at-OFFSET-K.png and a line
 // of JSON per shot to OUTDIR/shots.jsonl: the offset and the wall clock when the screenshot was
 // asked for and when it was done. Usage: node latency.mjs URL OUTDIR T0 OFFSET...
-import { chromium } from 'playwright-core';
+import { openPage } from './browser.mjs';
 import { appendFileSync } from 'node:fs';
 
 const [url, outdir, t0, ...offsets] = process.argv.slice(2);
-const browser = await chromium.launch({
-  executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
-  headless: true,
-  args: [
-    '--no-sandbox',
-    '--use-gl=angle',
-    '--use-angle=swiftshader',
-    '--enable-unsafe-swiftshader',
-    '--disable-background-networking',
-    '--disable-component-update',
-    '--disable-sync',
-    '--no-first-run',
-    '--disable-quic',
-  ],
-});
-const page = await browser.newPage({ viewport: { width: 1600, height: 1000 } });
-page.on('pageerror', (e) => console.error(`page error: ${e.message}`));
+const { browser, page } = await openPage();
 await page.goto(url, { waitUntil: 'load', timeout: 60000 });
 // A clock drawn into every frame the page paints, beside the timeline's label, so that a
 // screenshot says when the frame it holds was drawn: the viewer's label and the wall clock of

@@ -1,27 +1,11 @@
 // Opens a URL in Debian's Chromium (headless, software GL: SwiftShader) with playwright-core and
 // saves a screenshot every few seconds to OUT (overwritten), until DONE_FILE appears or the time
 // is up. Usage: node shot.mjs URL OUT SECONDS DONE_FILE
-import { chromium } from 'playwright-core';
+import { openPage } from './browser.mjs';
 import { existsSync } from 'node:fs';
 
 const [url, out, seconds, done] = process.argv.slice(2);
-const browser = await chromium.launch({
-  executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
-  headless: true,
-  args: [
-    '--no-sandbox',
-    '--use-gl=angle',
-    '--use-angle=swiftshader',
-    '--enable-unsafe-swiftshader',
-    '--disable-background-networking',
-    '--disable-component-update',
-    '--disable-sync',
-    '--no-first-run',
-    '--disable-quic',
-  ],
-});
-const page = await browser.newPage({ viewport: { width: 1600, height: 1000 } });
-page.on('pageerror', (e) => console.error(`page error: ${e.message}`));
+const { browser, page } = await openPage();
 await page.goto(url, { waitUntil: 'load', timeout: 60000 });
 const end = Date.now() + Number(seconds) * 1000;
 // Software rendering makes a screenshot slow: a generous timeout, and a failed one is retried.

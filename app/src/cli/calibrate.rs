@@ -55,6 +55,28 @@ pub(crate) fn parse_seeds(s: &str) -> Result<SeedList, sim::sweep::SeedsError> {
     sim::sweep::parse_seeds(s).map(SeedList)
 }
 
+/// The progress bar of a search over `budget` candidates (hidden with `--json`), for
+/// `calibrate` and `tune`.
+pub(crate) fn candidates_bar(budget: u32, hidden: bool) -> ProgressBar {
+    let bar = if hidden {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(u64::from(budget))
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} candidates  {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar
+}
+
+/// A search's progress on its bar.
+pub(crate) fn show_progress(bar: &ProgressBar, p: Progress) {
+    bar.set_position(p.evaluations as u64);
+    bar.set_message(format!("best score {:.4}", p.best_score));
+}
+
 /// Today's date (UTC), YYYY-MM-DD, from the system clock.
 pub(crate) fn today() -> String {
     let days = std::time::SystemTime::now()
@@ -123,20 +145,8 @@ pub(crate) fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
     let pool = pool
         .build()
         .context("cannot start the calibration threads")?;
-    let bar = if a.json {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(u64::from(a.budget))
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} candidates  {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-    );
-    let on_progress = |p: Progress| {
-        bar.set_position(p.evaluations as u64);
-        bar.set_message(format!("best score {:.4}", p.best_score));
-    };
+    let bar = candidates_bar(a.budget, a.json);
+    let on_progress = |p: Progress| show_progress(&bar, p);
     let started = std::time::Instant::now();
     let best = pool.install(|| calibrate(&problem, &contourlab::interrupted, &on_progress));
     bar.finish_and_clear();

@@ -5,7 +5,6 @@ use super::calibrate::{SeedList, parse_seeds};
 use super::out;
 use super::sweep::RigVaryArgs;
 use anyhow::{Context, Result, bail};
-use indicatif::{ProgressBar, ProgressStyle};
 use sim::PlantParams;
 use sim::sweep::rig::rig_cells;
 use sim::tune::{Objective, Progress, Scored, TuneProblem, TuneSpace, Tuning, describe_draw, tune};
@@ -161,20 +160,8 @@ pub(crate) fn tune_cmd(a: TuneArgs) -> Result<()> {
         pool = pool.num_threads(j as usize);
     }
     let pool = pool.build().context("cannot start the tuning threads")?;
-    let bar = if a.json {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(u64::from(a.budget))
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} candidates  {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-    );
-    let on_progress = |p: Progress| {
-        bar.set_position(p.evaluations as u64);
-        bar.set_message(format!("best score {:.4}", p.best_score));
-    };
+    let bar = super::calibrate::candidates_bar(a.budget, a.json);
+    let on_progress = |p: Progress| super::calibrate::show_progress(&bar, p);
     let started = std::time::Instant::now();
     let result = pool.install(|| tune(&problem, &contourlab::interrupted, &on_progress));
     let wall_s = started.elapsed().as_secs_f64();

@@ -12,7 +12,9 @@ mod space;
 mod targets;
 
 pub use evaluate::{Evaluation, TargetResult, evaluate};
-pub use space::{Dimension, SPACE_TOML, Space, rig_number, rig_with};
+pub use space::{
+    Dimension, SPACE_TOML, Space, rig_number, rig_with, scaled_coordinate, scaled_value,
+};
 pub use targets::{
     Condition, SECTION_3_3_TOML, Target, TargetWorkpieces, Targets, is_shipped_workpiece,
 };
@@ -133,17 +135,45 @@ impl Search<'_, '_> {
     }
 }
 
-impl CostFunction for &Search<'_, '_> {
+/// A score on the unit cube as argmin's cost: a point the simplex puts outside [0, 1] costs
+/// what its clamped point does, plus the distance, so that the search comes back inside.
+struct UnitCubeCost<'s>(&'s (dyn Fn(&[f64]) -> f64 + Sync));
+
+impl CostFunction for UnitCubeCost<'_> {
     type Param = Vec<f64>;
     type Output = f64;
 
     fn cost(&self, u: &Vec<f64>) -> Result<f64, argmin::core::Error> {
-        // The simplex may step outside [0, 1]: those points cost what their clamped point does,
-        // plus the distance, so that the search comes back inside.
         let clamped: Vec<f64> = u.iter().map(|x| x.clamp(0.0, 1.0)).collect();
         let outside: f64 = u.iter().zip(&clamped).map(|(a, b)| (a - b).abs()).sum();
-        Ok(self.score(&clamped) + outside)
+        Ok((self.0)(&clamped) + outside)
     }
+}
+
+/// Argmin's Nelder-Mead over normalised coordinates from `start`, for a search that keeps its
+/// own best and stops scoring once its budget is spent: the first simplex is the start and a
+/// step of a quarter of the range along each axis (inward where the start sits in the upper
+/// half), at most `budget × 4` iterations. Calibration and tuning both search this way.
+pub(crate) fn nelder_mead_unit_cube(
+    start: &[f64],
+    budget: usize,
+    score: &(dyn Fn(&[f64]) -> f64 + Sync),
+) {
+    let mut simplex = vec![start.to_vec()];
+    for i in 0..start.len() {
+        let mut v = start.to_vec();
+        v[i] += if start[i] > 0.5 { -0.25 } else { 0.25 };
+        simplex.push(v);
+    }
+    // The outcome is the searches' own best (argmin's Nelder-Mead cannot be stopped from
+    // inside, so after the budget it runs on without scoring).
+    let _ = NelderMead::new(simplex)
+        .with_sd_tolerance(1e-4)
+        .map(|solver| {
+            Executor::new(UnitCubeCost(score), solver)
+                .configure(|state| state.max_iters(budget as u64 * 4))
+                .run()
+        });
 }
 
 /// Searches `problem`'s space for the rig with the lowest score, scoring at most its budget of
@@ -169,23 +199,8 @@ pub fn calibrate(
         best: Mutex::new(None),
         count: Mutex::new(0),
     };
-    // The initial simplex: the start and a step of a quarter of the range along each axis
-    // (inward where the start sits in the upper half).
-    let mut simplex = vec![start.clone()];
-    for i in 0..start.len() {
-        let mut v = start.clone();
-        v[i] += if start[i] > 0.5 { -0.25 } else { 0.25 };
-        simplex.push(v);
-    }
-    let outcome = NelderMead::new(simplex)
-        .with_sd_tolerance(1e-4)
-        .map(|solver| {
-            Executor::new(&search, solver)
-                .configure(|state| state.max_iters(problem.budget as u64 * 4))
-                .run()
-        });
+    nelder_mead_unit_cube(&start, problem.budget, &|u| search.score(u));
     let stopped_early = (cancelled)();
-    let _ = outcome; // the best candidate is kept by the search itself
     let evaluations = search.count.lock().map(|n| *n).unwrap_or(0);
     search.best.into_inner().ok().flatten().map(|mut b| {
         b.evaluations = evaluations;

@@ -42,29 +42,41 @@ pub struct Dimension {
     pub note: String,
 }
 
+/// The value at normalised coordinate `u` of the range `min..=max` (0: `min`, 1: `max`;
+/// clamped), on a log scale if `log`: the searches' coordinates (calibration and tuning).
+pub fn scaled_value(min: f64, max: f64, log: bool, u: f64) -> f64 {
+    let u = u.clamp(0.0, 1.0);
+    if log {
+        (min.ln() + u * (max.ln() - min.ln())).exp()
+    } else {
+        min + u * (max - min)
+    }
+}
+
+/// The normalised coordinate of `x` in `min..=max` ([`scaled_value`]'s inverse; clamped, 0.5
+/// where it is not a number).
+pub fn scaled_coordinate(min: f64, max: f64, log: bool, x: f64) -> f64 {
+    let u = if log {
+        (x.ln() - min.ln()) / (max.ln() - min.ln())
+    } else {
+        (x - min) / (max - min)
+    };
+    if u.is_finite() {
+        u.clamp(0.0, 1.0)
+    } else {
+        0.5
+    }
+}
+
 impl Dimension {
     /// The value at normalised coordinate `u` (0: `min`, 1: `max`; clamped).
     pub fn value(&self, u: f64) -> f64 {
-        let u = u.clamp(0.0, 1.0);
-        if self.log {
-            (self.min.ln() + u * (self.max.ln() - self.min.ln())).exp()
-        } else {
-            self.min + u * (self.max - self.min)
-        }
+        scaled_value(self.min, self.max, self.log, u)
     }
 
     /// The normalised coordinate of `x` (clamped to the bounds).
     pub fn coordinate(&self, x: f64) -> f64 {
-        let u = if self.log {
-            (x.ln() - self.min.ln()) / (self.max.ln() - self.min.ln())
-        } else {
-            (x - self.min) / (self.max - self.min)
-        };
-        if u.is_finite() {
-            u.clamp(0.0, 1.0)
-        } else {
-            0.5
-        }
+        scaled_coordinate(self.min, self.max, self.log, x)
     }
 }
 

@@ -14,8 +14,6 @@ use crate::error::{FileError, invalid, parse, read};
 use crate::metrics::{MetricType, Metrics, metric_spec};
 use crate::sweep::{RigCell, RigDistribution, RigDraw};
 use crate::workpiece::Workpiece;
-use argmin::core::{CostFunction, Executor};
-use argmin::solver::neldermead::NelderMead;
 use control::{ControllerParams, ParamSpec, param};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -66,26 +64,12 @@ pub struct TuneDim {
 impl TuneDim {
     /// The value at normalised coordinate `u` (0: `min`, 1: `max`; clamped).
     pub fn value(&self, u: f64) -> f64 {
-        let u = u.clamp(0.0, 1.0);
-        if self.log {
-            (self.min.ln() + u * (self.max.ln() - self.min.ln())).exp()
-        } else {
-            self.min + u * (self.max - self.min)
-        }
+        crate::calibrate::scaled_value(self.min, self.max, self.log, u)
     }
 
     /// The normalised coordinate of `x` (clamped to the bounds).
     pub fn coordinate(&self, x: f64) -> f64 {
-        let u = if self.log {
-            (x.ln() - self.min.ln()) / (self.max.ln() - self.min.ln())
-        } else {
-            (x - self.min) / (self.max - self.min)
-        };
-        if u.is_finite() {
-            u.clamp(0.0, 1.0)
-        } else {
-            0.5
-        }
+        crate::calibrate::scaled_coordinate(self.min, self.max, self.log, x)
     }
 }
 
@@ -531,16 +515,8 @@ pub struct Scored {
     pub score: Score,
 }
 
-/// Where a tuning is.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Progress {
-    /// Candidates scored so far.
-    pub evaluations: usize,
-    /// How many it may score.
-    pub budget: usize,
-    /// Best score so far.
-    pub best_score: f64,
-}
+/// Where a tuning is: the search's progress, as a calibration's.
+pub use crate::calibrate::Progress;
 
 /// What a tuning found.
 #[derive(Clone, Debug)]
@@ -629,17 +605,6 @@ impl Search<'_, '_> {
     }
 }
 
-impl CostFunction for &Search<'_, '_> {
-    type Param = Vec<f64>;
-    type Output = f64;
-
-    fn cost(&self, u: &Vec<f64>) -> Result<f64, argmin::core::Error> {
-        let clamped: Vec<f64> = u.iter().map(|x| x.clamp(0.0, 1.0)).collect();
-        let outside: f64 = u.iter().zip(&clamped).map(|(a, b)| (a - b).abs()).sum();
-        Ok(self.score(&clamped) + outside)
-    }
-}
-
 /// Searches `problem`'s space for the set with the best score, scoring at most its budget of
 /// candidates (the base set first); calls `progress` after each. `None` if cancelled before the
 /// base set was scored.
@@ -658,22 +623,7 @@ pub fn tune(
         best: Mutex::new(None),
         count: Mutex::new(0),
     };
-    // The initial simplex: the start and a step of a quarter of the range along each axis
-    // (inward where the start sits in the upper half).
-    let mut simplex = vec![start.clone()];
-    for i in 0..start.len() {
-        let mut v = start.clone();
-        v[i] += if start[i] > 0.5 { -0.25 } else { 0.25 };
-        simplex.push(v);
-    }
-    let outcome = NelderMead::new(simplex)
-        .with_sd_tolerance(1e-4)
-        .map(|solver| {
-            Executor::new(&search, solver)
-                .configure(|state| state.max_iters(problem.budget as u64 * 4))
-                .run()
-        });
-    let _ = outcome; // the best candidate is kept by the search itself
+    crate::calibrate::nelder_mead_unit_cube(&start, problem.budget, &|u| search.score(u));
     let evaluations = search.count.lock().map(|n| *n).unwrap_or(0);
     let baseline = search.baseline.into_inner().ok().flatten()?;
     let best = search.best.into_inner().ok().flatten()?;
