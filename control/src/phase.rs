@@ -145,6 +145,19 @@ pub enum StopReason {
         /// Distance from the last contact at which the search gave up, mm.
         searched_mm: f64,
     },
+    /// While tracking, the normal force vanished at once: the unfiltered reading fell below a
+    /// set share of the reading two ticks before and stayed there for the set time, the way
+    /// it does when the workpiece goes from under the tool (a surface turning away at a corner
+    /// lets the force go over tens of milliseconds). Stops before the force integral throws
+    /// the tool into the space where the surface was ([`crate::safety::VanishWatch`]).
+    ForceVanished {
+        /// The normal force reading before the fall, N.
+        from_n: f64,
+        /// The unfiltered normal force when the stop came, N.
+        to_n: f64,
+        /// How long it had stayed down, ms.
+        ms: f64,
+    },
 }
 
 /// A sensor the monitor watches.
@@ -206,11 +219,13 @@ pub enum StopKind {
     LoopStalled,
     /// [`StopReason::ContactLost`].
     ContactLost,
+    /// [`StopReason::ForceVanished`].
+    ForceVanished,
 }
 
 impl StopKind {
-    /// Every kind, in the order of their codes (1 to 17).
-    pub const ALL: [Self; 17] = [
+    /// Every kind, in the order of their codes (1 to 18).
+    pub const ALL: [Self; 18] = [
         Self::EndOfContour,
         Self::UserStop,
         Self::EmergencyStop,
@@ -228,6 +243,7 @@ impl StopKind {
         Self::DriveNotReady,
         Self::LoopStalled,
         Self::ContactLost,
+        Self::ForceVanished,
     ];
 
     /// The stable name, snake case (`velocity_limit`).
@@ -250,6 +266,7 @@ impl StopKind {
             Self::DriveNotReady => "drive_not_ready",
             Self::LoopStalled => "loop_stalled",
             Self::ContactLost => "contact_lost",
+            Self::ForceVanished => "force_vanished",
         }
     }
 
@@ -258,7 +275,7 @@ impl StopKind {
         Self::ALL.into_iter().find(|k| k.name() == name)
     }
 
-    /// The CSV's `stop_code`: 1 to 17 in [`StopKind::ALL`] order (0 is "not stopped").
+    /// The CSV's `stop_code`: 1 to 18 in [`StopKind::ALL`] order (0 is "not stopped").
     pub fn code(self) -> u8 {
         self as u8 + 1
     }
@@ -306,6 +323,7 @@ impl StopReason {
             Self::DriveFault { .. } => StopKind::DriveNotReady,
             Self::LoopStall { .. } => StopKind::LoopStalled,
             Self::ContactLost { .. } => StopKind::ContactLost,
+            Self::ForceVanished { .. } => StopKind::ForceVanished,
         }
     }
 
@@ -341,6 +359,11 @@ impl core::fmt::Display for StopReason {
             Self::ContactLost { searched_mm } => write!(
                 f,
                 "contact lost: no surface found in {searched_mm:.1} mm of search"
+            ),
+            Self::ForceVanished { from_n, to_n, ms } => write!(
+                f,
+                "force vanished: the normal force fell from {from_n:.1} N to {to_n:.1} N and \
+                 stayed down {ms:.0} ms (the workpiece is gone from under the tool)"
             ),
             Self::SensorStale { sensor, ms } => {
                 write!(f, "{sensor} stale: no new reading for {ms:.0} ms")

@@ -13,6 +13,100 @@ pub struct SafetyLimits {
     pub radius_min_m: f64,
     /// Largest allowed tip distance from the base, m.
     pub radius_max_m: f64,
+    /// Share of the filtered normal force under which the unfiltered reading counts as
+    /// vanished ([`VanishWatch`]); 0: the watch is off.
+    pub vanish_ratio: f64,
+    /// How long the reading must stay vanished before the run stops, s.
+    pub vanish_s: f64,
+}
+
+/// Watches, while tracking, for the normal force vanishing at once: the way it goes when the
+/// workpiece is taken from under the tool, which the force integral would then throw into the
+/// space where the surface was, faster than the filtered velocity shows (the velocity limit
+/// used to stop such a tool at 45 mm/s measured with the true speed past 130 mm/s).
+///
+/// A fall starts at a tick whose unfiltered normal force (bias removed) is under
+/// `vanish_ratio` times the reading [`VANISH_FALL_TICKS`] ticks before, when that reading was
+/// at least the floor (the contact threshold) and the force had been steady: that reading and
+/// the [`VANISH_STEADY_TICKS`] before it each within [`VANISH_STEADY_SHARE`] of the filtered
+/// force of their tick, and half a newton. It is a vanish when every reading stays under that
+/// share of the force before the fall for `vanish_s`. A surface that
+/// turns away at an outside corner lets the force go over tens of milliseconds, and a tool
+/// that slips out of an inside corner over about ten: the reading is by then far under the
+/// filtered force, which lags, so the end of such a fall is not taken for a vanish. A stale or
+/// rejected reading repeats the last one and cannot fall.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct VanishWatch {
+    /// The unfiltered and filtered normal forces of the last ticks, newest first, N.
+    recent_n: [(f64, f64); VANISH_HISTORY],
+    /// Ticks seen since the watch started (up to [`VANISH_HISTORY`]).
+    seen: usize,
+    /// The reading before the fall under way, N (0: no fall).
+    from_n: f64,
+    /// How long the fall has lasted, s.
+    down_s: f64,
+}
+
+/// Ticks within which the force must fall by the vanish ratio ([`VanishWatch`]): 2 ms, so
+/// that a part released from its clamp (the 0.05 mm the contact is pressed in at 10 N, gone
+/// in about 3 ms at the acceleration of gravity) is a vanish too.
+pub const VANISH_FALL_TICKS: usize = 2;
+
+/// How far, as a share of the filtered force (plus half a newton, twice the shipped sensor's
+/// noise), the readings before a fall may be from it for the fall to count: a force that was
+/// steady, not one already falling (a tool sliding off a wedge's tip at 1.5 N a tick) nor a
+/// one-tick spike.
+pub const VANISH_STEADY_SHARE: f64 = 0.2;
+
+/// Readings before the one a fall starts from that must have been steady too.
+pub const VANISH_STEADY_TICKS: usize = 3;
+
+const VANISH_HISTORY: usize = VANISH_FALL_TICKS + VANISH_STEADY_TICKS;
+
+impl VanishWatch {
+    /// One tick: the unfiltered and filtered normal forces (N, positive pressing), the
+    /// smallest force a fall may start from (N) and the tick's length (s). Returns the stop
+    /// when the force has vanished.
+    pub fn step(
+        &mut self,
+        raw_n: f64,
+        filtered_n: f64,
+        floor_n: f64,
+        dt_secs: f64,
+        limits: &SafetyLimits,
+    ) -> Option<StopReason> {
+        let before = self.recent_n[VANISH_FALL_TICKS - 1].0;
+        let steady = self.seen >= VANISH_HISTORY
+            && before >= floor_n
+            && self.recent_n[VANISH_FALL_TICKS - 1..]
+                .iter()
+                .all(|&(r, f)| (r - f).abs() <= VANISH_STEADY_SHARE * f + 0.5);
+        self.recent_n.rotate_right(1);
+        self.recent_n[0] = (raw_n, filtered_n);
+        self.seen = (self.seen + 1).min(VANISH_HISTORY);
+        let ratio = limits.vanish_ratio;
+        if ratio <= 0.0 {
+            self.from_n = 0.0;
+            return None;
+        }
+        if self.from_n > 0.0 && raw_n < ratio * self.from_n {
+            self.down_s += dt_secs;
+        } else if steady && raw_n < ratio * before {
+            self.from_n = before;
+            self.down_s = dt_secs;
+        } else {
+            self.from_n = 0.0;
+            self.down_s = 0.0;
+        }
+        // Half a tick of slack, so that a time of whole ticks counts them exactly.
+        (self.from_n > 0.0 && self.down_s + 0.5 * dt_secs >= limits.vanish_s).then_some(
+            StopReason::ForceVanished {
+                from_n: self.from_n,
+                to_n: raw_n,
+                ms: self.down_s * 1e3,
+            },
+        )
+    }
 }
 
 /// The first safety violation of a tick, if any, in the order they are checked: non-finite
@@ -65,6 +159,8 @@ mod tests {
         motion_velocity_m_s: 0.6,
         radius_min_m: 0.08,
         radius_max_m: 0.75,
+        vanish_ratio: 0.5,
+        vanish_s: 0.003,
     };
 
     #[test]
@@ -116,5 +212,62 @@ mod tests {
             Some(StopReason::VelocityLimit { .. })
         ));
         assert_eq!(check(Phase::Tracking, true, 0.003, 0.5, &LIMITS), None);
+    }
+
+    /// Feeds `readings` (unfiltered, with the filtered force following them as a 20 Hz
+    /// filter would, roughly) and returns the tick of the stop, if any.
+    fn vanish_at(readings: &[f64]) -> Option<usize> {
+        let mut w = VanishWatch::default();
+        let mut filtered = readings[0];
+        for (k, &r) in readings.iter().enumerate() {
+            filtered += 0.12 * (r - filtered);
+            if w.step(r, filtered, 2.0, 1e-3, &LIMITS).is_some() {
+                return Some(k);
+            }
+        }
+        None
+    }
+
+    #[test]
+    fn a_steady_force_that_vanishes_stops_in_three_ticks() {
+        let mut r = vec![10.0; 20];
+        r.extend([0.3; 10]);
+        assert_eq!(vanish_at(&r), Some(22));
+        // The tool's own inertia still read (3 N of 10) is a vanish too.
+        let mut r = vec![10.0; 20];
+        r.extend([3.0; 10]);
+        assert_eq!(vanish_at(&r), Some(22));
+    }
+
+    #[test]
+    fn a_force_that_goes_over_milliseconds_or_a_spike_is_not_a_vanish() {
+        // 1.5 N a tick from 10 N to nothing: a tool sliding off a wedge's tip.
+        let mut r = vec![10.0; 20];
+        r.extend((1..=7).map(|k| (10.0 - 1.5 * f64::from(k)).max(0.0)));
+        r.extend([0.0; 10]);
+        assert_eq!(vanish_at(&r), None);
+        // One tick at twice the force, then back: half of the spike is no vanish.
+        let mut r = vec![10.0; 20];
+        r.push(20.0);
+        r.extend([10.0; 10]);
+        assert_eq!(vanish_at(&r), None);
+        // A force that vanishes for two ticks only.
+        let mut r = vec![10.0; 20];
+        r.extend([0.3, 0.3]);
+        r.extend([10.0; 10]);
+        assert_eq!(vanish_at(&r), None);
+        // Off.
+        let off = SafetyLimits {
+            vanish_ratio: 0.0,
+            ..LIMITS
+        };
+        let mut w = VanishWatch::default();
+        let hits = (0..40)
+            .filter(|&k| {
+                let r = if k < 20 { 10.0 } else { 0.0 };
+                w.step(r, 10.0, 2.0, 1e-3, &off).is_some()
+            })
+            .count();
+        assert_eq!(hits, 0);
     }
 }

@@ -128,7 +128,12 @@ struct Gone {
 
 fn take_away(seed: u64, recovery: bool) -> Gone {
     let setup = contourlab_tests::setup(sim::DEFAULT_PRESET, seed);
-    let setup = setup.with_params(with_recovery(setup.params, recovery));
+    // The force-vanish stop off: it stops such a run 3 ms after the removal, before any search
+    // (tests/tests/lunge.rs); here the search is what is tested, as for a surface that goes
+    // more slowly.
+    let mut params = with_recovery(setup.params, recovery);
+    params.safety.vanish_ratio = 0.0;
+    let setup = setup.with_params(params);
     let mut rig = setup.rig();
     let removal_tick = 40_000;
     let mut gone = Gone {

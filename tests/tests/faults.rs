@@ -186,19 +186,25 @@ fn every_fault_at_every_moment_gets_its_reaction() {
                 FaultKind::DriveLoss => {
                     o.stop == Some(StopReason::DriveFault { joint: 1 }) && detected_after_ms <= 1.0
                 }
-                // Before contact the approach finds nothing. Pressed at 10 N, the tool falls
-                // into the gap faster than the contact-loss reaction's 30 ms delay: at 3 mm/s
-                // the velocity limit stops it (the search's own stop is in contact_loss.rs).
-                FaultKind::WorkpieceGone => {
-                    if moment == "free motion" {
-                        o.stop == Some(StopReason::NoContact)
-                    } else {
-                        matches!(
-                            o.stop,
-                            Some(StopReason::ContactLost { .. } | StopReason::VelocityLimit { .. })
-                        )
+                // Before contact the approach finds nothing. Pressed at 10 N while tracking,
+                // the force vanishes at once and the force-vanish stop comes within 20 ms, before
+                // the tool lunges. At first contact (the force still rising from 2 N, not yet
+                // steady) and in the end corner (the force along the held θ_n about 4 N, and the
+                // falling tool's own inertia reading 3 N) it does not: the tool falls into the
+                // gap faster than the contact-loss reaction's 30 ms delay, and at 3 mm/s the
+                // velocity limit stops it (the search's own stop is in contact_loss.rs).
+                FaultKind::WorkpieceGone => match moment {
+                    "free motion" => o.stop == Some(StopReason::NoContact),
+                    "tracking" => {
+                        matches!(o.stop, Some(StopReason::ForceVanished { .. }))
+                            && detected_after_ms <= 20.0
+                            && o.peak_after_mm_s <= 45.0
                     }
-                }
+                    _ => matches!(
+                        o.stop,
+                        Some(StopReason::ContactLost { .. } | StopReason::VelocityLimit { .. })
+                    ),
+                },
                 // 50 ms without the controller: held commands, then a stop naming the gap.
                 FaultKind::LoopStall => {
                     if o.held != 50 {
@@ -210,7 +216,7 @@ fn every_fault_at_every_moment_gets_its_reaction() {
             };
             // docs/faults.md's table is made from these lines (`-- --nocapture`).
             eprintln!(
-                "{:16} {moment:13} {:>7.1} ms  peak {:>5.0} mm/s  rest {:.2} s  {}",
+                "{:16} {moment:13} {at_s:>8.3} s {:>7.1} ms  peak {:>5.0} mm/s  rest {:.2} s  {}",
                 kind.name(),
                 detected_after_ms,
                 o.peak_after_mm_s,

@@ -226,6 +226,17 @@ param_table! {
         /// Tip speed that stops the robot while tracking: 15 times the 3 mm/s command.
         velocity_limit_mm_s: "velocity limit" ["mm/s"] in 0.1..=1000.0, slider 1.0..=200.0,
             default 45.0 (Source::ThesisSilent), "Section 3.3.4", Main;
+        /// The force-vanish stop while tracking: the share of the reading two ticks before (a
+        /// steady force of at least the contact threshold) under which the normal force must
+        /// fall, and stay for the vanish time, to stop the run as `force_vanished`; 0 turns
+        /// the stop off. A workpiece taken away lets the force fall from about 10 N to under
+        /// 3 N (what is left is the tool's own inertia) at once; a surface turning away at a
+        /// corner lets it go over tens of milliseconds.
+        vanish_ratio: "force vanish ratio" ["1"] in 0.0..=0.95, slider 0.0..=0.95,
+            default 0.5 (Source::ThesisSilent), "", More;
+        /// How long the normal force must stay under the vanish ratio before the run stops.
+        vanish_ms: "force vanish time" ["ms"] in 1.0..=100.0, slider 1.0..=20.0,
+            default 3.0 (Source::ThesisSilent), "", More;
         /// Tip speed that stops the robot during free motion.
         motion_velocity_limit_mm_s: "motion velocity limit" ["mm/s"] in 0.1..=5000.0,
             slider 10.0..=2000.0,

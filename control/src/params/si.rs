@@ -124,6 +124,8 @@ impl ControllerParams {
                 motion_velocity_m_s: y.motion_velocity_limit_mm_s * 1e-3,
                 radius_min_m: y.workspace_min_mm * 1e-3,
                 radius_max_m: y.workspace_max_mm * 1e-3,
+                vanish_ratio: y.vanish_ratio,
+                vanish_s: y.vanish_ms * 1e-3,
             },
             monitor: MonitorLimits {
                 force_range_n: mo.force_range_n,

@@ -16,7 +16,7 @@ use crate::monitor::{MonitorCounts, SensorMonitor};
 use crate::normal::NormalEstimator;
 use crate::params::{ControllerParams, SiParams};
 use crate::phase::{Phase, StopReason};
-use crate::safety;
+use crate::safety::{self, VanishWatch};
 use crate::sequencer::{Fixture, Sequencer};
 use crate::task::TaskSpaceController;
 use crate::telemetry::Telemetry;
@@ -86,6 +86,8 @@ pub struct Supervisor {
     rest_ticks: u32,
     /// Whether a stopped arm is at rest with its drives quiet ([`Supervisor::brake`]).
     resting: bool,
+    /// The force-vanish stop's watch while tracking.
+    vanish: VanishWatch,
 }
 
 /// Tip speed (the controller's own estimate) under which a stopped arm counts as coming to
@@ -148,6 +150,7 @@ impl Supervisor {
             monitor: SensorMonitor::default(),
             rest_ticks: 0,
             resting: false,
+            vanish: VanishWatch::default(),
         }
     }
 
@@ -249,6 +252,7 @@ impl Supervisor {
         ) {
             self.fail(why);
         }
+        self.watch_vanish(&m);
         let mut tel = self.measured(time_s, &m);
         let tau = match self.phase {
             Phase::Idle => Vec2::zeros(),
@@ -260,6 +264,28 @@ impl Supervisor {
             Phase::Stopped => self.brake(&m),
         };
         self.drive(tau, tel)
+    }
+
+    /// The force-vanish stop ([`VanishWatch`]) while tracking, not while the contact-loss
+    /// search runs (the force is gone by then); the normal force along the held θ_n.
+    fn watch_vanish(&mut self, m: &Measurement) {
+        if self.phase != Phase::Tracking || self.recovery.searching {
+            self.vanish = VanishWatch::default();
+            return;
+        }
+        let (s, c) = libm::sincos(self.normal.theta_n_rad());
+        let n = Vec2::new(c, s);
+        let raw_n = n.dot(&(m.raw_force - self.bias.bias));
+        let floor_n = self.si.contact_threshold_n;
+        if let Some(why) = self.vanish.step(
+            raw_n,
+            n.dot(&m.force),
+            floor_n,
+            self.dt_secs,
+            &self.si.safety,
+        ) {
+            self.fail(why);
+        }
     }
 
     /// Readings through the monitor ([`crate::monitor`]), then joint angles, velocity estimate

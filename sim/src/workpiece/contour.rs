@@ -75,6 +75,10 @@ struct SegCache {
     /// A wedge sharper than 90° leans each face's half-plane over the other face, so the
     /// check is needed on both sides of the joint and along the whole face.
     convex_next_inward: Option<Vec2>,
+    /// Whether the joint with the previous segment is an inside corner: the contour turns left
+    /// there, away from the workpiece, by more than [`CONVEX_JOINT_RAD`] (false for the first
+    /// segment).
+    concave_prev: bool,
 }
 
 /// Turn at a joint above which it counts as a corner (0.06°): tangent joints of files written
@@ -103,6 +107,7 @@ impl SegCache {
             },
             convex_prev_inward: None,
             convex_next_inward: None,
+            concave_prev: false,
         }
     }
 }
@@ -192,8 +197,10 @@ impl Contour {
         let mut cache: Vec<SegCache> = segments.iter().map(SegCache::of).collect();
         for i in 1..cache.len() {
             let (ta, tb) = (cache[i - 1].end_tangent, cache[i].start_tangent);
+            let cross = ta.x * tb.y - ta.y * tb.x;
+            cache[i].concave_prev = cross > libm::sin(CONVEX_JOINT_RAD);
             // Right turn (cross < 0): the joint bulges toward the tool.
-            if ta.x * tb.y - ta.y * tb.x < -libm::sin(CONVEX_JOINT_RAD) {
+            if cross < -libm::sin(CONVEX_JOINT_RAD) {
                 cache[i].convex_prev_inward = Some(Vec2::new(ta.y, -ta.x));
                 cache[i - 1].convex_next_inward = Some(Vec2::new(tb.y, -tb.x));
             }
@@ -309,6 +316,8 @@ impl Contour {
         // The joint (index of the later segment) last reported, so that a joint reached from
         // both of its faces counts once.
         let mut reported_joint = None;
+        // The last segment whose closest point was in its interior.
+        let mut last_interior = None;
         for i in indices {
             if n == out.len() {
                 break;
@@ -354,8 +363,21 @@ impl Contour {
                     }
                 }
             };
+            // Whether the previous segment's closest point is in its interior.
+            let previous_interior = last_interior == Some(i.wrapping_sub(1));
+            last_interior = (u > 0.0 && u < 1.0).then_some(i);
             // A shared joint is reported once, by the later segment.
             if u >= 1.0 && i < last {
+                continue;
+            }
+            // The joint is a contact of its own only where it is the nearest point of both
+            // segments (a convex corner's own region, past the previous segment's end). Where
+            // the previous segment's closest point is in its interior, that point is as near and
+            // its contact is the tool's: counted as a point contact as well, the same overlap
+            // was pushed twice (twice the force before a smooth joint or a corner, then half of
+            // it at once as the tool went past). At an inside corner the joint's point contact
+            // stands in for this segment's face before its start, and stays.
+            if u <= 0.0 && previous_interior && !k.concave_prev {
                 continue;
             }
             let (mut u, mut p, mut t) = (u, p, t);

@@ -1,0 +1,107 @@
+//! The workpiece taken from under the tool while tracking: the force-vanish stop
+//! (`control::safety::VanishWatch`) comes within 20 ms of the moment, before the force
+//! integral throws the tool into the space where the surface was, so the tool's true speed
+//! never exceeds the velocity limit (45 mm/s); and no shipped preset or workpiece stops on it
+//! without a fault.
+
+use control::{Phase, StopKind};
+use sim::{Fault, FaultKind, FaultPlan, PlantParams, RunConfig, RunSetup, Workpiece};
+use std::sync::Arc;
+
+/// The seeds of the goal.
+const SEEDS: std::ops::RangeInclusive<u64> = 1..=8;
+
+/// When tracking starts and ends on the default run of a seed, s.
+fn tracking_window(seed: u64) -> (f64, f64) {
+    let setup = contourlab_tests::setup(sim::DEFAULT_PRESET, seed);
+    let (mut start, mut end) = (None, 0.0);
+    setup.run(
+        150.0,
+        || false,
+        |s, _| {
+            if s.tel.phase == Phase::Tracking {
+                start.get_or_insert(s.tel.time_s);
+                end = s.tel.time_s;
+            }
+        },
+    );
+    (start.expect("the default run tracks"), end)
+}
+
+/// The workpiece gone at 19 moments spread over tracking (from 0.2 s after first contact to
+/// 0.2 s before the end of the contour), seeds 1-8: every run stops on the vanished force
+/// within 20 ms, and the tool's true speed from the moment on stays under the 45 mm/s
+/// velocity limit.
+#[test]
+fn the_tool_stops_before_it_lunges_when_the_workpiece_goes() {
+    let limit_mm_s = control::ControllerParams::default()
+        .safety
+        .velocity_limit_mm_s;
+    let mut failures = Vec::new();
+    let (mut worst_ms, mut worst_peak) = (0.0f64, 0.0f64);
+    for seed in SEEDS {
+        let (start, end) = tracking_window(seed);
+        for k in 0..19 {
+            let at_s = start + 0.2 + (end - start - 0.4) * f64::from(k) / 18.0;
+            let setup = contourlab_tests::setup(sim::DEFAULT_PRESET, seed).with_faults(
+                FaultPlan::of(&[Fault::new(FaultKind::WorkpieceGone, at_s)]).expect("a plan"),
+            );
+            let (mut stop_s, mut peak_mm_s) = (None, 0.0f64);
+            let out = setup.run(
+                at_s + 1.0,
+                || false,
+                |s, _| {
+                    if s.tel.time_s >= at_s {
+                        peak_mm_s = peak_mm_s.max(s.truth.tip_vel_m_s.norm() * 1e3);
+                    }
+                    if stop_s.is_none() && s.tel.phase == Phase::Stopped {
+                        stop_s = Some(s.tel.time_s);
+                    }
+                },
+            );
+            let kind = out.stop.map(|s| s.kind());
+            let after_ms = stop_s.map_or(f64::INFINITY, |t| (t - at_s) * 1e3);
+            worst_ms = worst_ms.max(after_ms);
+            worst_peak = worst_peak.max(peak_mm_s);
+            if kind != Some(StopKind::ForceVanished) || after_ms > 20.0 || peak_mm_s > limit_mm_s {
+                failures.push(format!(
+                    "seed {seed}, gone at {at_s:.3} s: {kind:?} {after_ms:.1} ms after, \
+                     peak {peak_mm_s:.1} mm/s"
+                ));
+            }
+        }
+    }
+    eprintln!("slowest stop {worst_ms:.1} ms after, highest true speed {worst_peak:.1} mm/s");
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// Without a fault, no shipped preset on the thesis workpiece and no shipped workpiece under
+/// the default preset stops on the vanished force, seeds 1-8 (the full matrix, every preset on
+/// every workpiece, is in docs/faults.md with the command that reruns it).
+#[test]
+fn no_shipped_run_stops_on_a_vanished_force() {
+    let rig = PlantParams::shipped().expect("shipped rig");
+    let (max, min) = rig.workpiece_reach_m();
+    let mut cases: Vec<(&str, &str)> = sim::PRESETS.iter().map(|(p, _)| (*p, "thesis")).collect();
+    cases.extend(
+        sim::WORKPIECES
+            .iter()
+            .map(|(w, _)| (sim::DEFAULT_PRESET, *w)),
+    );
+    let mut failures = Vec::new();
+    for (preset, workpiece) in cases {
+        let params = RunConfig::preset(preset).expect("shipped preset").params;
+        let wp = Arc::new(
+            Workpiece::shipped(workpiece, max, min)
+                .expect("shipped workpiece")
+                .expect("loads"),
+        );
+        for seed in SEEDS {
+            let out = RunSetup::new(params, rig, wp.clone(), seed).run(150.0, || false, |_, _| {});
+            if let Some(stop) = out.stop.filter(|s| s.kind() == StopKind::ForceVanished) {
+                failures.push(format!("{preset} on {workpiece}, seed {seed}: {stop}"));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
