@@ -66,6 +66,12 @@ impl NormalEstimator {
         self.theta
     }
 
+    /// The unit inward normal of the current estimate, (cos θ_n, sin θ_n).
+    pub fn normal(&self) -> Vec2 {
+        let (s, c) = libm::sincos(self.theta);
+        Vec2::new(c, s)
+    }
+
     /// Turns the estimate by `d_theta_rad` (kept in [-π, π]), as the contact-loss reaction
     /// does while the tool is off the workpiece.
     pub fn turn(&mut self, d_theta_rad: f64) {

@@ -273,8 +273,7 @@ impl Supervisor {
             self.vanish = VanishWatch::default();
             return;
         }
-        let (s, c) = libm::sincos(self.normal.theta_n_rad());
-        let n = Vec2::new(c, s);
+        let n = self.normal.normal();
         let raw_n = n.dot(&(m.raw_force - self.bias.bias));
         let floor_n = self.si.contact_threshold_n;
         if let Some(why) = self.vanish.step(

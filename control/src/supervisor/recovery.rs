@@ -60,8 +60,7 @@ impl Supervisor {
             r.last_contact_tip = tip;
         } else {
             r.lost_s += self.dt_secs;
-            let (s, c) = libm::sincos(self.normal.theta_n_rad());
-            let depth_m = (tip - r.last_contact_tip).dot(&Vec2::new(c, s));
+            let depth_m = (tip - r.last_contact_tip).dot(&self.normal.normal());
             if r.lost_s >= rc.delay_s && depth_m >= rc.depth_m {
                 r.searching = true;
                 r.search_start_tip = tip;

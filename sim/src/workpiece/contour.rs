@@ -79,6 +79,9 @@ struct SegCache {
     /// there, away from the workpiece, by more than [`CONVEX_JOINT_RAD`] (false for the first
     /// segment).
     concave_prev: bool,
+    /// Whether the joint with the previous segment is smooth: the contour turns there by at
+    /// most [`CONVEX_JOINT_RAD`] either way (false for the first segment).
+    smooth_prev: bool,
 }
 
 /// Turn at a joint above which it counts as a corner (0.06°): tangent joints of files written
@@ -108,6 +111,7 @@ impl SegCache {
             convex_prev_inward: None,
             convex_next_inward: None,
             concave_prev: false,
+            smooth_prev: false,
         }
     }
 }
@@ -199,6 +203,7 @@ impl Contour {
             let (ta, tb) = (cache[i - 1].end_tangent, cache[i].start_tangent);
             let cross = ta.x * tb.y - ta.y * tb.x;
             cache[i].concave_prev = cross > libm::sin(CONVEX_JOINT_RAD);
+            cache[i].smooth_prev = cross.abs() <= libm::sin(CONVEX_JOINT_RAD) && ta.dot(&tb) > 0.0;
             // Right turn (cross < 0): the joint bulges toward the tool.
             if cross < -libm::sin(CONVEX_JOINT_RAD) {
                 cache[i].convex_prev_inward = Some(Vec2::new(ta.y, -ta.x));
@@ -318,6 +323,8 @@ impl Contour {
         let mut reported_joint = None;
         // The last segment whose closest point was in its interior.
         let mut last_interior = None;
+        // The segment of the last contact written.
+        let mut last_contact = None;
         for i in indices {
             if n == out.len() {
                 break;
@@ -439,14 +446,27 @@ impl Contour {
                 let tilted = nout_nominal - t * dh;
                 let normal_out = tilted * (1.0 / tilted.norm());
                 let across = Vec2::new(-normal_out.y, normal_out.x);
-                out[n] = Contact {
+                let contact = Contact {
                     penetration_m: pen,
                     normal_out,
                     point: p,
                     s_m: s,
                     normal_rate: across * (geo_rate - ddh * s_per_m),
                 };
-                n += 1;
+                // Across a smooth joint the two segments are one surface, and the tool touches it
+                // once: where both claim the contact (segments that meet within the files'
+                // 0.01 mm, near the joint, or a rounding either side of it), the deeper one
+                // stands and the other is dropped, not added.
+                if k.smooth_prev && n > 0 && last_contact == Some(i - 1) {
+                    if pen > out[n - 1].penetration_m {
+                        out[n - 1] = contact;
+                        last_contact = Some(i);
+                    }
+                } else {
+                    out[n] = contact;
+                    n += 1;
+                    last_contact = Some(i);
+                }
             }
         }
         n
@@ -498,6 +518,44 @@ mod tests {
         assert!((out[0].normal_out - d).norm() < 1e-9);
         // Far below the corner, out of reach of both faces: nothing.
         assert_eq!(c.contacts(&Vec2::new(0.05, 0.40), r, &mut out), 0);
+    }
+
+    /// Two segments that meet smoothly are one surface: a tool over the joint touches it once,
+    /// whether the segments overlap there by a few micrometres (files join within 0.01 mm) or
+    /// its centre is just short of the joint (where the later segment's closest point is the
+    /// joint itself), with the penetration the tool has.
+    #[test]
+    fn a_smooth_joint_is_touched_once() {
+        let joint = Vec2::new(0.04, 0.47);
+        let overlapping = contour(vec![
+            Segment::Line {
+                a: Vec2::new(0.17, 0.47),
+                b: joint,
+            },
+            Segment::Line {
+                a: joint + Vec2::new(5e-6, 0.0),
+                b: Vec2::new(-0.09, 0.47),
+            },
+        ]);
+        let joined = contour(vec![
+            Segment::Line {
+                a: Vec2::new(0.17, 0.47),
+                b: joint,
+            },
+            Segment::Line {
+                a: joint,
+                b: Vec2::new(-0.09, 0.47),
+            },
+        ]);
+        let r = 0.010;
+        let mut out = [Contact::default(); 4];
+        for c in [&overlapping, &joined] {
+            for dx in [-3e-6, -1e-6, 0.0, 1e-6, 2e-6, 4e-6] {
+                let n = c.contacts(&Vec2::new(0.04 + dx, 0.4602), r, &mut out);
+                assert_eq!(n, 1, "dx {dx}: {:?}", &out[..n]);
+                assert!((out[0].penetration_m - 0.0002).abs() < 1e-9, "{:?}", out[0]);
+            }
+        }
     }
 
     /// The broad phase changes nothing: along walks past every shipped piece (wavy: 60 mm arcs;
