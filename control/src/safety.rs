@@ -13,7 +13,7 @@ pub struct SafetyLimits {
     pub radius_min_m: f64,
     /// Largest allowed tip distance from the base, m.
     pub radius_max_m: f64,
-    /// Share of the filtered normal force under which the unfiltered reading counts as
+    /// Share of the normal force reading two ticks before under which a reading counts as
     /// vanished ([`VanishWatch`]); 0: the watch is off.
     pub vanish_ratio: f64,
     /// How long the reading must stay vanished before the run stops, s.
@@ -30,10 +30,10 @@ pub struct SafetyLimits {
 /// at least the floor (the contact threshold) and the force had been steady: that reading and
 /// the [`VANISH_STEADY_TICKS`] before it each within [`VANISH_STEADY_SHARE`] of the filtered
 /// force of their tick, and half a newton. It is a vanish when every reading stays under that
-/// share of the force before the fall for `vanish_s`. A surface that
-/// turns away at an outside corner lets the force go over tens of milliseconds, and a tool
-/// that slips out of an inside corner over about ten: the reading is by then far under the
-/// filtered force, which lags, so the end of such a fall is not taken for a vanish. A stale or
+/// share of the force before the fall for `vanish_s`. A surface that turns away at an outside
+/// corner lets the force go over tens of milliseconds, and a tool that slips out of an inside
+/// corner or off a wedge's tip over about ten: the reading is by then far from the filtered
+/// force, which lags, so the end of such a fall is not taken for a vanish. A stale or
 /// rejected reading repeats the last one and cannot fall.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct VanishWatch {
