@@ -1,6 +1,8 @@
 //! Recordings hold every tick, none missing, none repeated, with the run's values, whatever the
 //! live viewer does; bad paths and existing files are refused with a clear error.
 
+use contourlab::rerun_log::file_sink::SmallVolume;
+use contourlab::rerun_log::read::footer_index;
 use contourlab::rerun_log::{RrdSink, file_stream};
 use contourlab::rt::{RtConfig, spawn as spawn_loop};
 use contourlab::telemetry::{self, RecordingState, TelemetryCommand, ViewerTarget};
@@ -602,6 +604,133 @@ fn a_full_disk_under_the_csv_leaves_both_files_readable() {
     // The .rrd takes each tick before the CSV does: it also holds the tick whose CSV write
     // failed.
     assert_eq!(rows.len() as u64, took + 1, "ticks in the .rrd");
+}
+
+/// `rerun rrd verify` on `path`, where rerun's command line is installed
+/// (`pip install rerun-sdk==0.36.3`); `None` where it is not.
+fn rerun_verify(path: &Path) -> Option<std::process::Output> {
+    std::process::Command::new("rerun")
+        .args(["rrd", "verify"])
+        .arg(path)
+        .output()
+        .ok()
+}
+
+/// What a full disk must leave of an `.rrd`: a file that decodes to its end and whose footer
+/// indexes every chunk it holds (what `rerun rrd verify` checks, and runs here where it is
+/// installed), with every tick up to at most 10 s before the failure (`ticks_before`: the ticks
+/// the recording took, or the CSV beside it holds).
+fn assert_complete_up_to(rrd: &Path, ticks_before: u64) {
+    let index = footer_index(rrd).expect("the .rrd reads");
+    assert!(
+        index.manifests > 0 && index.indexed == index.chunks,
+        "{}: {index:?}",
+        rrd.display()
+    );
+    if let Some(out) = rerun_verify(rrd) {
+        assert!(
+            out.status.success(),
+            "rerun rrd verify {}: {}",
+            rrd.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let rows = rrd_series(rrd, "plots/force/normal").len() as u64;
+    assert!(
+        rows + 10_000 >= ticks_before,
+        "{}: {rows} ticks of the {ticks_before} before the failure",
+        rrd.display()
+    );
+}
+
+/// The `.rrd`'s disk fills (a disk of 40 MB, injected: `SmallVolume`), shared with the CSV or
+/// its own: the error names the file that ran out of room, and the `.rrd` ends with its footer,
+/// holding every tick up to at most 10 s before the failure ([`assert_complete_up_to`]); the
+/// room it had reserved past its end is given back.
+#[test]
+fn a_full_disk_under_the_rrd_leaves_it_complete_up_to_the_failure() {
+    for shared in [true, false] {
+        let dir = temp_dir(if shared { "full-shared" } else { "full-rrd" });
+        let (rrd, csv) = (dir.join("run.rrd"), dir.join("run.csv"));
+        let volume = SmallVolume::new(40 << 20);
+        let setup = setup(2);
+        let rrd_sink = RrdSink::create_on(
+            volume.file(&rrd).expect("rrd file"),
+            &rrd,
+            "test",
+            &setup.workpiece,
+            &setup.rig,
+            &setup.params,
+            50.0,
+        )
+        .expect("rrd");
+        // The CSV on the same disk, or on one of its own with room to spare.
+        let csv_volume = if shared {
+            volume.clone()
+        } else {
+            SmallVolume::new(1 << 30)
+        };
+        let csv_sink = CsvSink::new(csv_volume.file(&csv).expect("csv file"), &csv).expect("csv");
+        let mut recording = Recording::new(Tee(rrd_sink, csv_sink));
+        let mut took = 0u64;
+        let res = setup.run(
+            90.0,
+            || false,
+            |s, e| took += u64::from(recording.push(s, e)),
+        );
+        assert!(took < res.ticks, "the disk never filled");
+        let (result, _) = recording.finish_into_sink();
+        let (e, _) = result.expect_err("a full disk");
+        let text = sim::report(&e);
+        assert!(text.contains("No space left on device"), "{text}");
+        if !shared {
+            assert!(text.starts_with(&rrd.display().to_string()), "{text}");
+        }
+        assert_complete_up_to(&rrd, took);
+        let on_disk = std::fs::metadata(&rrd).expect("rrd").len();
+        let mut held = on_disk;
+        if shared {
+            held += std::fs::metadata(&csv).expect("csv").len();
+        }
+        assert_eq!(volume.free(), (40 << 20) - held, "room not given back");
+    }
+}
+
+/// The same on a real disk that fills: a tmpfs of 40 MB under the `.rrd` and the CSV of
+/// `contourlab run`, where this test may mount one (as root; elsewhere it says so and the
+/// injected disk's test above stands for it).
+#[test]
+fn a_full_tmpfs_under_run_leaves_an_rrd_complete_up_to_the_failure() {
+    let dir = temp_dir("tmpfs");
+    let mounted = std::process::Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=40m", "tmpfs"])
+        .arg(&dir)
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !mounted {
+        eprintln!("cannot mount a tmpfs here: the injected disk's test stands for this one");
+        return;
+    }
+    struct Unmount<'a>(&'a Path);
+    impl Drop for Unmount<'_> {
+        fn drop(&mut self) {
+            let _ = std::process::Command::new("umount").arg(self.0).status();
+        }
+    }
+    let _unmount = Unmount(&dir);
+    let (rrd, csv) = (dir.join("r.rrd"), dir.join("r.csv"));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_contourlab"))
+        .args(["run", "--duration", "120", "--save"])
+        .arg(&rrd)
+        .arg("--csv")
+        .arg(&csv)
+        .output()
+        .expect("contourlab run");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("No space left on device"), "{stderr}");
+    let csv_rows = std::fs::read_to_string(&csv).expect("csv").lines().count() as u64 - 1;
+    assert_complete_up_to(&rrd, csv_rows);
 }
 
 /// A recording with an extra format (the window's "record also as"): the MCAP and the Parquet

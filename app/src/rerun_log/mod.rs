@@ -34,6 +34,7 @@
 
 mod blueprint;
 mod decimate;
+pub mod file_sink;
 pub mod read;
 mod rrd;
 
@@ -48,7 +49,6 @@ use sim::events::Severity;
 use sim::scene::{self, Arrow, PathTrace, Scene};
 use sim::signals::{self, PLOTTED_LEN};
 use sim::{Metrics, PlantParams, RunEvent, Sample, Workpiece};
-use std::path::Path;
 
 /// Application id of every contourlab recording.
 pub const APP_ID: &str = "contourlab";
@@ -240,12 +240,16 @@ impl RerunLogger {
         &self.rec
     }
 
-    /// Sends what is buffered, then continues the same stream in the new file `path` (the old
-    /// file is finished: its footer written, rerun's index of its chunks freed) and logs the
-    /// static workpiece, series styles and blueprint there.
-    pub fn continue_in_file(&mut self, path: &Path) -> Result<(), RerunError> {
+    /// Sends what is buffered, then continues the same stream in the new sink `sink` (a file's:
+    /// the old sink is let go, and a file's is finished when its last handle goes: its footer
+    /// written, rerun's index of its chunks freed) and logs the static workpiece, series styles
+    /// and blueprint there.
+    pub fn continue_in_sink(
+        &mut self,
+        sink: Box<dyn rerun::sink::LogSink>,
+    ) -> Result<(), RerunError> {
         self.flush()?;
-        self.rec.save(path)?;
+        self.rec.set_sink(sink);
         log_statics(&self.rec, &self.outline, &self.frame)?;
         if let Some(t) = &self.table {
             log_table_statics(&self.rec, t)?;

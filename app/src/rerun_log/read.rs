@@ -102,6 +102,42 @@ pub(crate) fn for_each_chunk(
     Ok(())
 }
 
+/// What an `.rrd` file's footer says of it ([`footer_index`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FooterIndex {
+    /// Data chunks in the file (every store's), decoded one by one.
+    pub chunks: u64,
+    /// Chunks its footer indexes (0: no footer, a file cut short).
+    pub indexed: u64,
+    /// Manifests in the footer (one per store with data).
+    pub manifests: usize,
+}
+
+/// Decodes every message of the `.rrd` file `path` and reads its footer: a complete file
+/// indexes every chunk it holds (what `rerun rrd verify` requires besides the chunks decoding).
+pub fn footer_index(path: &Path) -> Result<FooterIndex, ReadError> {
+    let file = std::fs::File::open(path).map_err(|source| ReadError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let not_rrd =
+        |e: &dyn std::fmt::Display| format_error(path, format!("not a Rerun recording: {e}"));
+    let mut decoder =
+        DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|e| not_rrd(&e))?;
+    let mut chunks = 0;
+    for msg in decoder.by_ref() {
+        if let LogMsg::ArrowMsg(..) = msg.map_err(|e| not_rrd(&e))? {
+            chunks += 1;
+        }
+    }
+    let manifests = decoder.rrd_manifests().map_err(|e| not_rrd(&e))?;
+    Ok(FooterIndex {
+        chunks,
+        indexed: manifests.iter().map(|m| m.data.num_rows() as u64).sum(),
+        manifests: manifests.len(),
+    })
+}
+
 /// A chunk's entity path without its leading `/` (`run/table`).
 pub(crate) fn entity(chunk: &Chunk) -> String {
     chunk

@@ -1,6 +1,7 @@
 //! `.rrd` recordings: a [`RerunLogger`] on a file stream, batched for files and written in
 //! parts ([`RrdSink`]).
 
+use super::file_sink::RrdFileSink;
 use super::{APP_ID, RerunError, RerunLogger};
 use control::ControllerParams;
 use rerun::RecordingStream;
@@ -26,17 +27,36 @@ pub const FILE_BATCHER: rerun::log::ChunkBatcherConfig = rerun::log::ChunkBatche
 };
 
 /// A stream that writes an `.rrd` file (refusing an existing one), batched by
-/// [`FILE_BATCHER`].
-pub fn file_stream(path: &Path, recording_id: &str) -> Result<RecordingStream, RecordError> {
+/// [`FILE_BATCHER`], through an [`RrdFileSink`] (which keeps room for the file's end on a
+/// disk that fills); the sink is returned beside it, for its state and to close the file.
+pub fn file_stream(
+    path: &Path,
+    recording_id: &str,
+) -> Result<(RecordingStream, RrdFileSink), RecordError> {
     sim::sink::check_new_file(path)?;
-    rerun::RecordingStreamBuilder::new(APP_ID)
+    let sink = RrdFileSink::create(path).map_err(|source| RecordError::Create {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    stream_on(sink, recording_id)
+}
+
+/// A stream batched by [`FILE_BATCHER`] into the file sink `sink`.
+fn stream_on(
+    sink: RrdFileSink,
+    recording_id: &str,
+) -> Result<(RecordingStream, RrdFileSink), RecordError> {
+    let path = sink.path().to_path_buf();
+    let sinks: Vec<Box<dyn rerun::sink::LogSink>> = vec![Box::new(sink.clone())];
+    let rec = rerun::RecordingStreamBuilder::new(APP_ID)
         .recording_id(recording_id)
         .batcher_config(FILE_BATCHER)
-        .save(path)
+        .set_sinks(sinks)
         .map_err(|e| RecordError::Rerun {
-            path: path.to_path_buf(),
+            path,
             source: Box::new(e),
-        })
+        })?;
+    Ok((rec, sink))
 }
 
 /// Ticks per part of a `.rrd` recording (10 minutes at 1 kHz); see [`RrdSink`].
@@ -76,7 +96,7 @@ pub fn parts_label(first: &Path, parts: u32) -> String {
 /// all with the same recording id, so that `rerun run.rrd run.*.rrd` (or `contourlab view
 /// run.rrd`) opens them as one recording. Rerun's file sink keeps an index entry per chunk in
 /// memory until its file closes (upstream issue #12623); a roll swaps the stream's sink for the
-/// next file ([`RerunLogger::continue_in_file`]), which closes the part and frees its index, so
+/// next file ([`RerunLogger::continue_in_sink`]), which closes the part and frees its index, so
 /// memory stays flat however long the recording (with [`crate::bound_malloc_arenas`]).
 pub struct RrdSink {
     logger: RerunLogger,
@@ -84,6 +104,9 @@ pub struct RrdSink {
     roll_every_ticks: u64,
     ticks_in_part: u64,
     parts: u32,
+    /// The current part's file sink: its state is read every tick (one atomic load), and it
+    /// is closed to end the part.
+    file: RrdFileSink,
 }
 
 impl RrdSink {
@@ -98,7 +121,54 @@ impl RrdSink {
         params: &ControllerParams,
         geometry_hz: f64,
     ) -> Result<Self, RecordError> {
-        let rec = file_stream(path, recording_id)?;
+        let stream = file_stream(path, recording_id)?;
+        Self::on_stream(
+            stream,
+            path,
+            recording_id,
+            workpiece,
+            plant,
+            params,
+            geometry_hz,
+        )
+    }
+
+    /// As [`RrdSink::create`], the first part written to `store` (a disk of a given size in
+    /// tests, [`super::file_sink::SmallVolume`]); later parts are files beside `path`.
+    pub fn create_on(
+        store: impl super::file_sink::RrdStore,
+        path: &Path,
+        recording_id: &str,
+        workpiece: &Workpiece,
+        plant: &PlantParams,
+        params: &ControllerParams,
+        geometry_hz: f64,
+    ) -> Result<Self, RecordError> {
+        let sink = RrdFileSink::on(path, store).map_err(|source| RecordError::Create {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let stream = stream_on(sink, recording_id)?;
+        Self::on_stream(
+            stream,
+            path,
+            recording_id,
+            workpiece,
+            plant,
+            params,
+            geometry_hz,
+        )
+    }
+
+    fn on_stream(
+        (rec, file): (RecordingStream, RrdFileSink),
+        path: &Path,
+        recording_id: &str,
+        workpiece: &Workpiece,
+        plant: &PlantParams,
+        params: &ControllerParams,
+        geometry_hz: f64,
+    ) -> Result<Self, RecordError> {
         let rerun_error = |source| RecordError::Rerun {
             path: path.to_path_buf(),
             source,
@@ -114,6 +184,7 @@ impl RrdSink {
             roll_every_ticks: ROLL_EVERY_TICKS,
             ticks_in_part: 0,
             parts: 1,
+            file,
         })
     }
 
@@ -156,12 +227,30 @@ impl RrdSink {
     fn roll(&mut self) -> Result<(), RecordError> {
         let next = part_path(&self.path, self.parts + 1);
         sim::sink::check_new_file(&next)?;
+        let file = RrdFileSink::create(&next).map_err(|source| RecordError::Create {
+            path: next.clone(),
+            source,
+        })?;
+        let old = std::mem::replace(&mut self.file, file.clone());
         self.logger
-            .continue_in_file(&next)
+            .continue_in_sink(Box::new(file))
             .map_err(|e| self.error(e))?;
+        old.close();
         self.parts += 1;
         self.ticks_in_part = 0;
-        Ok(())
+        // The old part's end could not be written (its disk is full): said as its failure.
+        self.part_failed(&old)
+    }
+
+    /// The part's write failure (its disk out of room), as the recording's error naming it.
+    fn part_failed(&self, file: &RrdFileSink) -> Result<(), RecordError> {
+        match file.state().error() {
+            None => Ok(()),
+            Some(source) => Err(RecordError::Write {
+                path: file.path().to_path_buf(),
+                source,
+            }),
+        }
     }
 }
 
@@ -172,6 +261,7 @@ impl TickSink for RrdSink {
         if self.ticks_in_part >= self.roll_every_ticks {
             self.roll()?;
         }
+        self.part_failed(&self.file)?;
         self.logger.push(s, events).map_err(|e| self.error(e))?;
         self.ticks_in_part += 1;
         Ok(())
@@ -182,7 +272,11 @@ impl TickSink for RrdSink {
             .log_metrics(time_s, m)
             .map_err(|e| self.error(e))
     }
+    /// Sends what is buffered, then ends the part's file (its footer written into the room
+    /// kept for it); a failure of the part's writing (its disk out of room) is returned here.
     fn finish(&mut self) -> Result<(), RecordError> {
-        self.logger.finish().map_err(|e| self.error(e))
+        let sent = self.logger.finish().map_err(|e| self.error(e));
+        self.file.close();
+        sent.and(self.part_failed(&self.file))
     }
 }
