@@ -30,7 +30,12 @@ pub struct SafetyLimits {
 /// at least the floor (the contact threshold) and the force had been steady: that reading and
 /// the [`VANISH_STEADY_TICKS`] before it each within [`VANISH_STEADY_SHARE`] of the filtered
 /// force of their tick, and half a newton. It is a vanish when every reading stays under that
-/// share of the force before the fall for `vanish_s`. A surface that turns away at an outside
+/// share of the force before the fall for `vanish_s`. In the first [`VANISH_JUMP_WINDOW_S`] of
+/// tracking a fall also starts, whatever the filtered force, at a jump: a reading under
+/// `vanish_ratio` times the smaller of the two readings just before, which is at least the
+/// floor, the fall at least [`VANISH_JUMP_LEAD`] times what the force fell by the tick before
+/// (the force rising at first contact is far from the lagging filtered force; a spike that
+/// goes back to where it was is no jump). A surface that turns away at an outside
 /// corner lets the force go over tens of milliseconds, and a tool that slips out of an inside
 /// corner or off a wedge's tip over about ten: the reading is by then far from the filtered
 /// force, which lags, so the end of such a fall is not taken for a vanish. A stale or
@@ -45,6 +50,8 @@ pub struct VanishWatch {
     from_n: f64,
     /// How long the fall has lasted, s.
     down_s: f64,
+    /// How long the watch has been armed (tracking, not searching), s.
+    armed_s: f64,
 }
 
 /// Ticks within which the force must fall by the vanish ratio ([`VanishWatch`]): 2 ms, so
@@ -63,16 +70,32 @@ pub const VANISH_STEADY_TICKS: usize = 3;
 
 const VANISH_HISTORY: usize = VANISH_FALL_TICKS + VANISH_STEADY_TICKS;
 
+/// How long after tracking starts (first contact, or contact found again) a jump starts a
+/// vanish ([`VanishWatch`]), s: 50 ms, while the contact's first transient (the impact's
+/// peak, the force integral taking over) keeps the readings far from the lagging filtered
+/// force. Later a jump is not taken for a vanish: where a surface turns away (an outside
+/// corner, a wedge's tip) the contact often ends with a jump of its own from 2-5 N, and the
+/// steady rule alone judges.
+pub const VANISH_JUMP_WINDOW_S: f64 = 0.05;
+
+/// How many times larger than the change of the tick before a fall within one tick must be to
+/// start a vanish whatever the filtered force says ([`VanishWatch`]): a jump, not the end of a
+/// slide (a tool sliding off a wedge's tip falls by the same amount tick after tick).
+pub const VANISH_JUMP_LEAD: f64 = 3.0;
+
 impl VanishWatch {
     /// One tick: the unfiltered and filtered normal forces (N, positive pressing), the
-    /// smallest force a fall may start from (N) and the tick's length (s). Returns the stop
-    /// when the force has vanished.
+    /// smallest force a fall may start from (N), the tick's length (s), and whether a vanish
+    /// may stop the run now (`armed`: while tracking; the readings of the approach before it
+    /// are taken as history only, so that a workpiece gone at the first tick of tracking is
+    /// seen). Returns the stop when the force has vanished.
     pub fn step(
         &mut self,
         raw_n: f64,
         filtered_n: f64,
         floor_n: f64,
         dt_secs: f64,
+        armed: bool,
         limits: &SafetyLimits,
     ) -> Option<StopReason> {
         let before = self.recent_n[VANISH_FALL_TICKS - 1].0;
@@ -81,18 +104,35 @@ impl VanishWatch {
             && self.recent_n[VANISH_FALL_TICKS - 1..]
                 .iter()
                 .all(|&(r, f)| (r - f).abs() <= VANISH_STEADY_SHARE * f + 0.5);
+        // A jump: more than half the force gone in one tick, from at least the floor, many
+        // times faster than it was falling the tick before (the filtered force may lag far
+        // behind a force that was rising at first contact or easing off at a corner). After a
+        // rise, below half the force before the rise too: a one-tick spike that goes back to
+        // where it was is no jump.
+        let (last, second_last) = (self.recent_n[0].0, self.recent_n[1].0);
+        let jump_from = last.min(second_last);
+        let jump = self.seen >= 2
+            && jump_from >= floor_n
+            && self.armed_s + 0.5 * dt_secs < VANISH_JUMP_WINDOW_S
+            && VANISH_JUMP_LEAD * (second_last - last) <= last - raw_n;
         self.recent_n.rotate_right(1);
         self.recent_n[0] = (raw_n, filtered_n);
         self.seen = (self.seen + 1).min(VANISH_HISTORY);
         let ratio = limits.vanish_ratio;
-        if ratio <= 0.0 {
+        if ratio <= 0.0 || !armed {
             self.from_n = 0.0;
+            self.down_s = 0.0;
+            self.armed_s = 0.0;
             return None;
         }
+        self.armed_s += dt_secs;
         if self.from_n > 0.0 && raw_n < ratio * self.from_n {
             self.down_s += dt_secs;
         } else if steady && raw_n < ratio * before {
             self.from_n = before;
+            self.down_s = dt_secs;
+        } else if jump && raw_n < ratio * jump_from {
+            self.from_n = jump_from;
             self.down_s = dt_secs;
         } else {
             self.from_n = 0.0;
@@ -221,7 +261,7 @@ mod tests {
         let mut filtered = readings[0];
         for (k, &r) in readings.iter().enumerate() {
             filtered += 0.12 * (r - filtered);
-            if w.step(r, filtered, 2.0, 1e-3, &LIMITS).is_some() {
+            if w.step(r, filtered, 2.0, 1e-3, true, &LIMITS).is_some() {
                 return Some(k);
             }
         }
@@ -239,6 +279,22 @@ mod tests {
         assert_eq!(vanish_at(&r), Some(22));
     }
 
+    /// A force still rising at first contact is far from the filtered force; it vanishes all
+    /// the same.
+    #[test]
+    fn a_force_rising_at_first_contact_that_vanishes_stops_in_three_ticks() {
+        // Free motion, first contact (4 N, then 11.5 N with the impact), gone.
+        let mut r = vec![0.0; 20];
+        r.extend([3.6, 4.0, 11.5]);
+        r.extend([0.4; 10]);
+        assert_eq!(vanish_at(&r), Some(25));
+        // The same jump later in tracking (after the window) is left to the steady rule.
+        let mut r = vec![0.0; 60];
+        r.extend([3.6, 4.0, 11.5]);
+        r.extend([0.4; 10]);
+        assert_eq!(vanish_at(&r), None);
+    }
+
     #[test]
     fn a_force_that_goes_over_milliseconds_or_a_spike_is_not_a_vanish() {
         // 1.5 N a tick from 10 N to nothing: a tool sliding off a wedge's tip.
@@ -246,10 +302,17 @@ mod tests {
         r.extend((1..=7).map(|k| (10.0 - 1.5 * f64::from(k)).max(0.0)));
         r.extend([0.0; 10]);
         assert_eq!(vanish_at(&r), None);
-        // One tick at twice the force, then back: half of the spike is no vanish.
-        let mut r = vec![10.0; 20];
-        r.push(20.0);
-        r.extend([10.0; 10]);
+        // One tick at twice (or four times) the force, then back: no vanish.
+        for spike in [20.0, 40.0] {
+            let mut r = vec![10.0; 20];
+            r.push(spike);
+            r.extend([10.0; 10]);
+            assert_eq!(vanish_at(&r), None);
+        }
+        // 0.6 N a tick from 5 N to nothing: the end of a contact that eases off.
+        let mut r = vec![5.0; 20];
+        r.extend((1..=9).map(|k| (5.0 - 0.6 * f64::from(k)).max(0.0)));
+        r.extend([0.0; 10]);
         assert_eq!(vanish_at(&r), None);
         // A force that vanishes for two ticks only.
         let mut r = vec![10.0; 20];
@@ -265,7 +328,7 @@ mod tests {
         let hits = (0..40)
             .filter(|&k| {
                 let r = if k < 20 { 10.0 } else { 0.0 };
-                w.step(r, 10.0, 2.0, 1e-3, &off).is_some()
+                w.step(r, 10.0, 2.0, 1e-3, true, &off).is_some()
             })
             .count();
         assert_eq!(hits, 0);

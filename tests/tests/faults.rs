@@ -187,15 +187,18 @@ fn every_fault_at_every_moment_gets_its_reaction() {
                     o.stop == Some(StopReason::DriveFault { joint: 1 }) && detected_after_ms <= 1.0
                 }
                 // Before contact the approach finds nothing. Pressed at 10 N while tracking,
-                // the force vanishes at once and the force-vanish stop comes within 20 ms, before
-                // the tool lunges. At first contact (the force still rising from 2 N, not yet
-                // steady) and in the end corner (the force along the held θ_n about 4 N, and the
-                // falling tool's own inertia reading 3 N) it does not: the tool falls into the
-                // gap faster than the contact-loss reaction's 30 ms delay, and at 3 mm/s the
-                // velocity limit stops it (the search's own stop is in contact_loss.rs).
+                // or at first contact (the force still rising, the jump rule), the force
+                // vanishes at once and the force-vanish stop comes within 20 ms, before the
+                // tool lunges. In the end corner it does not: the surface turns away there and
+                // the force was easing off (4.9 to 4.1 N in 4 ms), so the readings are far from
+                // the lagging filtered force, and a natural end of contact at a corner jumps
+                // the same way (the jump rule all through tracking stopped 6 of 864 runs
+                // without a fault); the tool falls into the gap faster than the contact-loss
+                // reaction's 30 ms delay, and the velocity limit stops it (the search's own
+                // stop is in contact_loss.rs).
                 FaultKind::WorkpieceGone => match moment {
                     "free motion" => o.stop == Some(StopReason::NoContact),
-                    "tracking" => {
+                    "tracking" | "first contact" => {
                         matches!(o.stop, Some(StopReason::ForceVanished { .. }))
                             && detected_after_ms <= 20.0
                             && o.peak_after_mm_s <= 45.0

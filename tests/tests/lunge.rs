@@ -1,5 +1,6 @@
-//! The workpiece taken from under the tool while tracking: the force-vanish stop
-//! (`control::safety::VanishWatch`) comes within 20 ms of the moment, before the force
+//! The workpiece taken from under the tool while tracking (and in the contact's first
+//! transient): the force-vanish stop (`control::safety::VanishWatch`) comes within 20 ms of
+//! the moment, before the force
 //! integral throws the tool into the space where the surface was, so the tool's true speed
 //! never exceeds the velocity limit (45 mm/s); and no shipped preset or workpiece stops on it
 //! without a fault.
@@ -67,6 +68,54 @@ fn the_tool_stops_before_it_lunges_when_the_workpiece_goes() {
                 failures.push(format!(
                     "seed {seed}, gone at {at_s:.3} s: {kind:?} {after_ms:.1} ms after, \
                      peak {peak_mm_s:.1} mm/s"
+                ));
+            }
+        }
+    }
+    eprintln!("slowest stop {worst_ms:.1} ms after, highest true speed {worst_peak:.1} mm/s");
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// The workpiece gone in the contact's first transient: at the first tick of tracking and
+/// every 2 ms for the 50 ms after it (the impact's peak, the force still rising and far from
+/// the filtered force: the jump rule), seeds 1-8: every run stops on the vanished force within
+/// 20 ms, with the tool's true speed under the velocity limit.
+#[test]
+fn the_tool_stops_before_it_lunges_when_the_workpiece_goes_at_first_contact() {
+    let limit_mm_s = control::ControllerParams::default()
+        .safety
+        .velocity_limit_mm_s;
+    let mut failures = Vec::new();
+    let (mut worst_ms, mut worst_peak) = (0.0f64, 0.0f64);
+    for seed in SEEDS {
+        let (start, _) = tracking_window(seed);
+        for k in 0..=25 {
+            let at_s = start + 0.002 * f64::from(k);
+            let setup = contourlab_tests::setup(sim::DEFAULT_PRESET, seed).with_faults(
+                FaultPlan::of(&[Fault::new(FaultKind::WorkpieceGone, at_s)]).expect("a plan"),
+            );
+            let (mut stop_s, mut peak_mm_s) = (None, 0.0f64);
+            let out = setup.run(
+                at_s + 1.0,
+                || false,
+                |s, _| {
+                    if s.tel.time_s >= at_s {
+                        peak_mm_s = peak_mm_s.max(s.truth.tip_vel_m_s.norm() * 1e3);
+                    }
+                    if stop_s.is_none() && s.tel.phase == Phase::Stopped {
+                        stop_s = Some(s.tel.time_s);
+                    }
+                },
+            );
+            let kind = out.stop.map(|s| s.kind());
+            let after_ms = stop_s.map_or(f64::INFINITY, |t| (t - at_s) * 1e3);
+            worst_ms = worst_ms.max(after_ms);
+            worst_peak = worst_peak.max(peak_mm_s);
+            if kind != Some(StopKind::ForceVanished) || after_ms > 20.0 || peak_mm_s > limit_mm_s {
+                failures.push(format!(
+                    "seed {seed}, gone {:.0} ms into tracking: {kind:?} {after_ms:.1} ms after, \
+                     peak {peak_mm_s:.1} mm/s",
+                    (at_s - start) * 1e3
                 ));
             }
         }

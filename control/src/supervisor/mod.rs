@@ -267,9 +267,11 @@ impl Supervisor {
     }
 
     /// The force-vanish stop ([`VanishWatch`]) while tracking, not while the contact-loss
-    /// search runs (the force is gone by then); the normal force along the held θ_n.
+    /// search runs (the force is gone by then); the normal force along the held θ_n. The
+    /// approach's readings go in as history, so that the first ticks of tracking have it.
     fn watch_vanish(&mut self, m: &Measurement) {
-        if self.phase != Phase::Tracking || self.recovery.searching {
+        let tracking = self.phase == Phase::Tracking && !self.recovery.searching;
+        if !tracking && self.phase != Phase::Approach {
             self.vanish = VanishWatch::default();
             return;
         }
@@ -281,6 +283,7 @@ impl Supervisor {
             n.dot(&m.force),
             floor_n,
             self.dt_secs,
+            tracking,
             &self.si.safety,
         ) {
             self.fail(why);
