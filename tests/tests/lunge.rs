@@ -29,44 +29,46 @@ fn tracking_window(seed: u64) -> (f64, f64) {
     (start.expect("the default run tracks"), end)
 }
 
-/// The workpiece gone at 19 moments spread over tracking (from 0.2 s after first contact to
-/// 0.2 s before the end of the contour), seeds 1-8: every run stops on the vanished force
-/// within 20 ms, and the tool's true speed from the moment on stays under the 45 mm/s
-/// velocity limit.
-#[test]
-fn the_tool_stops_before_it_lunges_when_the_workpiece_goes() {
+/// The default run of `seed` with the workpiece taken away at `at_s`: how it stopped, how
+/// long after the moment (ms; infinite: no stop within a second), and the tool's highest true
+/// speed from the moment on (mm/s).
+fn gone_at(seed: u64, at_s: f64) -> (Option<StopKind>, f64, f64) {
+    let setup = contourlab_tests::setup(sim::DEFAULT_PRESET, seed)
+        .with_faults(FaultPlan::of(&[Fault::new(FaultKind::WorkpieceGone, at_s)]).expect("a plan"));
+    let (mut stop_s, mut peak_mm_s) = (None, 0.0f64);
+    let out = setup.run(
+        at_s + 1.0,
+        || false,
+        |s, _| {
+            if s.tel.time_s >= at_s {
+                peak_mm_s = peak_mm_s.max(s.truth.tip_vel_m_s.norm() * 1e3);
+            }
+            if stop_s.is_none() && s.tel.phase == Phase::Stopped {
+                stop_s = Some(s.tel.time_s);
+            }
+        },
+    );
+    let after_ms = stop_s.map_or(f64::INFINITY, |t| (t - at_s) * 1e3);
+    (out.stop.map(|s| s.kind()), after_ms, peak_mm_s)
+}
+
+/// The workpiece gone at each moment `moments(seed)` gives (s, with a label), seeds 1-8:
+/// every run stops on the vanished force within 20 ms, the tool's true speed from the moment
+/// on under the 45 mm/s velocity limit.
+fn assert_stops_before_the_lunge(moments: impl Fn(u64) -> Vec<(f64, String)>) {
     let limit_mm_s = control::ControllerParams::default()
         .safety
         .velocity_limit_mm_s;
     let mut failures = Vec::new();
     let (mut worst_ms, mut worst_peak) = (0.0f64, 0.0f64);
     for seed in SEEDS {
-        let (start, end) = tracking_window(seed);
-        for k in 0..19 {
-            let at_s = start + 0.2 + (end - start - 0.4) * f64::from(k) / 18.0;
-            let setup = contourlab_tests::setup(sim::DEFAULT_PRESET, seed).with_faults(
-                FaultPlan::of(&[Fault::new(FaultKind::WorkpieceGone, at_s)]).expect("a plan"),
-            );
-            let (mut stop_s, mut peak_mm_s) = (None, 0.0f64);
-            let out = setup.run(
-                at_s + 1.0,
-                || false,
-                |s, _| {
-                    if s.tel.time_s >= at_s {
-                        peak_mm_s = peak_mm_s.max(s.truth.tip_vel_m_s.norm() * 1e3);
-                    }
-                    if stop_s.is_none() && s.tel.phase == Phase::Stopped {
-                        stop_s = Some(s.tel.time_s);
-                    }
-                },
-            );
-            let kind = out.stop.map(|s| s.kind());
-            let after_ms = stop_s.map_or(f64::INFINITY, |t| (t - at_s) * 1e3);
+        for (at_s, label) in moments(seed) {
+            let (kind, after_ms, peak_mm_s) = gone_at(seed, at_s);
             worst_ms = worst_ms.max(after_ms);
             worst_peak = worst_peak.max(peak_mm_s);
             if kind != Some(StopKind::ForceVanished) || after_ms > 20.0 || peak_mm_s > limit_mm_s {
                 failures.push(format!(
-                    "seed {seed}, gone at {at_s:.3} s: {kind:?} {after_ms:.1} ms after, \
+                    "seed {seed}, gone {label}: {kind:?} {after_ms:.1} ms after, \
                      peak {peak_mm_s:.1} mm/s"
                 ));
             }
@@ -76,52 +78,37 @@ fn the_tool_stops_before_it_lunges_when_the_workpiece_goes() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
+/// The workpiece gone at 19 moments spread over tracking (from 0.2 s after first contact to
+/// 0.2 s before the end of the contour), seeds 1-8.
+#[test]
+fn the_tool_stops_before_it_lunges_when_the_workpiece_goes() {
+    assert_stops_before_the_lunge(|seed| {
+        let (start, end) = tracking_window(seed);
+        (0..19)
+            .map(|k| {
+                let at_s = start + 0.2 + (end - start - 0.4) * f64::from(k) / 18.0;
+                (at_s, format!("at {at_s:.3} s"))
+            })
+            .collect()
+    });
+}
+
 /// The workpiece gone in the contact's first transient: at the first tick of tracking and
 /// every 2 ms for the 50 ms after it (the impact's peak, the force still rising and far from
-/// the filtered force: the jump rule), seeds 1-8: every run stops on the vanished force within
-/// 20 ms, with the tool's true speed under the velocity limit.
+/// the filtered force: the jump rule), seeds 1-8.
 #[test]
 fn the_tool_stops_before_it_lunges_when_the_workpiece_goes_at_first_contact() {
-    let limit_mm_s = control::ControllerParams::default()
-        .safety
-        .velocity_limit_mm_s;
-    let mut failures = Vec::new();
-    let (mut worst_ms, mut worst_peak) = (0.0f64, 0.0f64);
-    for seed in SEEDS {
+    assert_stops_before_the_lunge(|seed| {
         let (start, _) = tracking_window(seed);
-        for k in 0..=25 {
-            let at_s = start + 0.002 * f64::from(k);
-            let setup = contourlab_tests::setup(sim::DEFAULT_PRESET, seed).with_faults(
-                FaultPlan::of(&[Fault::new(FaultKind::WorkpieceGone, at_s)]).expect("a plan"),
-            );
-            let (mut stop_s, mut peak_mm_s) = (None, 0.0f64);
-            let out = setup.run(
-                at_s + 1.0,
-                || false,
-                |s, _| {
-                    if s.tel.time_s >= at_s {
-                        peak_mm_s = peak_mm_s.max(s.truth.tip_vel_m_s.norm() * 1e3);
-                    }
-                    if stop_s.is_none() && s.tel.phase == Phase::Stopped {
-                        stop_s = Some(s.tel.time_s);
-                    }
-                },
-            );
-            let kind = out.stop.map(|s| s.kind());
-            let after_ms = stop_s.map_or(f64::INFINITY, |t| (t - at_s) * 1e3);
-            worst_ms = worst_ms.max(after_ms);
-            worst_peak = worst_peak.max(peak_mm_s);
-            if kind != Some(StopKind::ForceVanished) || after_ms > 20.0 || peak_mm_s > limit_mm_s {
-                failures.push(format!(
-                    "seed {seed}, gone {:.0} ms into tracking: {kind:?} {after_ms:.1} ms after, \
-                     peak {peak_mm_s:.1} mm/s",
-                    (at_s - start) * 1e3
-                ));
-            }
-        }
-    }
-    eprintln!("slowest stop {worst_ms:.1} ms after, highest true speed {worst_peak:.1} mm/s");
-    assert!(failures.is_empty(), "{failures:#?}");
+        (0..=25)
+            .map(|k| {
+                (
+                    start + 0.002 * f64::from(k),
+                    format!("{} ms into tracking", 2 * k),
+                )
+            })
+            .collect()
+    });
 }
 
 /// Without a fault, no shipped preset on the thesis workpiece and no shipped workpiece under

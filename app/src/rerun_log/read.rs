@@ -74,20 +74,30 @@ fn format_error(path: &Path, why: impl std::fmt::Display) -> ReadError {
     }
 }
 
+/// rerun's decoder over the file `path`.
+fn decode(
+    path: &Path,
+) -> Result<
+    rerun::external::re_log_encoding::DecoderIterator<LogMsg, std::io::BufReader<std::fs::File>>,
+    ReadError,
+> {
+    let file = std::fs::File::open(path).map_err(|source| ReadError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    DecoderApp::decode_eager(std::io::BufReader::new(file))
+        .map_err(|e| format_error(path, format!("not a Rerun recording: {e}")))
+}
+
 /// Every chunk of a recording's stores of kind Recording, in the order written (what every
 /// reader of an `.rrd` here goes through).
 pub(crate) fn for_each_chunk(
     path: &Path,
     mut f: impl FnMut(&Chunk) -> Result<(), ReadError>,
 ) -> Result<(), ReadError> {
-    let file = std::fs::File::open(path).map_err(|source| ReadError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let decoder = decode(path)?;
     let not_rrd =
         |e: &dyn std::fmt::Display| format_error(path, format!("not a Rerun recording: {e}"));
-    let decoder =
-        DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|e| not_rrd(&e))?;
     for msg in decoder {
         let msg = msg.map_err(|e| not_rrd(&e))?;
         let LogMsg::ArrowMsg(store_id, arrow_msg) = msg else {
@@ -116,14 +126,9 @@ pub struct FooterIndex {
 /// Decodes every message of the `.rrd` file `path` and reads its footer: a complete file
 /// indexes every chunk it holds (what `rerun rrd verify` requires besides the chunks decoding).
 pub fn footer_index(path: &Path) -> Result<FooterIndex, ReadError> {
-    let file = std::fs::File::open(path).map_err(|source| ReadError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let mut decoder = decode(path)?;
     let not_rrd =
         |e: &dyn std::fmt::Display| format_error(path, format!("not a Rerun recording: {e}"));
-    let mut decoder =
-        DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|e| not_rrd(&e))?;
     let mut chunks = 0;
     for msg in decoder.by_ref() {
         if let LogMsg::ArrowMsg(..) = msg.map_err(|e| not_rrd(&e))? {
