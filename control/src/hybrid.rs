@@ -155,6 +155,14 @@ impl HybridController {
         f
     }
 
+    /// Lets go of the force integral's pull: a negative integral (wound up against a force
+    /// above the reference) is set to zero, a positive one kept. For the tool off the surface
+    /// ([`crate::Supervisor`]'s contact-loss reaction, beyond the thesis), where a pull only
+    /// holds it away from the surface it should find again.
+    pub fn release_pull(&mut self) {
+        self.force_integral = self.force_integral.max(0.0);
+    }
+
     /// One control step. Returns `None` at a kinematic singularity.
     pub fn step(&mut self, model: &ArmModel, inp: &HybridInputs) -> Option<HybridOutput> {
         let j = model.jacobian(&inp.q_rad);
@@ -256,5 +264,48 @@ mod tests {
             let exact = d.y * (1.0 - a) * (1.0 - (1.0f64 - a).powi(k - 1));
             assert!((est.y - exact).abs() < 1e-9, "k {k}: {} vs {exact}", est.y);
         }
+    }
+
+    /// Pressed 10 N harder than the reference, the integral pulls; let go of, f_n is the
+    /// reference again; a push is kept.
+    #[test]
+    fn release_pull_drops_a_pull_and_keeps_a_push() {
+        let gains = HybridGains {
+            k_f: 0.9,
+            k_v: 30.0,
+            k_i: 0.0,
+            g_dob_rad_s: 150.0,
+            f_t_limit_n: 50.0,
+            f_integral_limit_n: 50.0,
+            mode: TangentController::PDob,
+        };
+        let mut c = HybridController::new(&gains, 1e-3);
+        let (j, lambda) = (Matrix2::identity(), Matrix2::identity());
+        let inp = |force_y: f64| HybridInputs {
+            q_rad: [0.0; 2],
+            qd_rad_s: Vec2::zeros(),
+            force_n: Vec2::new(0.0, force_y),
+            theta_n_rad: core::f64::consts::FRAC_PI_2,
+            f_ref_n: 10.0,
+            v_c_m_s: 0.0,
+            v_c_dot_m_s2: 0.0,
+        };
+        for _ in 0..1000 {
+            c.step_with(&j, &lambda, &inp(20.0));
+        }
+        let pulled = c.step_with(&j, &lambda, &inp(0.0));
+        assert!(pulled.f_n < 2.0, "wound down: {}", pulled.f_n);
+        c.release_pull();
+        let let_go = c.step_with(&j, &lambda, &inp(0.0));
+        assert!((let_go.f_n - 10.0).abs() < 0.01, "{}", let_go.f_n);
+        for _ in 0..1000 {
+            c.step_with(&j, &lambda, &inp(0.0));
+        }
+        let pushing = c.step_with(&j, &lambda, &inp(0.0)).f_n;
+        c.release_pull();
+        assert_eq!(
+            c.step_with(&j, &lambda, &inp(0.0)).f_n,
+            pushing + 0.9 * 10.0 * 1e-3
+        );
     }
 }

@@ -1,7 +1,8 @@
-//! The contact-loss reaction (`[recovery]`, beyond the thesis): it never starts on the thesis's
-//! runs, it softens the return to the surface after the tool flies off a rounded corner at
-//! 20 mm/s, and when the workpiece is taken away it searches at a bounded speed and then stops
-//! the run, where the thesis's law runs into a velocity-limit stop.
+//! The contact-loss reaction (`[recovery]`, beyond the thesis): its search never starts on the
+//! thesis's runs, it brings the tool back sooner and softer after it flies off a rounded corner
+//! at 20 mm/s, it keeps the contact loss short at an outside corner soon after an inside corner,
+//! and when the workpiece is taken away it searches at a bounded speed and then stops the run,
+//! where the thesis's law runs into a velocity-limit stop.
 
 use control::{ControllerParams, Phase, StopReason};
 use sim::{PRESETS, PlantParams, RunConfig, RunSetup, Sample, Workpiece};
@@ -12,10 +13,12 @@ fn with_recovery(mut params: ControllerParams, enabled: bool) -> ControllerParam
     params
 }
 
-/// Every shipped preset on seeds 1-4 gives the same metrics with the reaction on (the default)
-/// and off: on the thesis piece, no loss of contact ever moves the tool 0.5 mm past its last
-/// contact (the bounce after first contact and the short losses where the fillet meets the
-/// arc move it away from the surface).
+/// Every shipped preset on seeds 1-4, on the thesis piece: the search never starts (no loss of
+/// contact moves the tool 0.5 mm past its last contact: the bounce after first contact and the
+/// short losses where the fillet meets the arc move it away from the surface), and the
+/// metrics are the same with the reaction on (the default) and off, but where a loss lasted
+/// the loss delay and the release of the force integral's pull shortened it (the dynamics-based
+/// PI's end corner): there the contact loss is shorter with the reaction, never longer.
 #[test]
 fn the_reaction_never_starts_on_the_thesis_runs() {
     let mut differ = Vec::new();
@@ -28,7 +31,9 @@ fn the_reaction_never_starts_on_the_thesis_runs() {
                 on.run(150.0, || false, |_, _| {}).metrics,
                 off.run(150.0, || false, |_, _| {}).metrics,
             );
-            if m_on.search_time_s != 0.0 || format!("{m_on:?}") != format!("{m_off:?}") {
+            let same = format!("{m_on:?}") == format!("{m_off:?}");
+            let shorter = m_on.contact_loss_time_s < m_off.contact_loss_time_s;
+            if m_on.search_time_s != 0.0 || !(same || shorter) {
                 differ.push(format!(
                     "{name} seed {seed}: searched {} s\n on {m_on:?}\noff {m_off:?}",
                     m_on.search_time_s
@@ -37,6 +42,66 @@ fn the_reaction_never_starts_on_the_thesis_runs() {
         }
     }
     assert!(differ.is_empty(), "{differ:#?}");
+}
+
+/// A workpiece of a sharp inside corner, a face of `gap_mm`, and a sharp outside corner
+/// (`inside_deg`, `outside_deg`: the contour's turns), between faces of 90 and 60 mm; its
+/// fixture derived from the first face.
+fn close_corners(inside_deg: f64, gap_mm: f64, outside_deg: f64) -> Workpiece {
+    let (mut p, mut heading) = ([170.0f64, 470.0f64], 180.0f64);
+    let mut text = String::from(
+        "name = \"close corners\"\n[roughness]\nrms_mm = 0.05\n\
+         wavelengths_mm = [4.3, 7.9, 13.0, 29.0]\nseed = 2016\n",
+    );
+    for (turn, length) in [(0.0, 90.0), (inside_deg, gap_mm), (-outside_deg, 60.0)] {
+        heading += turn;
+        let (s, c) = (heading.to_radians().sin(), heading.to_radians().cos());
+        let q = [p[0] + length * c, p[1] + length * s];
+        text.push_str(&format!(
+            "[[segment]]\nkind = \"line\"\nfrom_mm = [{:.4}, {:.4}]\nto_mm = [{:.4}, {:.4}]\n",
+            p[0], p[1], q[0], q[1]
+        ));
+        p = q;
+    }
+    let rig = PlantParams::shipped().expect("shipped rig");
+    let (max, min) = rig.workpiece_reach_m();
+    Workpiece::from_toml("close-corners.toml", &text, max, min).expect("a valid piece")
+}
+
+/// Corners close together: a sharp outside corner of 30-90° 5-30 mm after a sharp inside
+/// corner of 60° (the turns of the contour), at 3 mm/s, seeds 1-4: the contact is lost at most
+/// 0.5 s in all, and every run reaches the contour's end. Pressed into both walls of the inside
+/// corner the force integral winds down (to -13 N); without the release of its pull after the
+/// loss delay, it held the tool off the next face for up to 3.3 s while it unwound, the
+/// shoulder stuck in stiction.
+#[test]
+fn an_outside_corner_soon_after_an_inside_corner_loses_contact_briefly() {
+    let params = RunConfig::preset(sim::DEFAULT_PRESET)
+        .expect("default preset")
+        .params;
+    let rig = PlantParams::shipped().expect("shipped rig");
+    let mut failures = Vec::new();
+    let mut worst = 0.0f64;
+    for gap_mm in [5.0, 10.0, 20.0, 30.0] {
+        for outside_deg in [30.0, 45.0, 60.0, 90.0] {
+            let wp = Arc::new(close_corners(60.0, gap_mm, outside_deg));
+            for seed in contourlab_tests::SEEDS {
+                let m = RunSetup::new(params, rig, wp.clone(), seed)
+                    .run(150.0, || false, |_, _| {})
+                    .metrics;
+                worst = worst.max(m.contact_loss_time_s);
+                if !m.end_reached || m.contact_loss_time_s > 0.5 {
+                    failures.push(format!(
+                        "{gap_mm} mm, outside {outside_deg} deg, seed {seed}: end {}, \
+                         contact lost {:.3} s, stop {:?}",
+                        m.end_reached, m.contact_loss_time_s, m.stop
+                    ));
+                }
+            }
+        }
+    }
+    eprintln!("longest contact loss {worst:.3} s");
+    assert!(failures.is_empty(), "{failures:#?}");
 }
 
 /// The shipped rig and the default preset at 20 mm/s (velocity limit 100 mm/s, as the
@@ -56,18 +121,16 @@ fn fast_on(workpiece: &str, seed: u64, recovery: bool) -> RunSetup {
 }
 
 /// At 20 mm/s the estimate (2.46) with K_θ 0.005 lags the rounded outside corner and the tool
-/// flies off the surface; the thesis's law brings it back with the force integral wound up.
-/// With the reaction, the search comes back at 3 mm/s along the normal: the tool still tracks
-/// to the end, every seed's return with the reaction is softer than any seed's without it, and
-/// the hardest contact is on average at most 0.7 times as hard. Measured on seeds 1-4: 23.4-23.7
-/// N with the reaction against 30.6-39.3 N without (mean ratio 0.66). This replaces a check of
-/// the ratio on every seed (at most 0.7), which the midpoint plant fails on seed 4 (0.77): how
-/// hard the return without the reaction is depends on where in the bounce the tool meets the
-/// surface, so the ratio of one seed is a matter of luck, and the converged reference (32
-/// substeps per tick, everything computed per substep) fails that check too, on seeds 1 and
-/// 3; on seeds 1-8 the ratio is 0.60-0.88 here, 0.59-0.79 for the reference.
+/// flies off the surface; the thesis's law brings it back with the force integral wound up,
+/// after 1.6-1.7 s. With the reaction the integral's pull is let go after the loss delay, and
+/// the tool is back before the search would start: the tool still tracks to the end, the
+/// contact is lost at most a third as long (0.39-0.49 s on seeds 1-4), and every seed's return
+/// is softer than any seed's without it (26.2-26.4 N against 30.6-39.3 N). Before the release,
+/// the search brought it back at 3 mm/s along the normal after a longer loss, at 23.4-23.7 N
+/// (a mean ratio to the law's 0.66, against 0.73 now): the return is a little harder than the
+/// search's and four times sooner.
 #[test]
-fn the_search_softens_the_return_after_a_rounded_corner_at_20_mm_s() {
+fn the_reaction_brings_the_tool_back_sooner_and_softer_after_a_rounded_corner_at_20_mm_s() {
     let mut failures = Vec::new();
     let mut peaks_off = Vec::new();
     let mut peaks_on = Vec::new();
@@ -89,10 +152,13 @@ fn the_search_softens_the_return_after_a_rounded_corner_at_20_mm_s() {
             metrics.push(m);
         }
         let (off, on) = (&metrics[0], &metrics[1]);
-        if !(off.end_reached && on.end_reached && on.search_time_s > 0.0) {
+        if !(off.end_reached
+            && on.end_reached
+            && 3.0 * on.contact_loss_time_s <= off.contact_loss_time_s)
+        {
             failures.push(format!(
-                "seed {seed}: end off {} on {}, searched {:.3} s",
-                off.end_reached, on.end_reached, on.search_time_s
+                "seed {seed}: end off {} on {}, contact lost off {:.3} s on {:.3} s",
+                off.end_reached, on.end_reached, off.contact_loss_time_s, on.contact_loss_time_s
             ));
         }
         peaks_off.push(peaks[0]);
@@ -100,16 +166,9 @@ fn the_search_softens_the_return_after_a_rounded_corner_at_20_mm_s() {
     }
     let hardest_on = peaks_on.iter().copied().fold(0.0, f64::max);
     let softest_off = peaks_off.iter().copied().fold(f64::INFINITY, f64::min);
-    let mean_ratio = peaks_on
-        .iter()
-        .zip(&peaks_off)
-        .map(|(on, off)| on / off)
-        .sum::<f64>()
-        / peaks_on.len() as f64;
-    if hardest_on >= softest_off || mean_ratio > 0.7 {
+    if hardest_on >= softest_off {
         failures.push(format!(
-            "peak force with the reaction {peaks_on:.1?} N, without {peaks_off:.1?} N \
-             (mean ratio {mean_ratio:.2})"
+            "peak force with the reaction {peaks_on:.1?} N, without {peaks_off:.1?} N"
         ));
     }
     assert!(failures.is_empty(), "{failures:#?}");

@@ -15,8 +15,9 @@ impl Supervisor {
     /// The reaction starts when the force has been below the contact-lost level for the set
     /// delay *and* the tool has moved the set depth along the estimated normal past where it
     /// last touched: the surface is not where it was. A bounce off the surface (after first
-    /// contact, on a bump) moves the tool away from it and never starts it, so the thesis's
-    /// runs are unchanged with it on.
+    /// contact, on a bump) moves the tool away from it and never starts it. Below the
+    /// contact-lost level for the delay the force integral may push but not pull
+    /// ([`crate::hybrid::HybridController::release_pull`]).
     pub(super) fn track(&mut self, m: &Measurement, tel: &mut Telemetry) -> Vec2 {
         let rc = self.si.recovery;
         if !rc.enabled {
@@ -65,6 +66,14 @@ impl Supervisor {
                 r.searching = true;
                 r.search_start_tip = tip;
                 return self.search(m, tel);
+            }
+            // Off the surface for the loss delay, the force integral's pull is let go: wound
+            // up against a force above the reference (two walls pressed in an inside corner),
+            // it would hold the tool away from the surface that turns away at the next outside
+            // corner until it had unwound (1.4 s at K_f 0.9 from -13 N), with the joints stuck
+            // in stiction. Shorter losses (a bounce, the fillet meeting the arc) keep it.
+            if r.lost_s >= rc.delay_s {
+                self.hybrid.release_pull();
             }
         }
         self.hybrid_track(m, tel)

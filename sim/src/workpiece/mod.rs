@@ -122,6 +122,14 @@ pub const LIBRARY: &[(&str, &str)] = &[
         "thesis-convex-corners",
         include_str!("../../../assets/workpieces/thesis-convex-corners.toml"),
     ),
+    (
+        "close-corners-30mm",
+        include_str!("../../../assets/workpieces/close-corners-30mm.toml"),
+    ),
+    (
+        "close-corners-5mm",
+        include_str!("../../../assets/workpieces/close-corners-5mm.toml"),
+    ),
 ];
 
 /// The thesis workpiece, parsed once.
