@@ -466,7 +466,9 @@ fn shipped_workpieces_are_listed_and_taken_by_name() {
             "outside-rounded-90",
             "step-90",
             "wedge-30",
-            "thesis-convex-corners"
+            "thesis-convex-corners",
+            "close-corners-30mm",
+            "close-corners-5mm"
         ]
     );
     let (code, out, err) = contourlab(&["run", "--workpiece", "wavy", "--duration", "2", "--json"]);
