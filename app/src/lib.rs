@@ -30,22 +30,36 @@ static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 /// glibc malloc arenas the process may use ([`bound_malloc_arenas`]).
 pub const MALLOC_ARENAS: i32 = 2;
 
+/// Blocks of at least this many bytes are mapped on their own, and given back to the system
+/// when freed ([`bound_malloc_arenas`]): 1 MiB.
+pub const MALLOC_MMAP_THRESHOLD_BYTES: i32 = 1 << 20;
+
 /// Bounds glibc's malloc to [`MALLOC_ARENAS`] arenas; call first thing in `main`, before any
 /// thread starts. glibc gives a new thread a new arena while others are in use (up to eight per
 /// core), and memory freed in one arena is not reused by threads of another: each part of a
 /// long recording is written by a new file-writer thread, and without the bound every few parts
 /// left the process a few MiB larger (at 20× over 96 simulated minutes, 179 → 189 MiB in steps;
 /// with it, flat at 176.4 MiB; docs/recordings.md, "Memory"). The 1 kHz thread does not
-/// allocate, so it never waits on an arena. Returns whether the bound was set (elsewhere than
-/// on glibc there is nothing to bound).
+/// allocate, so it never waits on an arena.
+///
+/// It also fixes glibc's mmap threshold at [`MALLOC_MMAP_THRESHOLD_BYTES`]. By default glibc
+/// raises the threshold to the size of the largest mapped block freed (up to 32 MiB); after
+/// the first 10 s batch of a recording (several MB, [`rerun_log::FILE_BATCH_TICKS`]) is freed,
+/// the next ones come from the heap, and what they leave there is not given back: the 30-minute
+/// soak grew in steps of 2-20 MiB, 41.5 MiB in all, and 13.1 MiB with the threshold fixed
+/// (docs/faults.md, "The soak"). Returns whether both were set
+/// (elsewhere than on glibc there is nothing to bound).
 pub fn bound_malloc_arenas() -> bool {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     {
-        // SAFETY: mallopt only sets a tunable of the allocator; M_ARENA_MAX takes any positive
-        // count.
+        // SAFETY: mallopt only sets tunables of the allocator; M_ARENA_MAX takes any positive
+        // count, M_MMAP_THRESHOLD any size up to 32 MiB.
         #[allow(unsafe_code)]
-        let set = unsafe { libc::mallopt(libc::M_ARENA_MAX, MALLOC_ARENAS) };
-        set == 1
+        let set = unsafe {
+            libc::mallopt(libc::M_ARENA_MAX, MALLOC_ARENAS) == 1
+                && libc::mallopt(libc::M_MMAP_THRESHOLD, MALLOC_MMAP_THRESHOLD_BYTES) == 1
+        };
+        set
     }
     #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
     {
