@@ -95,6 +95,9 @@ pub struct RerunLogger {
     /// A live stream's series are sent every this much wall time (whatever the time scale),
     /// with [`RerunLogger::decimated`]; and when it was last.
     flush_every: Option<(std::time::Duration, std::time::Instant)>,
+    /// A live stream's geometry is also held to the geometry rate in wall time
+    /// ([`RerunLogger::flushed_every`]): when it was last logged.
+    geometry_wall: Option<std::time::Instant>,
 }
 
 /// What a file recording holds beside the views: the rows of the signal table, their ticks,
@@ -184,6 +187,7 @@ impl RerunLogger {
             table: None,
             decimated: None,
             flush_every: None,
+            geometry_wall: None,
         })
     }
 
@@ -199,8 +203,12 @@ impl RerunLogger {
     /// Sends the series every `period` of wall time (and at most every [`MAX_BATCH_TICKS`]
     /// ticks) rather than every [`BATCH_TICKS`] ticks: a live stream's messages a second stay
     /// the same at any time scale.
+    /// The geometry is then also held to its rate in wall time: at a time scale above 1 it
+    /// is logged at most `geometry_hz` times a wall second, not a simulated one (a screen shows
+    /// no more; at 5x the viewer took five times the updates it could show).
     pub fn flushed_every(mut self, period: std::time::Duration) -> Self {
         self.flush_every = Some((period, std::time::Instant::now()));
+        self.geometry_wall = Some(std::time::Instant::now());
         self.batch_ticks = MAX_BATCH_TICKS;
         self
     }
@@ -292,7 +300,7 @@ impl RerunLogger {
             table.last_tick = s.tick;
         }
         self.pushed += 1;
-        if s.tick.is_multiple_of(self.geometry_every_ticks) {
+        if s.tick.is_multiple_of(self.geometry_every_ticks) && self.geometry_due() {
             self.geometry(s)?;
         }
         self.path.push(s);
@@ -310,6 +318,20 @@ impl RerunLogger {
             self.flush()?;
         }
         Ok(())
+    }
+
+    /// Whether the geometry's wall-time rate lets it be logged now (always, but for a live
+    /// stream): 90% of its period since the last, as ticks arrive in bursts.
+    fn geometry_due(&mut self) -> bool {
+        let Some(last) = &mut self.geometry_wall else {
+            return true;
+        };
+        let period_s = self.geometry_every_ticks as f64 * 1e-3 * 0.9;
+        if last.elapsed().as_secs_f64() < period_s {
+            return false;
+        }
+        *last = std::time::Instant::now();
+        true
     }
 
     /// A run event as the line every view shows, at its tick's time, with its severity as the
