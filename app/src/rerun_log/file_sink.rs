@@ -27,7 +27,7 @@ use rerun::log::LogMsg;
 use rerun::sink::{LogSink, SinkFlushError};
 use std::io::{self, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -105,14 +105,12 @@ impl RrdStore for std::fs::File {
     fn release(&mut self, _len: u64, _reserved: u64) {}
 }
 
-/// What the writer thread tells the recording: whether the disk ran out of room, and how many
-/// messages it could not write.
+/// What the writer thread tells the recording: whether the disk ran out of room (or a write
+/// failed), and why.
 #[derive(Debug, Default)]
 pub struct RrdFileState {
     failed: AtomicBool,
     error: Mutex<Option<(io::ErrorKind, String)>>,
-    refused: AtomicU64,
-    written_bytes: AtomicU64,
 }
 
 impl RrdFileState {
@@ -134,16 +132,6 @@ impl RrdFileState {
         let slot = self.error.lock().ok()?;
         slot.as_ref()
             .map(|(kind, text)| io::Error::new(*kind, text.clone()))
-    }
-
-    /// Messages that were not written (each would have left no room for the footer).
-    pub fn refused(&self) -> u64 {
-        self.refused.load(Ordering::Acquire)
-    }
-
-    /// Bytes in the file so far.
-    pub fn written_bytes(&self) -> u64 {
-        self.written_bytes.load(Ordering::Acquire)
     }
 }
 
@@ -206,9 +194,6 @@ impl<S: RrdStore> Write for RoomWriter<S> {
             footer_room_bytes(self.messages + 1)
         };
         if !self.make_room(self.written + len + keep) {
-            if !closing {
-                self.state.refused.fetch_add(1, Ordering::AcqRel);
-            }
             return Err(io::Error::new(
                 io::ErrorKind::StorageFull,
                 "no room left on the disk past the room kept for the file's end",
@@ -224,9 +209,6 @@ impl<S: RrdStore> Write for RoomWriter<S> {
         if !closing {
             self.messages += 1;
         }
-        self.state
-            .written_bytes
-            .store(self.written, Ordering::Release);
         Ok(buf.len())
     }
 
@@ -359,9 +341,7 @@ fn write_loop<S: RrdStore>(
     while let Ok(cmd) = rx.recv() {
         match cmd {
             Command::Send(msg) => {
-                if refusing {
-                    state.refused.fetch_add(1, Ordering::AcqRel);
-                } else if let Err(e) = encoder.append(&msg) {
+                if !refusing && let Err(e) = encoder.append(&msg) {
                     refusing = true;
                     state.fail(&io::Error::other(e.to_string()));
                 }
