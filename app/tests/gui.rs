@@ -594,6 +594,58 @@ fn the_workpiece_selector_loads_shipped_pieces_and_refuses_bad_files() {
     assert_ne!(b.workspace.workpiece.name, thesis);
 }
 
+/// The shape the controller measures is drawn and counted while the run tracks, and Save shape
+/// writes it as a workpiece file that loads; a second Save to the same file is refused, named.
+#[test]
+fn the_measured_shape_is_saved_as_a_workpiece_file() {
+    let mut h = harness(bench());
+    step_until(&mut h, "first samples", |b| b.run.last.is_some());
+    click(&mut h, "Start");
+    let points = |b: &Workbench| {
+        b.metrics
+            .run
+            .report
+            .as_ref()
+            .map_or(0, |r| r.shape.points_m.len())
+    };
+    // The approach takes about 7 s of the loop's real time; 4 mm of contour after it.
+    step_until_for(&mut h, 40, "16 points of the measured shape", |b| {
+        points(b) >= 16
+    });
+    assert!(
+        h.query_by_label_contains("measured shape: ").is_some(),
+        "no shape line"
+    );
+    let dir = std::env::temp_dir().join(format!("contourlab-gui-shape-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("measured.svg");
+    let _ = std::fs::remove_file(&file);
+    scroll_to(&mut h, "shape file");
+    type_into(&mut h, "shape file", file.to_str().unwrap());
+    click(&mut h, "Save shape");
+    let b = h.state();
+    let msg = b.workspace.shape_message.clone().expect("a message");
+    assert_eq!(msg.level, NoticeLevel::Info, "{}", msg.text);
+    let plant = PlantParams::shipped().unwrap();
+    let (max, min) = plant.workpiece_reach_m();
+    let wp = Workpiece::load(&file, max, min).unwrap_or_else(|e| panic!("{}", sim::report(&e)));
+    assert!(wp.name.ends_with("as measured"), "{}", wp.name);
+    click(&mut h, "Save shape");
+    let msg = h
+        .state()
+        .workspace
+        .shape_message
+        .clone()
+        .expect("a message");
+    assert_eq!(msg.level, NoticeLevel::Error, "{}", msg.text);
+    assert!(
+        msg.text.contains("measured.svg") && msg.text.contains("exists"),
+        "{}",
+        msg.text
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// "Open in browser" hosts the web viewer and streams to it: the URL shows in the Rerun box,
 /// the page is served there, and the live stream counts as connected (its server keeps the
 /// data for the browser). The system's browser is not opened here.

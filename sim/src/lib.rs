@@ -45,6 +45,7 @@ mod rig_params;
 mod sample;
 pub mod scene;
 mod setup;
+pub mod shape;
 pub mod signals;
 pub mod sink;
 pub mod sweep;
@@ -65,6 +66,7 @@ pub use rig_params::{
 pub use sample::{CONTROL_DT_SECS, Sample};
 pub use scene::{PathTrace, Scene};
 pub use setup::{REST_TIMEOUT_SECS, RunOutcome, RunSetup};
+pub use shape::RecoveredShape;
 pub use sink::{CsvOut, CsvSink, EventsSink, Recording, RecordingSummary, Tee, TickSink};
 pub use workpiece::{
     Contact, Contour, Fixture, LIBRARY as WORKPIECES, ROUGHNESS_TABLE_STEP_M, Roughness,

@@ -141,7 +141,12 @@ impl Scene {
         let contact = t.tracking.then(|| {
             let n = [t.theta_n_rad.cos(), t.theta_n_rad.sin()];
             let nt = [t.true_normal_rad.cos(), t.true_normal_rad.sin()];
-            let contact = [tip[0] + n[0] * r, tip[1] + n[1] * r];
+            let c = crate::shape::estimated_contact_point(
+                control::Vec2::new(t.tip_x_m, t.tip_y_m),
+                t.theta_n_rad,
+                tool_radius_m,
+            );
+            let contact = [mm(c.x), mm(c.y)];
             let k = VELOCITY_ARROW_MM_PER_MM_S * 1e3;
             let f = FORCE_ARROW_MM_PER_N;
             ContactScene {

@@ -125,7 +125,8 @@ impl RunSetup {
     ) -> RunOutcome {
         let mut rig = self.rig();
         let mut next_bookmark = 0;
-        let mut observer = MetricsObserver::new(&self.workpiece.contour);
+        let mut observer =
+            MetricsObserver::new(&self.workpiece.contour, self.rig.contact.tool_radius_m);
         let ticks = (duration_secs / CONTROL_DT_SECS).round() as u64;
         let mut max_s: f64 = 0.0;
         let mut done = 0;
@@ -179,6 +180,7 @@ impl RunSetup {
         }
         RunOutcome {
             metrics: observer.current().unwrap_or_default(),
+            shape: observer.shape().unwrap_or_default(),
             stop,
             stop_time_s,
             end_time_s,
@@ -194,6 +196,8 @@ impl RunSetup {
 pub struct RunOutcome {
     /// The thesis's metrics over the tracking phase.
     pub metrics: Metrics,
+    /// The shape the controller measured ([`crate::shape`]).
+    pub shape: crate::RecoveredShape,
     /// Why the run stopped, if it did (its stopped event).
     pub stop: Option<StopReason>,
     /// When it stopped, s of simulated time.

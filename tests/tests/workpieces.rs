@@ -1,7 +1,8 @@
 //! Every shipped workpiece (`assets/workpieces/`, `contourlab workpieces`, and the SVG example)
 //! is tracked to its end by the default Table 3.2 P+DOB preset with the shipped rig, on every
-//! seed: no safety stop, near the commanded force and speed. An SVG and the TOML of the same
-//! contour give the same run.
+//! seed: no safety stop, near the commanded force and speed, and the shape the controller
+//! measured within 0.5 mm RMS of the true contour. An SVG and the TOML of the same contour give
+//! the same run; the measured shape, written as a workpiece file, is one.
 
 use control::ControllerParams;
 use sim::{DEFAULT_PRESET, PlantParams, RunConfig, RunSetup, WORKPIECES, Workpiece};
@@ -15,6 +16,9 @@ fn lab() -> (PlantParams, ControllerParams) {
         RunConfig::preset(DEFAULT_PRESET).expect("preset").params,
     )
 }
+
+/// The measured shape's RMS distance from the true contour a tracked piece may have, mm.
+const SHAPE_RMS_GOAL_MM: f64 = 0.5;
 
 /// Long enough for the longest shipped piece (350 mm at 3 mm/s plus the start sequence).
 const DURATION_S: f64 = 200.0;
@@ -48,6 +52,19 @@ fn every_shipped_workpiece_is_tracked_to_its_end() {
         for seed in contourlab_tests::SEEDS {
             let setup = RunSetup::new(params, rig, Arc::new(wp.clone()), seed);
             let m = setup.run(DURATION_S, || false, |_, _| {}).metrics;
+            eprintln!(
+                "{name} seed {seed}: shape error RMS {:.3} mm, max {:.3} mm",
+                m.shape_error_rms_mm.unwrap_or(f64::NAN),
+                m.shape_error_max_mm.unwrap_or(f64::NAN)
+            );
+            // The shape the controller measured, on a piece it tracked to the end (issue 28's
+            // goal): at most 0.5 mm RMS from the true contour.
+            if m.end_reached && m.shape_error_rms_mm.is_none_or(|e| e > SHAPE_RMS_GOAL_MM) {
+                failures.push(format!(
+                    "{name} seed {seed}: shape error RMS {:?} mm over {SHAPE_RMS_GOAL_MM}",
+                    m.shape_error_rms_mm
+                ));
+            }
             let ok = m.end_reached
                 && m.safety_stop.is_none()
                 && (m.mean_normal_force_n - 10.0).abs() < 1.0
@@ -162,7 +179,8 @@ fn step_toml(angle_deg: f64) -> String {
 
 /// Sharp outside corners of 30 to 150 degrees (the last a wedge of 30°) are tracked to the end
 /// by the default preset on every seed: the tool pivots on the corner point (the plant's
-/// contact with a convex joint) and the normal estimate follows.
+/// contact with a convex joint) and the normal estimate follows; the measured shape within the
+/// goal of the true one.
 #[test]
 fn sharp_outside_corners_of_30_to_150_degrees_are_tracked_to_the_end() {
     let (rig, params) = lab();
@@ -183,13 +201,101 @@ fn sharp_outside_corners_of_30_to_150_degrees_are_tracked_to_the_end() {
                     },
                 )
                 .metrics;
-            if !(m.end_reached && m.safety_stop.is_none() && peak_force_n < 50.0) {
+            eprintln!(
+                "step {angle} seed {seed}: shape error RMS {:.3} mm, max {:.3} mm",
+                m.shape_error_rms_mm.unwrap_or(f64::NAN),
+                m.shape_error_max_mm.unwrap_or(f64::NAN)
+            );
+            let shape_ok = m.shape_error_rms_mm.is_some_and(|e| e <= SHAPE_RMS_GOAL_MM);
+            if !(m.end_reached && m.safety_stop.is_none() && peak_force_n < 50.0 && shape_ok) {
                 failures.push(format!(
-                    "step {angle} seed {seed}: end {} stop {:?} peak force {peak_force_n:.1} N",
-                    m.end_reached, m.stop
+                    "step {angle} seed {seed}: end {} stop {:?} peak force {peak_force_n:.1} N, \
+                     shape error RMS {:?} mm",
+                    m.end_reached, m.stop, m.shape_error_rms_mm
                 ));
             }
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// The shape recovered from a run on the thesis piece, written as TOML and as SVG, loads as a
+/// workpiece (validated as a user's file is), lies within the export's tolerance of the
+/// recovered points, and is tracked to its end.
+#[test]
+fn the_measured_shape_written_as_a_workpiece_is_one() {
+    let (rig, params) = lab();
+    let (max, min) = rig.workpiece_reach_m();
+    let wp = Workpiece::thesis().expect("thesis piece").clone();
+    let truth = wp.contour.clone();
+    let out =
+        RunSetup::new(params, rig, Arc::new(wp.clone()), 1).run(DURATION_S, || false, |_, _| {});
+    assert!(out.metrics.end_reached);
+    let shape = &out.shape;
+    let toml = shape
+        .to_toml(
+            "recovered thesis piece",
+            wp.fixture.elbow_sign,
+            &["a test".into()],
+        )
+        .expect("a shape to write");
+    let svg = shape.to_svg("recovered thesis piece").expect("and as SVG");
+    let from_toml = Workpiece::from_toml("recovered.toml", &toml, max, min)
+        .unwrap_or_else(|e| panic!("{}", sim::report(&e)));
+    let from_svg = Workpiece::from_svg("recovered.svg", &svg, max, min)
+        .unwrap_or_else(|e| panic!("{}", sim::report(&e)));
+    assert_eq!(from_svg.name, "recovered thesis piece");
+    for loaded in [&from_toml, &from_svg] {
+        // Every written vertex on the path of the recovered points, within the export's
+        // tolerance (Douglas-Peucker keeps points; a loop's cut is a crossing of two lines).
+        let on_path = |p: control::Vec2| {
+            shape
+                .points_m
+                .windows(2)
+                .map(|w| {
+                    let ab = w[1] - w[0];
+                    let u = ((p - w[0]).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+                    (p - (w[0] + ab * u)).norm()
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        let c = &loaded.contour;
+        let worst = c
+            .segments()
+            .iter()
+            .map(|s| on_path(s.point(0.0)).max(on_path(s.point(1.0))))
+            .fold(0.0, f64::max);
+        assert!(
+            worst * 1e3 <= sim::shape::SHAPE_EXPORT_TOLERANCE_MM + 1e-6,
+            "{} mm",
+            worst * 1e3
+        );
+        // And the written contour within the goal of the truth (sampled every 0.5 mm of its
+        // length).
+        let n = (c.length_m() / 0.5e-3) as usize;
+        let rms = ((0..=n)
+            .map(|k| {
+                truth
+                    .closest_point(&c.point_at(c.length_m() * k as f64 / n as f64))
+                    .2
+                    .powi(2)
+            })
+            .sum::<f64>()
+            / (n + 1) as f64)
+            .sqrt();
+        assert!(rms * 1e3 <= SHAPE_RMS_GOAL_MM, "{} mm", rms * 1e3);
+    }
+    assert!(
+        from_toml.contour.segments().len() < shape.points_m.len() / 4,
+        "thinned: {} lines of {} points",
+        from_toml.contour.segments().len(),
+        shape.points_m.len()
+    );
+    let again =
+        RunSetup::new(params, rig, Arc::new(from_toml), 1).run(DURATION_S, || false, |_, _| {});
+    assert!(
+        again.metrics.end_reached && again.metrics.safety_stop.is_none(),
+        "{:?}",
+        again.metrics.stop
+    );
 }

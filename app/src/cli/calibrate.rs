@@ -77,23 +77,7 @@ pub(crate) fn show_progress(bar: &ProgressBar, p: Progress) {
     bar.set_message(format!("best score {:.4}", p.best_score));
 }
 
-/// Today's date (UTC), YYYY-MM-DD, from the system clock.
-pub(crate) fn today() -> String {
-    let days = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs() / 86_400) as i64;
-    // Days since 1970-01-01 to a civil date (H. Hinnant's algorithm).
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!("{y:04}-{m:02}-{d:02}")
-}
+pub(crate) use contourlab::today;
 
 pub(crate) fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
     let targets = match &a.targets {

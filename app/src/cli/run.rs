@@ -52,6 +52,11 @@ pub(crate) struct RunArgs {
     /// parquet.
     #[arg(long = "capture-format", value_name = "mcap|mat|parquet", requires = "capture", value_parser = parse_extra_format)]
     capture_format: Vec<ExtraFormat>,
+    /// Write the shape the controller measured (the tool centre moved by the tool radius along
+    /// the estimated normal) as a workpiece file that --workpiece loads, TOML or SVG by the
+    /// extension (must not exist); docs/shape.md.
+    #[arg(long, value_name = "FILE.{toml,svg}")]
+    save_shape: Option<PathBuf>,
     /// After the run's stop, simulate exactly SECS more (the arm held), instead of until the
     /// arm is at rest (at most 5 s): what the arm does after a stop, in the files.
     #[arg(long, value_name = "SECS")]
@@ -97,6 +102,10 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
         _ => None,
     };
     // Every file is created (and checked) before anything runs.
+    if let Some(p) = &a.save_shape {
+        shape_format(p)?;
+        sim::sink::check_new_file(p)?;
+    }
     let mut capturer = capture_spec
         .map(|spec| {
             let mut formats = a.capture_format.clone();
@@ -172,12 +181,28 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
             kept.ticks
         );
     }
+    let shape_written = match &a.save_shape {
+        Some(p) => Some(write_shape(
+            p,
+            &out.shape,
+            &wp,
+            &plant,
+            &cfg.meta.label,
+            a.sim.seed,
+        )?),
+        None => None,
+    };
     if a.json {
         out!(
             "{}",
             serde_json::to_string_pretty(&json!({
                 "label": cfg.meta.label, "workpiece": wp.name, "seed": a.sim.seed,
                 "ticks": out.ticks, "params": setup.params, "metrics": out.metrics,
+                "shape": {
+                    "points": out.shape.points_m.len(),
+                    "file": a.save_shape.as_ref().map(|p| p.display().to_string()),
+                    "lines": shape_written,
+                },
                 "faults": setup.faults.iter().map(|f| f.to_string()).collect::<Vec<_>>(),
                 "monitor": {
                     "spikes_rejected": out.monitor.spikes_rejected,
@@ -222,6 +247,13 @@ pub(crate) fn run_cmd(a: RunArgs) -> Result<()> {
     }
     if let Some(p) = &a.events {
         out!("wrote {events_written} events to {}", p.display())?;
+    }
+    if let (Some(p), Some(lines)) = (&a.save_shape, shape_written) {
+        out!(
+            "wrote the measured shape ({} points, {lines} lines) to {}",
+            out.shape.points_m.len(),
+            p.display()
+        )?;
     }
     if let Some(p) = &a.save {
         let what = match p.extension().and_then(|e| e.to_str()) {
@@ -317,4 +349,40 @@ pub(crate) fn parse_extra_format(s: &str) -> Result<ExtraFormat, String> {
     ExtraFormat::of_extension(s.trim_start_matches('.')).ok_or_else(|| {
         format!("{s:?}: a capture is also written as mcap, mat or parquet (besides its csv)")
     })
+}
+
+/// Refuses a `--save-shape` path that is not TOML or SVG, before the run.
+fn shape_format(path: &std::path::Path) -> Result<()> {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("toml" | "svg") => Ok(()),
+        _ => bail!(
+            "--save-shape {}: the extension must be .toml or .svg (a workpiece file)",
+            path.display()
+        ),
+    }
+}
+
+/// Writes the run's measured shape to `path` as a workpiece file; the number of lines.
+fn write_shape(
+    path: &std::path::Path,
+    shape: &sim::RecoveredShape,
+    wp: &sim::Workpiece,
+    plant: &sim::PlantParams,
+    label: &str,
+    seed: u64,
+) -> Result<usize> {
+    let header = shape.header(
+        &wp.name,
+        &format!("contourlab run ({label}, seed {seed})"),
+        &contourlab::today(),
+    );
+    let (max, min) = plant.workpiece_reach_m();
+    shape
+        .write_file(path, wp, &header, max, min)
+        .map_err(|e| anyhow::anyhow!("--save-shape {e}"))
 }

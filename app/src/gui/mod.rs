@@ -641,7 +641,8 @@ impl Workbench {
         )
         .show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| {
-                request = self.workspace.ui(ui, &self.run);
+                let shape = self.metrics.run.report.as_ref().map(|r| &r.shape);
+                request = self.workspace.ui(ui, &self.run, shape);
                 egui::CollapsingHeader::new("Displays")
                     .default_open(true)
                     .show(ui, |ui| {

@@ -1,5 +1,6 @@
 //! The workspace view: workpiece, arm, tool, contact, normals, velocity vectors, path, drawn
-//! from the same [`Scene`] that Rerun logs.
+//! from the same [`Scene`] that Rerun logs, and the shape the controller measured (the
+//! telemetry thread's, as the metrics are), which the operator can save as a workpiece file.
 
 use super::run::RunView;
 use super::top_bar::{AMBER, GREEN, RED};
@@ -7,7 +8,7 @@ use super::{ActionError, StatusLine};
 use egui::Color32;
 use egui_plot::{Arrows, Legend, Line, Plot, Points};
 use sim::scene::{Arrow, Scene};
-use sim::{PlantParams, Workpiece};
+use sim::{PlantParams, RecoveredShape, Workpiece};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -34,6 +35,10 @@ pub struct WorkspacePanel {
     pub workpiece_path: String,
     /// Result of the last workpiece load.
     pub workpiece_message: Option<StatusLine>,
+    /// Path field of the measured shape's Save (`.toml` or `.svg`).
+    pub shape_path: String,
+    /// Result of the last Save of the measured shape.
+    pub shape_message: Option<StatusLine>,
 }
 
 impl WorkspacePanel {
@@ -46,6 +51,8 @@ impl WorkspacePanel {
             plant,
             workpiece_path: String::from("piece.toml"),
             workpiece_message: None,
+            shape_path: String::from("measured-shape.toml"),
+            shape_message: None,
         }
     }
 
@@ -82,9 +89,18 @@ impl WorkspacePanel {
     /// The workspace: the workpiece box, then workpiece, arm, tool, contact, normals,
     /// velocity vectors and path, drawn from the same [`Scene`] that Rerun logs. Returns the
     /// workpiece the operator asked for, if any (the workbench loads it).
-    pub fn ui(&mut self, ui: &mut egui::Ui, run: &RunView) -> Option<WorkpieceRequest> {
+    pub fn ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        run: &RunView,
+        shape: Option<&RecoveredShape>,
+    ) -> Option<WorkpieceRequest> {
         ui.heading("Workspace");
         let request = self.workpiece_ui(ui);
+        self.shape_ui(ui, shape);
+        let shape_mm: Vec<[f64; 2]> = shape
+            .map(|s| s.points_m.iter().map(|p| [p.x * 1e3, p.y * 1e3]).collect())
+            .unwrap_or_default();
         let scene = run
             .last
             .map(|s| Scene::of(&s, &self.plant.arm, self.plant.contact.tool_radius_m));
@@ -103,6 +119,11 @@ impl WorkspacePanel {
                         .width(2.5),
                 );
                 p.line(Line::new("path", path).color(Color32::LIGHT_BLUE));
+                p.line(
+                    Line::new("shape (measured)", shape_mm)
+                        .color(AMBER)
+                        .width(1.5),
+                );
                 let Some(sc) = scene else { return };
                 p.line(
                     Line::new("arm", sc.arm.to_vec())
@@ -128,6 +149,52 @@ impl WorkspacePanel {
                 }
             });
         request
+    }
+
+    /// The measured shape's figures and its Save as a workpiece file.
+    fn shape_ui(&mut self, ui: &mut egui::Ui, shape: Option<&RecoveredShape>) {
+        let points = shape.map_or(0, |s| s.points_m.len());
+        let err = |e: Option<f64>| e.map_or("-".to_string(), |e| format!("{e:.3}"));
+        ui.label(format!(
+            "measured shape: {points} points, error {} mm RMS, {} mm max (truth)",
+            err(shape.and_then(|s| s.error_rms_mm)),
+            err(shape.and_then(|s| s.error_max_mm)),
+        ))
+        .on_hover_text(
+            "The tool centre moved by the tool radius along the estimated normal, a point every \
+             0.25 mm while in contact; the error is its distance from the true contour",
+        );
+        ui.horizontal(|ui| {
+            let l = ui.label("shape file");
+            ui.add(egui::TextEdit::singleline(&mut self.shape_path).desired_width(180.0))
+                .labelled_by(l.id);
+            let save = ui
+                .add_enabled(points >= 2, egui::Button::new("Save shape"))
+                .on_hover_text("Writes the measured shape as a workpiece file (.toml or .svg) that Load file and --workpiece read; the file must not exist");
+            if save.clicked()
+                && let Some(shape) = shape
+            {
+                let path = PathBuf::from(self.shape_path.trim());
+                let header = shape.header(
+                    &self.workpiece.name,
+                    "the contourlab window",
+                    &crate::today(),
+                );
+                let (max, min) = self.plant.workpiece_reach_m();
+                self.shape_message = Some(
+                    match shape.write_file(&path, &self.workpiece, &header, max, min) {
+                        Ok(lines) => StatusLine::ok(format!(
+                            "wrote the measured shape ({points} points, {lines} lines) to {}",
+                            path.display()
+                        )),
+                        Err(e) => StatusLine::error(&e),
+                    },
+                );
+            }
+        });
+        if let Some(m) = &self.shape_message {
+            ui.label(super::top_bar::status_text(m));
+        }
     }
 
     /// The workpiece selector: the shipped library, or a file (TOML). Loading one restarts the

@@ -94,6 +94,8 @@ pub struct MetricsReport {
     pub ended: bool,
     /// The metrics.
     pub metrics: Metrics,
+    /// The shape the controller measured in the run so far (its summary's once it ended).
+    pub shape: sim::RecoveredShape,
 }
 
 /// What the window receives besides the samples, in tick order with them.
@@ -305,7 +307,7 @@ pub fn spawn(
         .name("contourlab-telemetry".into())
         .spawn(move || {
             let mut w = Worker {
-                observer: MetricsObserver::new(&workpiece.contour),
+                observer: MetricsObserver::new(&workpiece.contour, plant.contact.tool_radius_m),
                 samples,
                 events,
                 window: window_tx,
@@ -650,6 +652,7 @@ impl Worker {
             run: self.observer.runs(),
             ended,
             metrics,
+            shape: self.observer.shape().unwrap_or_default(),
         }));
         if self.window_msgs.push(msg).is_err() {
             self.local.window_msg_drops += 1;

@@ -4,8 +4,11 @@
 
 use super::Metrics;
 use crate::sample::{CONTROL_DT_SECS, Sample};
+use crate::shape::ShapeTrace;
+use crate::workpiece::Contour;
 use control::{LowPass, LowPass2, Phase, StopReason, Vec2};
 use std::collections::VecDeque;
+use std::sync::Arc;
 
 /// Cut-off of the low-pass whose residual counts as chatter (torque and velocity), Hz.
 pub const CHATTER_CUTOFF_HZ: f64 = 50.0;
@@ -173,6 +176,8 @@ pub struct MetricsAccumulator {
     junction: Option<JunctionWatch>,
     /// Time of the run's start (the started event), s.
     start_s: f64,
+    /// The shape the controller measured.
+    shape: ShapeTrace,
 }
 
 /// Cut-off of the tip-position filter for `distance_mm`, Hz.
@@ -250,10 +255,11 @@ impl JunctionWatch {
 }
 
 impl MetricsAccumulator {
-    /// An empty accumulator for a run on a contour with these segment starts (arc lengths,
-    /// m), started at `start_s` of simulated time.
-    pub fn new(segment_starts_m: &[f64], start_s: f64) -> Self {
-        let junctions = match segment_starts_m {
+    /// An empty accumulator for a run of a tool of `tool_radius_m` on `contour`, started at
+    /// `start_s` of simulated time. The contour's truth is used only by the metrics marked
+    /// "truth".
+    pub fn new(contour: &Arc<Contour>, tool_radius_m: f64, start_s: f64) -> Self {
+        let junctions = match contour.segment_starts_m() {
             [_, first, .., last] => Some((*first, *last)),
             [_, only] => Some((*only, *only)),
             _ => None,
@@ -275,6 +281,7 @@ impl MetricsAccumulator {
             junctions,
             junction: None,
             start_s,
+            shape: ShapeTrace::new(contour.clone(), tool_radius_m),
         }
     }
 
@@ -332,6 +339,7 @@ impl MetricsAccumulator {
         if let Some(j) = &mut self.junction {
             j.push(s, stalled, CONTROL_DT_SECS);
         }
+        self.shape.push(s);
         let raw_tip = Vec2::new(t.tip_x_m, t.tip_y_m);
         let tip_lpf = self.tip_lpf.get_or_insert_with(|| {
             LowPass2::new(
@@ -349,6 +357,11 @@ impl MetricsAccumulator {
         }
     }
 
+    /// The shape measured so far.
+    pub fn shape(&self) -> &ShapeTrace {
+        &self.shape
+    }
+
     /// The metrics of what was pushed, for a run that stopped for `stop` (if it did).
     pub fn finish(&self, stop: Option<StopReason>) -> Metrics {
         let n = self.sums.ticks().max(1) as f64;
@@ -363,6 +376,8 @@ impl MetricsAccumulator {
                 .as_ref()
                 .and_then(JunctionWatch::lowest_force),
             distance_mm: self.distance * 1e3,
+            shape_error_rms_mm: self.shape.error_rms_mm(),
+            shape_error_max_mm: self.shape.error_max_mm(),
             end_reached: stop == Some(StopReason::EndOfContour),
             safety_stop: stop.filter(StopReason::is_fault).map(|s| s.to_string()),
             stop: stop.map(|s| s.to_string()),

@@ -242,6 +242,16 @@ metric_table! {
     /// sampled every 50 ms, so that encoder noise does not add up.
     distance_mm: f64 ["mm"] "distance",
         figure "", window false;
+    /// RMS distance from the true contour of the shape the controller measured: the tool
+    /// centre from the encoders moved by the tool radius along the estimated normal θ_n, a
+    /// point every 0.25 mm while the measured force says contact (absent without contact;
+    /// distance from the truth).
+    shape_error_rms_mm: Option<f64> ["mm"] "shape error RMS",
+        figure "", window false;
+    /// Largest distance of the measured shape's points from the true contour (absent without
+    /// contact; distance from the truth).
+    shape_error_max_mm: Option<f64> ["mm"] "shape error max",
+        figure "", window false;
     /// Whether the tool reached the end of the contour.
     end_reached: bool [""] "end reached",
         figure "", window false;

@@ -3,8 +3,10 @@
 use super::{Metrics, MetricsAccumulator};
 use crate::events::{EventKind, RunEvent};
 use crate::sample::Sample;
+use crate::shape::RecoveredShape;
 use crate::workpiece::Contour;
 use control::StopReason;
+use std::sync::Arc;
 
 /// Watches a stream of ticks and their events and keeps the metrics of the run in it: the
 /// headless [`crate::RunSetup::run`], the live loop's telemetry thread (whose results the
@@ -16,14 +18,18 @@ use control::StopReason;
 /// (no stop). Ticks outside a run count for nothing.
 #[derive(Clone, Debug)]
 pub struct MetricsObserver {
-    /// The contour's segment starts (for the last junction), m.
-    segment_starts_m: Vec<f64>,
+    /// The contour (its segment starts for the last junction; its truth for the shape error).
+    contour: Arc<Contour>,
+    /// The tool radius, m.
+    tool_radius_m: f64,
     /// The run being accumulated, if one is.
     acc: Option<MetricsAccumulator>,
     /// The stop of the run, once its event came (the summary follows its tick's sample).
     stop: Option<StopReason>,
     /// The summary of the last run that ended.
     summary: Option<Metrics>,
+    /// The recovered shape of the last run that ended.
+    summary_shape: Option<RecoveredShape>,
     /// Runs started so far (the first run is 1).
     runs: u64,
 }
@@ -38,13 +44,15 @@ pub enum Observed {
 }
 
 impl MetricsObserver {
-    /// An observer for runs on `contour`.
-    pub fn new(contour: &Contour) -> Self {
+    /// An observer for runs of a tool of `tool_radius_m` on `contour`.
+    pub fn new(contour: &Contour, tool_radius_m: f64) -> Self {
         Self {
-            segment_starts_m: contour.segment_starts_m().to_vec(),
+            contour: Arc::new(contour.clone()),
+            tool_radius_m,
             acc: None,
             stop: None,
             summary: None,
+            summary_shape: None,
             runs: 0,
         }
     }
@@ -57,9 +65,14 @@ impl MetricsObserver {
                 EventKind::Reset => finished |= self.end(None),
                 EventKind::Started { .. } => {
                     self.runs += 1;
-                    self.acc = Some(MetricsAccumulator::new(&self.segment_starts_m, e.time_s));
+                    self.acc = Some(MetricsAccumulator::new(
+                        &self.contour,
+                        self.tool_radius_m,
+                        e.time_s,
+                    ));
                     self.stop = None;
                     self.summary = None;
+                    self.summary_shape = None;
                 }
                 EventKind::Stopped { reason } if self.acc.is_some() => self.stop = Some(reason),
                 _ => {}
@@ -83,6 +96,7 @@ impl MetricsObserver {
         match self.acc.take() {
             Some(acc) => {
                 self.summary = Some(acc.finish(stop));
+                self.summary_shape = Some(acc.shape().shape());
                 true
             }
             None => false,
@@ -108,6 +122,24 @@ impl MetricsObserver {
     /// The run's metrics: its summary once it ended, else the live figures.
     pub fn current(&self) -> Option<Metrics> {
         self.summary.clone().or_else(|| self.live())
+    }
+
+    /// The shape the controller measured in the run: its last run's once it ended, else the
+    /// one so far (`None` before any run).
+    pub fn shape(&self) -> Option<RecoveredShape> {
+        self.summary_shape
+            .clone()
+            .or_else(|| self.acc.as_ref().map(|a| a.shape().shape()))
+    }
+
+    /// The points of the shape measured so far in the running run, or of the last run once
+    /// it ended (m; empty before any run). No copy: for a view that takes what is new.
+    pub fn shape_points(&self) -> &[control::Vec2] {
+        match (&self.acc, &self.summary_shape) {
+            (Some(a), _) => a.shape().points(),
+            (None, Some(s)) => &s.points_m,
+            (None, None) => &[],
+        }
     }
 
     /// Runs started so far.
