@@ -230,6 +230,131 @@ pub fn write(
     Ok(vec![png, svg])
 }
 
+/// Largest change a bar of `experiment beyond`'s figure shows, % (the table has the rest).
+const BEYOND_CLIP_PCT: f32 = 100.0;
+
+/// Colours of the variants of `experiment beyond`, in its order.
+const BEYOND_COLOURS: [RGBColor; 6] = [
+    RGBColor(110, 110, 110),
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+];
+
+/// The figure of `experiment beyond` (`beyond.png`, `beyond.svg` in `dir`): per operating
+/// point, each compared metric's change against the thesis's fixed gains, one bar per variant.
+pub fn write_beyond(
+    dir: &Path,
+    cells: &[sim::beyond::BeyondCell],
+) -> Result<Vec<PathBuf>, FigureError> {
+    register_font();
+    let size = (1200u32, 3 * 300 + 50);
+    let png = dir.join("beyond.png");
+    let svg = dir.join("beyond.svg");
+    let fail = |path: &Path, e: &dyn std::fmt::Display| FigureError::Draw {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    {
+        let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+            draw_beyond(&root, cells).map_err(|e| fail(&png, &e))?;
+            root.present().map_err(|e| fail(&png, &e))?;
+        }
+        write_png(&png, size, &rgb).map_err(|e| fail(&png, &e))?;
+    }
+    {
+        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        draw_beyond(&root, cells).map_err(|e| fail(&svg, &e))?;
+        root.present().map_err(|e| fail(&svg, &e))?;
+    }
+    Ok(vec![png, svg])
+}
+
+fn draw_beyond<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    cells: &[sim::beyond::BeyondCell],
+) -> DrawResult<DB> {
+    use sim::beyond::{COMPARED, OPERATING_POINTS};
+    root.fill(&WHITE)?;
+    let root = root.titled(
+        "Beyond the thesis: change against the thesis's fixed gains, % (lower is better; bars clipped at +/-100)",
+        ("sans-serif", 24),
+    )?;
+    let areas = root.split_evenly((OPERATING_POINTS.len(), 1));
+    let names = [
+        "RMS t·v - v_c",
+        "RMS force error",
+        "contact loss",
+        "torque chatter",
+        "shape error",
+    ];
+    for (&(f_c, v_c), area) in OPERATING_POINTS.iter().zip(&areas) {
+        let row: Vec<_> = cells
+            .iter()
+            .filter(|c| c.f_c_n == f_c && c.v_c_mm_s == v_c)
+            .collect();
+        let clip = |d: f64| (d as f32).clamp(-BEYOND_CLIP_PCT, BEYOND_CLIP_PCT);
+        let (mut lo, mut hi) = (-10.0f32, 10.0f32);
+        for c in &row {
+            for &d in &c.change_pct {
+                lo = lo.min(clip(d));
+                hi = hi.max(clip(d));
+            }
+        }
+        let pad = (hi - lo) * 0.08;
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("f_c {f_c} N, v_c {v_c} mm/s"), ("sans-serif", 20))
+            .margin(8)
+            .x_label_area_size(28)
+            .y_label_area_size(56)
+            // Room on the right for the legend.
+            .build_cartesian_2d(
+                0f32..COMPARED.len() as f32 + 1.9,
+                (lo - 3.0 * pad)..(hi + pad),
+            )?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .disable_x_axis()
+            .y_desc("%")
+            .draw()?;
+        // The metric under its group of bars.
+        chart.draw_series(names.iter().enumerate().map(|(m, name)| {
+            Text::new(
+                name.to_string(),
+                (m as f32 + 0.15, lo - 1.6 * pad),
+                ("sans-serif", 15),
+            )
+        }))?;
+        let n = row.len().max(1) as f32;
+        let w = 0.8 / n;
+        for (k, c) in row.iter().enumerate() {
+            let colour = BEYOND_COLOURS[k % BEYOND_COLOURS.len()];
+            let bars = c.change_pct.iter().enumerate().map(move |(m, &d)| {
+                let x0 = m as f32 + 0.1 + w * k as f32;
+                Rectangle::new([(x0, 0.0), (x0 + w * 0.9, clip(d))], colour.filled())
+            });
+            chart
+                .draw_series(bars)?
+                .label(format!("{} ({} stops)", c.variant, c.safety_stops))
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 12, y + 5)], colour.filled())
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()?;
+    }
+    Ok(())
+}
+
 type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 fn draw<DB: DrawingBackend>(

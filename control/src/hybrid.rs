@@ -84,6 +84,8 @@ pub struct HybridController {
     velocity_integral: Vec2,
     dob: LowPass2,
     last_tangent_force: Vec2,
+    /// `Λ ẋ` of the last observer step: what its state carries per unit of gain.
+    last_lambda_xd: Vec2,
 }
 
 /// Contour frame R_c(θ_n) (2.33): columns are the normal and the tangent.
@@ -102,6 +104,7 @@ impl HybridController {
             velocity_integral: Vec2::zeros(),
             dob: LowPass2::new(gains.g_dob_rad_s, dt_secs, Vec2::zeros()),
             last_tangent_force: Vec2::zeros(),
+            last_lambda_xd: Vec2::zeros(),
         }
     }
 
@@ -109,6 +112,18 @@ impl HybridController {
     pub fn set_gains(&mut self, gains: &HybridGains) {
         self.gains = *gains;
         self.dob.set_cutoff(gains.g_dob_rad_s, self.dt_secs);
+    }
+
+    /// Changes the observer's gain alone (the chatter-adaptive observer), bumplessly: its
+    /// filter's state, which carries `Λ g ẋ`, is moved by `Λ ẋ` times the change, so that the
+    /// disturbance estimate does not jump.
+    pub fn set_dob_gain(&mut self, g_dob_rad_s: f64) {
+        let dg = g_dob_rad_s - self.gains.g_dob_rad_s;
+        if dg != 0.0 {
+            self.dob.state += self.last_lambda_xd * dg;
+            self.gains.g_dob_rad_s = g_dob_rad_s;
+            self.dob.set_cutoff(g_dob_rad_s, self.dt_secs);
+        }
     }
 
     /// The gains in force.
@@ -124,6 +139,7 @@ impl HybridController {
         let g = self.gains.g_dob_rad_s;
         self.dob = LowPass2::new(g, self.dt_secs, lambda * xd * g);
         self.last_tangent_force = Vec2::zeros();
+        self.last_lambda_xd = lambda * xd;
     }
 
     /// One step of the contact-loss search: velocity control toward `v_ref_m_s` in both task
@@ -202,7 +218,9 @@ impl HybridController {
             TangentController::PDob => {
                 let xdd_des = v_ref_dot + e_v * g.k_v; // (2.41)
                 // Observer (2.44), blind to f_n: only the tangent command of the last tick enters.
-                let lgx = lambda * xd * g.g_dob_rad_s;
+                let lx = lambda * xd;
+                self.last_lambda_xd = lx;
+                let lgx = lx * g.g_dob_rad_s;
                 let dis = self.dob.step(self.last_tangent_force + lgx) - lgx;
                 (t.dot(&(lambda * xdd_des)), t.dot(&dis))
             }

@@ -28,6 +28,7 @@
 //! workpiece and the tangent is `t = (-sin θ_n, cos θ_n)`; a positive `v_c` moves along `+t`.
 #![cfg_attr(not(feature = "std"), no_std)]
 
+pub mod adapt;
 mod filter;
 mod hybrid;
 mod joint;

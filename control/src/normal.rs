@@ -27,6 +27,9 @@ pub struct NormalGains {
     /// Whether the hold-off applies at every tick (no update while the tool is slower than the
     /// hold-off speed in the commanded direction) or only once, after [`NormalEstimator::initialise`].
     pub holdoff_every_tick: bool,
+    /// With the hold-off at every tick, the speed in the commanded direction under which an
+    /// open gate closes (hysteresis below `holdoff_speed_m_s`), m/s.
+    pub holdoff_close_speed_m_s: f64,
 }
 
 /// Iterative contact-normal estimator (2.46), with the sign erratum corrected:
@@ -78,7 +81,7 @@ impl NormalEstimator {
         self.theta = (self.theta + d_theta_rad).clamp(-PI, PI);
     }
 
-    /// Whether the hold-off has ended.
+    /// Whether the hold-off has ended (the gate is open).
     pub fn is_armed(&self) -> bool {
         self.armed
     }
@@ -97,9 +100,16 @@ impl NormalEstimator {
         let tangent_speed_m_s = t.dot(xd_m_s);
         let f_t = t.dot(force_n);
         // Hold-off: blind until the tool moves in the commanded direction (Section 3.2).
-        let moving = sgn(v_c_m_s) * tangent_speed_m_s > self.gains.holdoff_speed_m_s;
+        let speed = sgn(v_c_m_s) * tangent_speed_m_s;
+        let moving = speed > self.gains.holdoff_speed_m_s;
         if self.gains.holdoff_every_tick {
-            self.armed = moving;
+            // Per tick, with hysteresis: open above the hold-off speed, closed again below the
+            // close speed.
+            let close = self
+                .gains
+                .holdoff_close_speed_m_s
+                .min(self.gains.holdoff_speed_m_s);
+            self.armed = if self.armed { speed > close } else { moving };
         } else if moving {
             self.armed = true;
         }
@@ -127,6 +137,7 @@ mod tests {
             f_bias_n: 0.0,
             holdoff_speed_m_s,
             holdoff_every_tick: false,
+            holdoff_close_speed_m_s: holdoff_speed_m_s,
         }
     }
 
@@ -184,6 +195,7 @@ mod tests {
                 f_bias_n: 0.5,
                 holdoff_speed_m_s: 0.0,
                 holdoff_every_tick: false,
+                holdoff_close_speed_m_s: 0.0,
             });
             est.initialise(&f);
             let mut out = NormalEstimatorOutput::default();
@@ -216,6 +228,34 @@ mod tests {
             let stalled = est.step(&f, 0.003, &Vec2::zeros(), true);
             assert_eq!(stalled.updating, !every_tick, "every tick: {every_tick}");
         }
+    }
+
+    /// With hysteresis the gate opens above the hold-off speed and closes only under the
+    /// close speed: a speed between the two keeps it as it was.
+    #[test]
+    fn the_gate_has_hysteresis() {
+        let mut est = NormalEstimator::new(&NormalGains {
+            holdoff_every_tick: true,
+            holdoff_close_speed_m_s: 0.25e-3,
+            ..gains(0.5e-3)
+        });
+        est.initialise(&Vec2::new(0.0, 1.0));
+        let f = Vec2::new(-1.0, 1.0);
+        let at = |v: f64| Vec2::new(-v, 0.0); // t = (-1, 0) at θ = 90°
+        assert!(
+            !est.step(&f, 0.003, &at(0.4e-3), true).updating,
+            "not yet open"
+        );
+        assert!(est.step(&f, 0.003, &at(0.6e-3), true).updating, "opens");
+        assert!(
+            est.step(&f, 0.003, &at(0.4e-3), true).updating,
+            "stays open"
+        );
+        assert!(!est.step(&f, 0.003, &at(0.2e-3), true).updating, "closes");
+        assert!(
+            !est.step(&f, 0.003, &at(0.4e-3), true).updating,
+            "stays closed"
+        );
     }
 
     #[test]

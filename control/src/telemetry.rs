@@ -84,4 +84,17 @@ pub struct Telemetry {
     pub tau1_nm: f64,
     /// Commanded elbow torque, N m.
     pub tau2_nm: f64,
+    /// K_θ in force (the set's, or the adaptive schedule's), rad/N per tick.
+    pub k_theta: f64,
+    /// f_bias in force (the set's, or the adaptive estimate), N.
+    pub f_bias_n: f64,
+    /// g_DOB in force (the set's, or the chatter-adaptive observer's), rad/s.
+    pub g_dob_rad_s: f64,
+    /// The chatter detector's RMS of the high-passed disturbance estimate, N (0 unless the
+    /// chatter-adaptive observer runs).
+    pub chatter_rms_n: f64,
+    /// Whether the estimator's motion gate (the hold-off of (2.46)) is open.
+    pub estimator_gate_open: bool,
+    /// The saturation of f_t in force (2.36), N.
+    pub f_t_limit_n: f64,
 }

@@ -204,6 +204,10 @@ impl Serialize for ChangeJson {
                 m.serialize_entry("old", old.name())?;
                 m.serialize_entry("new", new.name())?;
             }
+            ParamChange::Mode { old, new, .. } => {
+                m.serialize_entry("old", old)?;
+                m.serialize_entry("new", new)?;
+            }
             ParamChange::Flag { old, new, .. } => {
                 m.serialize_entry("old", &old)?;
                 m.serialize_entry("new", &new)?;

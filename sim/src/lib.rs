@@ -31,6 +31,7 @@
 //! `contourlab-control`, `PARAMS`.
 
 pub mod bench;
+pub mod beyond;
 pub mod calibrate;
 pub mod capture;
 mod error;

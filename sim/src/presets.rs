@@ -58,6 +58,26 @@ pub const PRESETS: &[(&str, &str)] = &[
         "3.3.5-20n-20mm-s",
         include_str!("../../assets/presets/3.3.5-20n-20mm-s.toml"),
     ),
+    (
+        "beyond-adaptive-k-theta",
+        include_str!("../../assets/presets/beyond-adaptive-k-theta.toml"),
+    ),
+    (
+        "beyond-adaptive-f-bias",
+        include_str!("../../assets/presets/beyond-adaptive-f-bias.toml"),
+    ),
+    (
+        "beyond-chatter-dob",
+        include_str!("../../assets/presets/beyond-chatter-dob.toml"),
+    ),
+    (
+        "beyond-adaptive-all",
+        include_str!("../../assets/presets/beyond-adaptive-all.toml"),
+    ),
+    (
+        "beyond-motion-gate",
+        include_str!("../../assets/presets/beyond-motion-gate.toml"),
+    ),
 ];
 
 /// The preset `run` uses without `--preset` or `--params`.

@@ -125,8 +125,7 @@ impl RunSetup {
     ) -> RunOutcome {
         let mut rig = self.rig();
         let mut next_bookmark = 0;
-        let mut observer =
-            MetricsObserver::new(&self.workpiece.contour, self.rig.contact.tool_radius_m);
+        let mut observer = MetricsObserver::new(&self.workpiece.contour, &self.rig);
         let ticks = (duration_secs / CONTROL_DT_SECS).round() as u64;
         let mut max_s: f64 = 0.0;
         let mut done = 0;

@@ -1,15 +1,13 @@
 //! The workpiece's shape as the controller measured it (after the thesis's reference [5]): the
 //! tool centre's path from the encoders moved by the tool radius along the estimated contact
-//! normal θ_n, a point every [`SHAPE_SPACING_M`] of the recovered contour while the measured
-//! force says contact. Exported as a workpiece file that `--workpiece` loads
+//! normal θ_n, a point every [`SHAPE_SPACING_M`] of the recovered contour while (2.46) updates
+//! θ_n (the measured force says contact and the estimator's gate is open). Exported as a workpiece file that `--workpiece` loads
 //! ([`RecoveredShape::to_toml`], [`RecoveredShape::to_svg`]) and measured against the true
 //! contour (`shape_error_rms_mm`, `shape_error_max_mm`; the truth is used for those metrics
 //! only).
 
 use crate::sample::Sample;
-use crate::workpiece::{
-    Contour, FIXTURE_ALONG_MM, FIXTURE_BEHIND_MM, FIXTURE_OFF_MM, SVG_TOLERANCE_MM,
-};
+use crate::workpiece::{Contour, FIXTURE_ALONG_MM, FIXTURE_BEHIND_MM, SVG_TOLERANCE_MM};
 use control::{Phase, Vec2};
 use std::fmt::Write as _;
 use std::sync::Arc;
@@ -62,11 +60,15 @@ impl ShapeTrace {
         }
     }
 
-    /// Takes a tick: a point if it is a tracking tick in contact (by the measured force) and
-    /// its contact point is [`SHAPE_SPACING_M`] from the last point.
+    /// Takes a tick: a point if it is a tracking tick on which (2.46) updates θ_n (in contact
+    /// by the measured force, the estimator's gate open) and its contact point is
+    /// [`SHAPE_SPACING_M`] from the last point.
     pub fn push(&mut self, s: &Sample) {
         let t = &s.tel;
-        if t.phase != Phase::Tracking || !t.in_contact {
+        // Only while the estimator learns the normal (gate open, in contact): before the tool
+        // moves the commanded way after first contact, θ_n is (2.47)'s first guess and the
+        // point swings with it.
+        if t.phase != Phase::Tracking || !t.estimator_updating {
             return;
         }
         if self.direction == 0.0 {
@@ -147,13 +149,20 @@ impl RecoveredShape {
     /// larger arc length, the workpiece on the right), thinned by Douglas-Peucker to within
     /// [`SHAPE_EXPORT_TOLERANCE_MM`], loops cut out at their crossing (where the tool stood
     /// at a corner while the estimated normal swung back and forth, the contact point's path
-    /// crosses itself; a workpiece may not), no line shorter than 0.1 mm.
+    /// crosses itself; a workpiece may not), no line shorter than 0.1 mm. The hooks at either
+    /// end (the first estimate of θ_n settling, the last one at the end) are cut off, and a
+    /// vertex where the path turns back on itself (by more than 160°, or by more than 120°
+    /// next to a line under 1 mm: the lip the lagging estimate leaves at an outside corner) is
+    /// dropped.
     pub fn polyline_mm(&self) -> Vec<[f64; 2]> {
         let mut pts: Vec<Vec2> = self.points_m.iter().map(|p| p * 1e3).collect();
         if self.direction < 0.0 {
             pts.reverse();
         }
-        let kept = without_loops(douglas_peucker(&pts, SHAPE_EXPORT_TOLERANCE_MM));
+        let kept = without_spikes(without_loops(douglas_peucker(
+            &without_hooks(pts),
+            SHAPE_EXPORT_TOLERANCE_MM,
+        )));
         let mut out: Vec<Vec2> = Vec::with_capacity(kept.len());
         for (k, p) in kept.iter().enumerate() {
             let last_point = k + 1 == kept.len();
@@ -180,27 +189,26 @@ impl RecoveredShape {
             * 1e3
     }
 
-    /// A start pose and approach for the recovered contour, made as a file without
-    /// `[fixture]` gets one, but [`FIXTURE_ALONG_MM`] along the polyline rather than along its
-    /// first (short) line; `None` for a polyline under twice that long.
-    fn fixture_mm(poly: &[[f64; 2]], elbow_sign: f64) -> Option<([f64; 2], [f64; 2], f64)> {
+    /// The approach target for the recovered contour: [`FIXTURE_BEHIND_MM`] behind it at
+    /// [`FIXTURE_ALONG_MM`] along it (as a file without `[fixture]` gets one, but along the
+    /// polyline rather than its first short line); `None` for a polyline under twice that long.
+    fn approach_target_mm(poly: &[[f64; 2]]) -> Option<[f64; 2]> {
+        let total: f64 = poly
+            .windows(2)
+            .map(|w| Vec2::new(w[1][0] - w[0][0], w[1][1] - w[0][1]).norm())
+            .sum();
+        if total < 2.0 * FIXTURE_ALONG_MM {
+            return None;
+        }
         let mut along = 0.0;
         for w in poly.windows(2) {
             let (a, b) = (Vec2::new(w[0][0], w[0][1]), Vec2::new(w[1][0], w[1][1]));
             let len = (b - a).norm();
             if along + len >= FIXTURE_ALONG_MM {
-                let total: f64 = poly
-                    .windows(2)
-                    .map(|w| (Vec2::new(w[1][0] - w[0][0], w[1][1] - w[0][1])).norm())
-                    .sum();
-                if total < 2.0 * FIXTURE_ALONG_MM {
-                    return None;
-                }
                 let t = (b - a) / len;
                 let p = a + t * (FIXTURE_ALONG_MM - along);
                 let n = Vec2::new(t.y, -t.x); // into the workpiece, on the right
-                let at = |d: f64| [p.x + n.x * d, p.y + n.y * d];
-                return Some((at(-FIXTURE_OFF_MM), at(FIXTURE_BEHIND_MM), elbow_sign));
+                return Some([p.x + n.x * FIXTURE_BEHIND_MM, p.y + n.y * FIXTURE_BEHIND_MM]);
             }
             along += len;
         }
@@ -219,12 +227,14 @@ impl RecoveredShape {
     }
 
     /// The shape as a workpiece TOML file (lines only, no roughness: the roughness is in the
-    /// points), with a fixture 12 mm along it when it is long enough (else the fixture of a
-    /// file without one). `name` names the workpiece; `header` lines become comments.
+    /// points). Its fixture keeps the measured piece's start pose (`fixture`, which the joint
+    /// move reached clear of it) and heads 35 mm behind the recovered contour 12 mm along it;
+    /// a contour under 24 mm gets none (the fixture of a file without one). `name` names the
+    /// workpiece; `header` lines become comments.
     pub fn to_toml(
         &self,
         name: &str,
-        elbow_sign: f64,
+        fixture: &crate::Fixture,
         header: &[String],
     ) -> Result<String, ShapeExportError> {
         let poly = self.polyline_mm();
@@ -234,11 +244,12 @@ impl RecoveredShape {
             let _ = writeln!(t, "# {h}");
         }
         let _ = writeln!(t, "\nname = {}", toml_string(name));
-        if let Some((start, target, elbow)) = Self::fixture_mm(&poly, elbow_sign) {
+        if let Some(target) = Self::approach_target_mm(&poly) {
+            let start = fixture.start_tip_mm;
             let _ = writeln!(
                 t,
-                "\n[fixture]\nstart_tip_mm = [{:.4}, {:.4}]\napproach_target_mm = [{:.4}, {:.4}]\nelbow_sign = {elbow:.1}",
-                start[0], start[1], target[0], target[1]
+                "\n[fixture]\nstart_tip_mm = [{:.4}, {:.4}]\napproach_target_mm = [{:.4}, {:.4}]\nelbow_sign = {:.1}",
+                start[0], start[1], target[0], target[1], fixture.elbow_sign
             );
         }
         for w in poly.windows(2) {
@@ -312,16 +323,17 @@ impl RecoveredShape {
 
     /// Writes the shape of a run on `workpiece` to `path` (must not exist) as a workpiece
     /// file, TOML or SVG by its extension, named "NAME as measured"; checked first as
-    /// `--workpiece` reads it (for an arm of this reach, m), so that a file that would not
-    /// load is not left behind. Returns the number of lines written.
+    /// `--workpiece` reads it on the rig `plant` (its reach and the joint move to the start),
+    /// so that a file a run could not use is not left behind. Returns the number of lines
+    /// written.
     pub fn write_file(
         &self,
         path: &std::path::Path,
         workpiece: &crate::Workpiece,
         header: &[String],
-        reach_max_m: f64,
-        reach_min_m: f64,
+        plant: &crate::PlantParams,
     ) -> Result<usize, ShapeExportError> {
+        let (reach_max_m, reach_min_m) = plant.workpiece_reach_m();
         let file = path.display().to_string();
         let err = |what: String| ShapeExportError(format!("{file}: {what}; nothing written"));
         let svg = match path
@@ -342,7 +354,7 @@ impl RecoveredShape {
         let text = if svg {
             self.to_svg(&name)
         } else {
-            self.to_toml(&name, workpiece.fixture.elbow_sign, header)
+            self.to_toml(&name, &workpiece.fixture, header)
         }
         .map_err(|e| err(e.0))?;
         let loaded = if svg {
@@ -350,10 +362,16 @@ impl RecoveredShape {
         } else {
             crate::Workpiece::from_toml(&file, &text, reach_max_m, reach_min_m)
         }
+        .and_then(|w| w.check_start_move(&file, plant).map(|()| w))
         .map_err(|e| {
             err(format!(
-                "the measured shape is not a valid workpiece: {}",
-                crate::report(&e)
+                "the measured shape is not a workpiece a run can use: {}{}",
+                crate::report(&e),
+                if svg {
+                    " (an SVG has no fixture; as .toml it keeps one)"
+                } else {
+                    ""
+                }
             ))
         })?;
         let mut f =
@@ -398,6 +416,68 @@ fn crossing(a0: Vec2, a1: Vec2, b0: Vec2, b1: Vec2) -> Option<Vec2> {
     let t = (w.x * q.y - w.y * q.x) / den;
     let u = (w.x * r.y - w.y * r.x) / den;
     (t > 0.0 && t < 1.0 && u > 0.0 && u < 1.0).then(|| a0 + r * t)
+}
+
+/// Length over which the ends are searched for a hook, mm.
+const HOOK_SEARCH_MM: f64 = 5.0;
+/// Turn at a vertex beyond which it is a spike (the path doubling back; the sharpest corner
+/// shipped turns by 150°), rad.
+const SPIKE_TURN_RAD: f64 = 160.0 * core::f64::consts::PI / 180.0;
+
+/// `pts` with the hook at either end cut off: within the first (last) 5 mm, the points before
+/// the one furthest back along the chord of those 5 mm (after the one furthest on).
+fn without_hooks(pts: Vec<Vec2>) -> Vec<Vec2> {
+    let start_of = |pts: &[Vec2]| -> usize {
+        let Some(k) = pts
+            .iter()
+            .position(|p| (p - pts[0]).norm() >= HOOK_SEARCH_MM)
+        else {
+            return 0;
+        };
+        let d = (pts[k] - pts[0]).normalize();
+        (0..=k)
+            .min_by(|&a, &b| {
+                (pts[a] - pts[0])
+                    .dot(&d)
+                    .total_cmp(&(pts[b] - pts[0]).dot(&d))
+            })
+            .unwrap_or(0)
+    };
+    if pts.len() < 3 {
+        return pts;
+    }
+    let first = start_of(&pts);
+    let mut rest: Vec<Vec2> = pts[first..].iter().rev().copied().collect();
+    let last = start_of(&rest);
+    rest.drain(..last);
+    rest.reverse();
+    rest
+}
+
+/// A turn beyond which a vertex next to a line under [`LIP_MM`] is a lip, rad: where the tool
+/// pivots on an outside corner, the estimated contact point runs on past the corner along the
+/// face it leaves (by the tool radius times the estimate's lag) and comes back, and a run on
+/// the written shape would catch on that lip.
+const LIP_TURN_RAD: f64 = 120.0 * core::f64::consts::PI / 180.0;
+/// The longest line a lip has, mm.
+const LIP_MM: f64 = 1.0;
+
+/// `pts` without the vertices where the path turns back on itself: by more than 160°, or by
+/// more than 120° next to a line under 1 mm (a lip).
+fn without_spikes(mut pts: Vec<Vec2>) -> Vec<Vec2> {
+    let mut i = 1;
+    while i + 1 < pts.len() {
+        let (a, b) = (pts[i] - pts[i - 1], pts[i + 1] - pts[i]);
+        let turn = libm::atan2(a.x * b.y - a.y * b.x, a.dot(&b)).abs();
+        let short = a.norm().min(b.norm()) < LIP_MM;
+        if turn > SPIKE_TURN_RAD || (short && turn > LIP_TURN_RAD) {
+            pts.remove(i);
+            i = i.saturating_sub(1).max(1);
+        } else {
+            i += 1;
+        }
+    }
+    pts
 }
 
 /// `pts` with every loop cut out: where line `i` crosses a later line `j`, the points between
@@ -500,6 +580,32 @@ mod tests {
     }
 
     #[test]
+    fn hooks_at_the_ends_and_spikes_go() {
+        let v = |x: f64, y: f64| Vec2::new(x, y);
+        // Back 1 mm, then on along x for 10 mm, then a 1 mm hook back at the end.
+        let mut pts = vec![v(0.0, 0.0), v(-1.0, 0.1)];
+        pts.extend((0..=10).map(|i| v(f64::from(i), 0.2)));
+        pts.push(v(9.0, 0.3));
+        let kept = without_hooks(pts);
+        assert_eq!(kept.first(), Some(&v(-1.0, 0.1)));
+        assert_eq!(kept.last(), Some(&v(10.0, 0.2)));
+        let spiky = vec![v(0.0, 0.0), v(2.0, 0.0), v(1.0, 0.01), v(3.0, 0.0)];
+        assert_eq!(
+            without_spikes(spiky),
+            vec![v(0.0, 0.0), v(1.0, 0.01), v(3.0, 0.0)]
+        );
+        // A lip at a 90° corner goes; the corner stays; a wedge of 150° with long faces stays.
+        let lip = vec![v(5.0, 0.0), v(-0.6, 0.0), v(0.0, 0.1), v(0.0, 5.0)];
+        assert_eq!(
+            without_spikes(lip),
+            vec![v(5.0, 0.0), v(0.0, 0.1), v(0.0, 5.0)]
+        );
+        let a = 150f64.to_radians();
+        let wedge = vec![v(5.0, 0.0), v(0.0, 0.0), v(-5.0 * a.cos(), 5.0 * a.sin())];
+        assert_eq!(without_spikes(wedge.clone()), wedge);
+    }
+
+    #[test]
     fn the_contact_point_is_the_centre_moved_along_the_normal() {
         let p = estimated_contact_point(Vec2::new(0.1, 0.4), core::f64::consts::FRAC_PI_2, 0.01);
         assert!((p - Vec2::new(0.1, 0.41)).norm() < 1e-15);
@@ -508,7 +614,14 @@ mod tests {
     #[test]
     fn an_empty_shape_is_refused_with_the_reason() {
         let e = RecoveredShape::default()
-            .to_toml("x", 1.0, &[])
+            .to_toml(
+                "x",
+                &crate::Fixture::derived(&crate::Segment::Line {
+                    a: Vec2::new(0.0, 0.5),
+                    b: Vec2::new(0.1, 0.5),
+                }),
+                &[],
+            )
             .expect_err("no points");
         assert!(e.0.contains("never tracked"), "{e}");
     }

@@ -90,10 +90,8 @@ fn a_start_after_idle_ticks_is_the_headless_run_bit_for_bit() {
         late.step();
     }
     late.start();
-    let mut obs_fresh =
-        MetricsObserver::new(&setup.workpiece.contour, setup.rig.contact.tool_radius_m);
-    let mut obs_late =
-        MetricsObserver::new(&setup.workpiece.contour, setup.rig.contact.tool_radius_m);
+    let mut obs_fresh = MetricsObserver::new(&setup.workpiece.contour, &setup.rig);
+    let mut obs_late = MetricsObserver::new(&setup.workpiece.contour, &setup.rig);
     for k in 0..ticks {
         let a = fresh.step();
         let (sa, ea) = (a.sample, a.events.to_vec());

@@ -233,14 +233,13 @@ fn the_measured_shape_written_as_a_workpiece_is_one() {
     assert!(out.metrics.end_reached);
     let shape = &out.shape;
     let toml = shape
-        .to_toml(
-            "recovered thesis piece",
-            wp.fixture.elbow_sign,
-            &["a test".into()],
-        )
+        .to_toml("recovered thesis piece", &wp.fixture, &["a test".into()])
         .expect("a shape to write");
     let svg = shape.to_svg("recovered thesis piece").expect("and as SVG");
     let from_toml = Workpiece::from_toml("recovered.toml", &toml, max, min)
+        .unwrap_or_else(|e| panic!("{}", sim::report(&e)));
+    from_toml
+        .check_start_move("recovered.toml", &rig)
         .unwrap_or_else(|e| panic!("{}", sim::report(&e)));
     let from_svg = Workpiece::from_svg("recovered.svg", &svg, max, min)
         .unwrap_or_else(|e| panic!("{}", sim::report(&e)));

@@ -12,8 +12,17 @@ use std::sync::Arc;
 
 #[derive(clap::Args)]
 pub(crate) struct ExperimentArgs {
-    /// `list`, or an experiment id: cutoff, dob-gain, learning-rate, controllers, force-speed.
+    /// `list`, or an experiment id: cutoff, dob-gain, learning-rate, controllers, force-speed,
+    /// or beyond (the thesis's fixed gains against tuned gains and the adaptive options;
+    /// docs/beyond.md).
     id: String,
+    /// beyond: a workpiece to run on, a file or a shipped name (repeatable; default: every
+    /// shipped piece).
+    #[arg(long)]
+    workpiece: Vec<PathBuf>,
+    /// beyond: the seeds, a range `1-4` or a list `1,3,5`.
+    #[arg(long, default_value = "1-4", value_parser = super::calibrate::parse_seeds)]
+    seeds: super::calibrate::SeedList,
     #[command(flatten)]
     sim: SimArgs,
     /// Write one Rerun recording per variant into this folder (`<preset>.rrd`).
@@ -33,7 +42,14 @@ pub(crate) fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
         for e in EXPERIMENTS {
             out!("{:14} {}  {}", e.id, e.section, e.title)?;
         }
+        out!(
+            "{:14} 4.1    fixed thesis gains vs tuned gains vs the adaptive options (future work)",
+            "beyond"
+        )?;
         return Ok(());
+    }
+    if a.id == "beyond" {
+        return beyond_cmd(a);
     }
     let Some(exp) = experiments::find(&a.id) else {
         bail!(
@@ -42,6 +58,7 @@ pub(crate) fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
             EXPERIMENTS
                 .iter()
                 .map(|e| e.id)
+                .chain(["beyond"])
                 .collect::<Vec<_>>()
                 .join(", ")
         );
@@ -145,6 +162,111 @@ pub(crate) fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
                     None => x.to_string(),
                 };
                 line.push_str(&format!(" {s:>24}"));
+            }
+            out!("{line}")?;
+        }
+    }
+    Ok(())
+}
+
+/// `experiment beyond`: every variant × operating point × workpiece × seed, the table of means
+/// against the thesis's fixed gains, and with `--plot` its figure.
+fn beyond_cmd(a: ExperimentArgs) -> Result<()> {
+    use sim::beyond::{self, COMPARED, OPERATING_POINTS};
+    let plant = a.sim.plant()?;
+    let workpieces: Vec<Arc<Workpiece>> = if a.workpiece.is_empty() {
+        let (max, min) = plant.workpiece_reach_m();
+        sim::WORKPIECES
+            .iter()
+            .map(|(name, _)| match Workpiece::shipped(name, max, min) {
+                Some(Ok(w)) => Ok(Arc::new(w)),
+                Some(Err(e)) => Err(anyhow::anyhow!(sim::report(&e))),
+                None => Err(anyhow::anyhow!("{name}: not shipped")),
+            })
+            .collect::<Result<_>>()?
+    } else {
+        a.workpiece
+            .iter()
+            .map(|p| super::load_workpiece(Some(p), &plant))
+            .collect::<Result<_>>()?
+    };
+    if let Some(dir) = &a.plot {
+        sink::check_folder(dir)?;
+        for ext in ["png", "svg"] {
+            sink::check_new_file(&dir.join(format!("beyond.{ext}")))?;
+        }
+    }
+    let variants = beyond::variants()?;
+    let seeds = a.seeds.0.clone();
+    let total = variants.len() * OPERATING_POINTS.len() * workpieces.len() * seeds.len();
+    let bar = if a.json {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(total as u64)
+    };
+    let started = std::time::Instant::now();
+    let runs = beyond::run_grid(
+        &variants,
+        plant,
+        &workpieces,
+        &seeds,
+        a.sim.duration,
+        &contourlab::interrupted,
+        &|| bar.inc(1),
+    );
+    bar.finish_and_clear();
+    let Some(runs) = runs else {
+        bail!("interrupted (Ctrl+C): no table, the grid was not complete");
+    };
+    let cells = beyond::summarise(&variants, &runs);
+    if let Some(dir) = &a.plot {
+        for p in figures::write_beyond(dir, &cells)? {
+            if !a.json {
+                out!("wrote {}", p.display())?;
+            }
+        }
+    }
+    if a.json {
+        out!(
+            "{}",
+            serde_json::to_string_pretty(&json!({
+                "experiment": "beyond", "metrics": COMPARED, "cells": cells, "runs": runs,
+                "workpieces": workpieces.iter().map(|w| w.name.clone()).collect::<Vec<_>>(),
+                "seeds": seeds, "wall_s": started.elapsed().as_secs_f64(),
+            }))?
+        )?;
+        return Ok(());
+    }
+    out!(
+        "Beyond the thesis: {} runs ({} variants x {} operating points x {} workpieces x seeds {:?}) in {:.1} s",
+        runs.len(),
+        variants.len(),
+        OPERATING_POINTS.len(),
+        workpieces.len(),
+        seeds,
+        started.elapsed().as_secs_f64()
+    )?;
+    out!(
+        "means over the workpieces and seeds; in brackets the change against the thesis's fixed gains"
+    )?;
+    let short = [
+        "RMS t·v-v_c mm/s",
+        "RMS force N",
+        "contact loss s",
+        "chatter N m",
+        "shape mm",
+    ];
+    for &(f_c, v_c) in &OPERATING_POINTS {
+        out!("\nf_c {f_c} N, v_c {v_c} mm/s")?;
+        let mut header = format!("{:22} {:>6} {:>6}", "variant", "stops", "!end");
+        for h in short {
+            header.push_str(&format!(" {h:>18}"));
+        }
+        out!("{header}")?;
+        for c in cells.iter().filter(|c| c.f_c_n == f_c && c.v_c_mm_s == v_c) {
+            let mut line = format!("{:22} {:>6} {:>6}", c.variant, c.safety_stops, c.not_ended);
+            for (m, d) in c.means.iter().zip(&c.change_pct) {
+                line.push_str(&format!(" {:>18}", format!("{m:.3} ({d:+.0}%)")));
             }
             out!("{line}")?;
         }

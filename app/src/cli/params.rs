@@ -41,7 +41,7 @@ pub(crate) fn markdown() -> String {
 pub(crate) fn params_cmd() -> Result<()> {
     out!("{}", markdown().trim_end())?;
     out!(
-        "\n`velocity.controller`: `p_dob` (default), `dynamics_pi` or `conventional_pi`. `estimation.holdoff_every_tick`: `false` (default: (2.46) holds off once, after the switch to tracking) or `true` (at every tick while the tool is slower than the hold-off speed). `recovery.enabled`: `true` (default: the contact-loss reaction, beyond the thesis) or `false` (the thesis's law unchanged). Bold: on the panel's main block."
+        "\n`velocity.controller`: `p_dob` (default), `dynamics_pi` or `conventional_pi`. `estimation.holdoff_every_tick`: `false` (default: (2.46) holds off once, after the switch to tracking) or `true` (at every tick while the tool is slower than the hold-off speed). `recovery.enabled`: `true` (default: the contact-loss reaction, beyond the thesis) or `false` (the thesis's law unchanged). `estimation.k_theta_mode`, `estimation.f_bias_mode`: `fixed` (default: the thesis's gains) or `adaptive`; `velocity.g_dob_mode`: `fixed` (default) or `chatter-adaptive` (the thesis's future work, [beyond](beyond.md)). Bold: on the panel's main block."
     )?;
     Ok(())
 }

@@ -381,8 +381,7 @@ fn write_shape(
         &format!("contourlab run ({label}, seed {seed})"),
         &contourlab::today(),
     );
-    let (max, min) = plant.workpiece_reach_m();
     shape
-        .write_file(path, wp, &header, max, min)
+        .write_file(path, wp, &header, plant)
         .map_err(|e| anyhow::anyhow!("--save-shape {e}"))
 }

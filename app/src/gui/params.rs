@@ -442,6 +442,9 @@ impl ParamsPanel {
                 control::ParamChange::Flag { path, old, new } => {
                     (path.to_string(), old.to_string(), new.to_string())
                 }
+                control::ParamChange::Mode { path, old, new } => {
+                    (path.to_string(), old.to_string(), new.to_string())
+                }
             })
             .collect()
     }
@@ -460,6 +463,7 @@ impl ParamsPanel {
         let editable = self.page == Page::Working;
         ui.add_enabled_ui(editable, |ui| {
             self.controller_ui(ui, link, log, now_s);
+            self.modes_ui(ui, link, log, now_s);
             ui.spacing_mut().slider_width = 90.0;
             egui::Grid::new("fields")
                 .num_columns(5)
@@ -591,6 +595,64 @@ impl ParamsPanel {
                 }
             }
         });
+    }
+
+    /// The thesis's future work, each switchable (docs/beyond.md): adaptive K_θ, adaptive
+    /// f_bias, the chatter-adaptive observer. Fixed is the thesis's law.
+    fn modes_ui(&mut self, ui: &mut egui::Ui, link: &mut Link, log: &mut EventLog, now_s: f64) {
+        use control::adapt::{DobMode, GainMode};
+        let shown = self.live();
+        let mut p = shown;
+        // One row each, so that the panel keeps its width.
+        let gain_box = |ui: &mut egui::Ui, label: &str, hover: &str, mode: &mut GainMode| {
+            ui.horizontal(|ui| {
+                let l = ui.label(label).on_hover_text(hover);
+                egui::ComboBox::from_id_salt(label)
+                    .selected_text(mode.name())
+                    .show_ui(ui, |ui| {
+                        for m in GainMode::ALL {
+                            ui.selectable_value(mode, m, m.name());
+                        }
+                    })
+                    .response
+                    .labelled_by(l.id);
+            });
+        };
+        gain_box(
+            ui,
+            "K_theta mode",
+            "estimation.k_theta_mode: adaptive schedules K_θ from the measured normal force and tangent speed",
+            &mut p.estimation.k_theta_mode,
+        );
+        gain_box(
+            ui,
+            "f_bias mode",
+            "estimation.f_bias_mode: adaptive estimates f_bias from the steady force along the direction of motion",
+            &mut p.estimation.f_bias_mode,
+        );
+        ui.horizontal(|ui| {
+            let l = ui
+                .label("g_DOB mode")
+                .on_hover_text("velocity.g_dob_mode: chatter-adaptive lowers g_DOB while the disturbance estimate chatters");
+            egui::ComboBox::from_id_salt("g_DOB mode")
+                .selected_text(p.velocity.g_dob_mode.name())
+                .show_ui(ui, |ui| {
+                    for m in DobMode::ALL {
+                        ui.selectable_value(&mut p.velocity.g_dob_mode, m, m.name());
+                    }
+                })
+                .response
+                .labelled_by(l.id);
+        });
+        if p != shown {
+            let mut next = self.edited;
+            next.estimation.k_theta_mode = p.estimation.k_theta_mode;
+            next.estimation.f_bias_mode = p.estimation.f_bias_mode;
+            next.velocity.g_dob_mode = p.velocity.g_dob_mode;
+            if let Err(e) = self.apply(next, link, log, now_s) {
+                self.file_message = Some(StatusLine::error(&e));
+            }
+        }
     }
 
     /// One row per parameter of the table shown in `panel`: label (tooltip: doc, equation,

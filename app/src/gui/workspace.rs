@@ -155,11 +155,14 @@ impl WorkspacePanel {
     fn shape_ui(&mut self, ui: &mut egui::Ui, shape: Option<&RecoveredShape>) {
         let points = shape.map_or(0, |s| s.points_m.len());
         let err = |e: Option<f64>| e.map_or("-".to_string(), |e| format!("{e:.3}"));
-        ui.label(format!(
-            "measured shape: {points} points, error {} mm RMS, {} mm max (truth)",
-            err(shape.and_then(|s| s.error_rms_mm)),
-            err(shape.and_then(|s| s.error_max_mm)),
-        ))
+        ui.add(
+            egui::Label::new(format!(
+                "measured shape: {points} points, error {} mm RMS, {} mm max (truth)",
+                err(shape.and_then(|s| s.error_rms_mm)),
+                err(shape.and_then(|s| s.error_max_mm)),
+            ))
+            .wrap(),
+        )
         .on_hover_text(
             "The tool centre moved by the tool radius along the estimated normal, a point every \
              0.25 mm while in contact; the error is its distance from the true contour",
@@ -180,9 +183,8 @@ impl WorkspacePanel {
                     "the contourlab window",
                     &crate::today(),
                 );
-                let (max, min) = self.plant.workpiece_reach_m();
                 self.shape_message = Some(
-                    match shape.write_file(&path, &self.workpiece, &header, max, min) {
+                    match shape.write_file(&path, &self.workpiece, &header, &self.plant) {
                         Ok(lines) => StatusLine::ok(format!(
                             "wrote the measured shape ({points} points, {lines} lines) to {}",
                             path.display()

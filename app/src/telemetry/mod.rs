@@ -307,7 +307,7 @@ pub fn spawn(
         .name("contourlab-telemetry".into())
         .spawn(move || {
             let mut w = Worker {
-                observer: MetricsObserver::new(&workpiece.contour, plant.contact.tool_radius_m),
+                observer: MetricsObserver::new(&workpiece.contour, &plant),
                 samples,
                 events,
                 window: window_tx,

@@ -81,6 +81,10 @@ param_table! {
         extra {
             /// Which tangent law runs. Table 3.2 compares all three.
             controller: TangentController = TangentController::PDob;
+            /// g_DOB: the set's (`fixed`, the thesis) or lowered while the disturbance
+            /// estimate chatters and raised back toward the set's value when quiet
+            /// (`chatter-adaptive`, the thesis's future work; docs/beyond.md).
+            g_dob_mode: crate::adapt::DobMode = crate::adapt::DobMode::Fixed;
         }
         /// Contour tracking velocity command v_c (its sign picks the direction of travel).
         v_c_mm_s: "v_c" ["mm/s"] in -100.0..=100.0, slider -30.0..=30.0,
@@ -102,6 +106,30 @@ param_table! {
         /// Saturation of the tangent force command.
         f_t_limit_n: "f_t limit" ["N"] in 0.0..=200.0, slider 0.0..=100.0,
             default 50.0 (Source::Thesis("Section 3.2")), "(2.36)", More;
+        /// Chatter-adaptive observer: the lowest g_DOB it goes to.
+        g_dob_min_rad_s: "g_DOB floor" ["rad/s"] in 0.0..=1000.0 ("gT <= 1 at 1 kHz"),
+            slider 0.0..=500.0,
+            default 100.0 (Source::ThesisSilent), "(2.44)", More;
+        /// Chatter-adaptive observer: the highest g_DOB it raises the gain to when quiet (at
+        /// least the set's g_DOB, where it starts).
+        g_dob_max_rad_s: "g_DOB ceiling" ["rad/s"] in 0.0..=1000.0 ("gT <= 1 at 1 kHz"),
+            slider 0.0..=500.0,
+            default 400.0 (Source::ThesisSilent), "(2.44)", More;
+        /// Chatter-adaptive observer: cut-off of the high-pass on t·F̂_dis whose output
+        /// counts as chatter.
+        chatter_cutoff_hz: "chatter band" ["Hz"] in 0.1..=159.0 ("gT <= 1 at 1 kHz"),
+            slider 1.0..=100.0,
+            default 10.0 (Source::ThesisSilent), "(2.44)", More;
+        /// Chatter-adaptive observer: RMS of the high-passed t·F̂_dis over which g_DOB falls
+        /// (it rises back under half of it).
+        chatter_threshold_n: "chatter threshold" ["N"] in 0.001..=100.0, slider 0.05..=5.0,
+            default 0.5 (Source::ThesisSilent), "(2.44)", More;
+        /// Chatter-adaptive observer: the window of the chatter's mean square.
+        chatter_window_ms: "chatter window" ["ms"] in 1.0..=10000.0, slider 10.0..=2000.0,
+            default 500.0 (Source::ThesisSilent), "(2.44)", More;
+        /// Chatter-adaptive observer: relative rate at which g_DOB rises back when quiet.
+        g_dob_recover_per_s: "g_DOB recovery" ["1/s"] in 0.001..=100.0, slider 0.01..=5.0,
+            default 0.5 (Source::ThesisSilent), "(2.44)", More;
     }
 
     /// Joint-velocity and contact-normal estimation, (3.3)-(3.4), (2.46)-(2.47).
@@ -113,6 +141,12 @@ param_table! {
             /// certain velocity is reached in the correct direction" (Section 3.2); default
             /// false: once, after the switch.
             holdoff_every_tick: bool = false;
+            /// K_θ: the set's (`fixed`, the thesis) or scheduled from the measured normal force
+            /// and tangent speed (`adaptive`, the thesis's future work; docs/beyond.md).
+            k_theta_mode: crate::adapt::GainMode = crate::adapt::GainMode::Fixed;
+            /// f_bias: the set's (`fixed`, the thesis) or estimated online from the steady
+            /// tangent force along the direction of motion (`adaptive`; docs/beyond.md).
+            f_bias_mode: crate::adapt::GainMode = crate::adapt::GainMode::Fixed;
         }
         /// Cut-off g_q of the joint-angle filter while tracking.
         g_q_hz: "g_q" ["Hz"] in 0.1..=159.0 ("gT <= 1 at 1 kHz"), slider 0.5..=30.0,
@@ -131,6 +165,39 @@ param_table! {
         /// the switch to tracking ("a certain velocity").
         holdoff_speed_mm_s: "hold-off speed" ["mm/s"] in 0.0..=100.0, slider 0.0..=5.0,
             default 0.5 (Source::ThesisSilent), "Section 3.2", More;
+        /// With the hold-off at every tick: the speed under which an open gate closes again
+        /// (hysteresis below the hold-off speed; equal to it, none). Beyond the thesis.
+        holdoff_close_speed_mm_s: "gate close speed" ["mm/s"] in 0.0..=100.0,
+            slider 0.0..=5.0,
+            default 0.5 (Source::ThesisSilent), "Section 3.2", More;
+        /// Adaptive K_θ: the normal force at which the set's K_θ holds (Table 3.2's f_c).
+        k_theta_ref_force_n: "K_theta ref. force" ["N"] in 0.1..=100.0, slider 1.0..=50.0,
+            default 10.0 (Source::ThesisSilent), "(2.46)", More;
+        /// Adaptive K_θ: the tangent speed up to which the set's K_θ holds (Table 3.2's v_c).
+        k_theta_ref_speed_mm_s: "K_theta ref. speed" ["mm/s"] in 0.1..=100.0,
+            slider 0.5..=30.0,
+            default 3.0 (Source::ThesisSilent), "(2.46)", More;
+        /// Adaptive K_θ: exponent p of the measured force in `K_θ (f̄_n / f_ref)^p`: -1 keeps
+        /// the estimator's loop gain K_θ f_n; the default 1 is what the measurements favour
+        /// (docs/beyond.md).
+        k_theta_force_exponent: "K_theta force exp." ["1"] in -2.0..=2.0, slider -2.0..=2.0,
+            default 1.0 (Source::ThesisSilent), "(2.46)", More;
+        /// Adaptive K_θ: exponent q of the measured speed over the reference speed (at least 1)
+        /// in the schedule: 1 keeps the distance over which the estimate converges; the default
+        /// 0 leaves the speed out (docs/beyond.md).
+        k_theta_speed_exponent: "K_theta speed exp." ["1"] in -2.0..=2.0, slider -2.0..=2.0,
+            default 0.0 (Source::ThesisSilent), "(2.46)", More;
+        /// Adaptive K_θ: the largest ratio of the scheduled K_θ to the set's, either way.
+        k_theta_max_ratio: "K_theta bound" ["1"] in 1.0..=100.0, slider 1.0..=10.0,
+            default 4.0 (Source::ThesisSilent), "(2.46)", More;
+        /// Adaptive f_bias: the largest |f_bias| as a share of the measured normal force (a
+        /// friction coefficient).
+        f_bias_max_ratio: "f_bias bound" ["N/N"] in 0.0..=1.0, slider 0.0..=1.0,
+            default 0.3 (Source::ThesisSilent), "(2.46)", More;
+        /// Adaptive f_bias: cut-off of the estimate's low-pass.
+        f_bias_filter_hz: "f_bias filter" ["Hz"] in 0.01..=159.0 ("gT <= 1 at 1 kHz"),
+            slider 0.05..=5.0,
+            default 0.5 (Source::ThesisSilent), "(2.46)", More;
     }
 
     /// How a run is sequenced before tracking starts (the fixture, where the tool starts and
@@ -388,6 +455,16 @@ pub enum ParamChange {
         /// The law after.
         new: TangentController,
     },
+    /// A mode of the adaptive options (`estimation.k_theta_mode`, `estimation.f_bias_mode`,
+    /// `velocity.g_dob_mode`).
+    Mode {
+        /// Its dotted path.
+        path: &'static str,
+        /// The mode before.
+        old: &'static str,
+        /// The mode after.
+        new: &'static str,
+    },
     /// A yes/no parameter (`estimation.holdoff_every_tick`, `recovery.enabled`).
     Flag {
         /// Its dotted path.
@@ -405,7 +482,7 @@ impl ParamChange {
         match self {
             Self::Number { spec, .. } => spec.path,
             Self::Controller { .. } => "velocity.controller",
-            Self::Flag { path, .. } => path,
+            Self::Mode { path, .. } | Self::Flag { path, .. } => path,
         }
     }
 }
@@ -420,6 +497,7 @@ impl core::fmt::Display for ParamChange {
             Self::Controller { old, new } => {
                 write!(f, "tangent controller: {} -> {}", old.label(), new.label())
             }
+            Self::Mode { path, old, new } => write!(f, "{path}: {old} -> {new}"),
             Self::Flag { path, old, new } => write!(f, "{path}: {old} -> {new}"),
         }
     }
@@ -460,7 +538,27 @@ impl ControllerParams {
         .into_iter()
         .filter(|(_, old, new)| old != new)
         .map(|(path, old, new)| ParamChange::Flag { path, old, new });
-        numbers.chain(controller).chain(flags)
+        let modes = [
+            (
+                "estimation.k_theta_mode",
+                self.estimation.k_theta_mode.name(),
+                new.estimation.k_theta_mode.name(),
+            ),
+            (
+                "estimation.f_bias_mode",
+                self.estimation.f_bias_mode.name(),
+                new.estimation.f_bias_mode.name(),
+            ),
+            (
+                "velocity.g_dob_mode",
+                self.velocity.g_dob_mode.name(),
+                new.velocity.g_dob_mode.name(),
+            ),
+        ]
+        .into_iter()
+        .filter(|(_, old, new)| old != new)
+        .map(|(path, old, new)| ParamChange::Mode { path, old, new });
+        numbers.chain(controller).chain(modes).chain(flags)
     }
 
     /// Checks every value against the table; the first refused one is returned with its field

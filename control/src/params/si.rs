@@ -2,6 +2,7 @@
 //! into the gains each controller piece is built from.
 
 use super::ControllerParams;
+use crate::adapt::AdaptGains;
 use crate::hybrid::HybridGains;
 use crate::joint::JointGains;
 use crate::monitor::MonitorLimits;
@@ -36,6 +37,8 @@ pub struct SiParams {
     pub hybrid: HybridGains,
     /// Normal-estimator gains.
     pub normal: NormalGains,
+    /// The adaptive options (the thesis's future work).
+    pub adapt: AdaptGains,
     /// Joint-space controller gains.
     pub joint: JointGains,
     /// Task-space (approach) controller gains.
@@ -109,6 +112,25 @@ impl ControllerParams {
                 f_bias_n: e.f_bias_n,
                 holdoff_speed_m_s: e.holdoff_speed_mm_s * 1e-3,
                 holdoff_every_tick: e.holdoff_every_tick,
+                holdoff_close_speed_m_s: e.holdoff_close_speed_mm_s * 1e-3,
+            },
+            adapt: AdaptGains {
+                k_theta_mode: e.k_theta_mode,
+                f_bias_mode: e.f_bias_mode,
+                g_dob_mode: v.g_dob_mode,
+                k_theta_ref_force_n: e.k_theta_ref_force_n,
+                k_theta_ref_speed_m_s: e.k_theta_ref_speed_mm_s * 1e-3,
+                k_theta_force_exponent: e.k_theta_force_exponent,
+                k_theta_speed_exponent: e.k_theta_speed_exponent,
+                k_theta_max_ratio: e.k_theta_max_ratio,
+                g_dob_max_rad_s: v.g_dob_max_rad_s,
+                f_bias_max_ratio: e.f_bias_max_ratio,
+                f_bias_filter_rad_s: e.f_bias_filter_hz * hz,
+                g_dob_min_rad_s: v.g_dob_min_rad_s,
+                chatter_cutoff_rad_s: v.chatter_cutoff_hz * hz,
+                chatter_threshold_n: v.chatter_threshold_n,
+                chatter_window_s: v.chatter_window_ms * 1e-3,
+                g_dob_recover_per_s: v.g_dob_recover_per_s,
             },
             joint: JointGains {
                 kp: m.joint_kp,

@@ -7,6 +7,7 @@
 //! One [`Supervisor::step`] reads top to bottom: measure → check safety → the phase's law →
 //! drive command. It neither allocates nor panics, whatever the readings.
 
+use crate::adapt::{BiasEstimator, ChatterDob, DobMode, GainMode, KThetaSchedule};
 use crate::filter::{LowPass2, VelocityEstimator};
 use crate::hybrid::{HybridController, HybridInputs, HybridOutput};
 use crate::joint::JointSpaceController;
@@ -14,7 +15,7 @@ use crate::math::{sgn, sqrt};
 use crate::model::{ArmModel, ArmTerms};
 use crate::monitor::{MonitorCounts, SensorMonitor};
 use crate::normal::NormalEstimator;
-use crate::params::{ControllerParams, SiParams};
+use crate::params::{ControllerParams, SiParams, TangentController};
 use crate::phase::{Phase, StopReason};
 use crate::safety::{self, VanishWatch};
 use crate::sequencer::{Fixture, Sequencer};
@@ -88,6 +89,12 @@ pub struct Supervisor {
     resting: bool,
     /// The force-vanish stop's watch while tracking.
     vanish: VanishWatch,
+    /// The adaptive K_θ schedule (`estimation.k_theta_mode`).
+    k_theta_schedule: KThetaSchedule,
+    /// The adaptive f_bias (`estimation.f_bias_mode`).
+    bias_estimate: BiasEstimator,
+    /// The chatter-adaptive observer (`velocity.g_dob_mode`).
+    chatter: ChatterDob,
 }
 
 /// Tip speed (the controller's own estimate) under which a stopped arm counts as coming to
@@ -144,6 +151,9 @@ impl Supervisor {
             task: si.task,
             hybrid: HybridController::new(&si.hybrid, dt_secs),
             normal: NormalEstimator::new(&si.normal),
+            k_theta_schedule: KThetaSchedule::new(si.normal.k_theta),
+            bias_estimate: BiasEstimator::new(si.normal.f_bias_n),
+            chatter: ChatterDob::new(si.hybrid.g_dob_rad_s),
             v_c_now: 0.0,
             tracking_start_s: None,
             recovery: RecoveryState::default(),
@@ -187,6 +197,16 @@ impl Supervisor {
         let si = &self.si;
         self.hybrid.set_gains(&si.hybrid);
         self.normal.gains = si.normal;
+        // An adapted gain stays where it was adapted to (bumpless); fixed, it is the set's.
+        if si.adapt.k_theta_mode == GainMode::Adaptive {
+            self.normal.gains.k_theta = self.k_theta_schedule.k_theta();
+        }
+        if si.adapt.f_bias_mode == GainMode::Adaptive {
+            self.normal.gains.f_bias_n = self.bias_estimate.f_bias_n();
+        }
+        if si.adapt.g_dob_mode == DobMode::ChatterAdaptive {
+            self.hybrid.set_dob_gain(self.chatter.g_dob_rad_s());
+        }
         self.force_lpf
             .set_cutoff(si.force_filter_rad_s, self.dt_secs);
         let g_q = if self.phase == Phase::Tracking {
@@ -444,6 +464,12 @@ impl Supervisor {
             .model
             .task_inertia(&m.q)
             .unwrap_or_else(nalgebra::Matrix2::identity);
+        // The adaptive options start from the set's gains at every first contact.
+        self.k_theta_schedule.reset(self.si.normal.k_theta);
+        self.bias_estimate = BiasEstimator::new(self.si.normal.f_bias_n);
+        self.chatter = ChatterDob::new(self.si.hybrid.g_dob_rad_s);
+        self.normal.gains = self.si.normal;
+        self.hybrid.set_dob_gain(self.si.hybrid.g_dob_rad_s);
         self.hybrid.reset(&lambda, &m.xd);
         self.vel_est.set_cutoff(self.si.g_q_rad_s, self.dt_secs);
         self.v_c_now = 0.0;
@@ -468,6 +494,7 @@ impl Supervisor {
         };
         let v_c_dot = (self.v_c_now - prev) / self.dt_secs;
         let in_contact = m.force.norm() > self.si.contact_lost_n;
+        self.adapt_estimator(m, in_contact);
         let est = self.normal.step(&m.force, self.v_c_now, &m.xd, in_contact);
         tel.theta_n_rad = est.theta_n_rad;
         tel.estimator_updating = est.updating;
@@ -487,8 +514,54 @@ impl Supervisor {
             v_c_dot_m_s2: v_c_dot,
         };
         let out = self.hybrid.step_with(&m.terms.jacobian, &lambda, &inputs);
+        if self.si.adapt.g_dob_mode == DobMode::ChatterAdaptive
+            && self.si.hybrid.mode == TangentController::PDob
+        {
+            // The gain for the next tick, from this tick's disturbance estimate.
+            let g = self.chatter.step(
+                &self.si.adapt,
+                self.si.hybrid.g_dob_rad_s,
+                out.f_t_disturbance,
+                self.dt_secs,
+            );
+            self.hybrid.set_dob_gain(g);
+        }
         fill_hybrid(tel, &out);
         out.tau_nm
+    }
+
+    /// The adaptive K_θ and f_bias for this tick's update (2.46), from the measurements in the
+    /// estimate's frame before it; nothing when both are fixed.
+    fn adapt_estimator(&mut self, m: &Measurement, in_contact: bool) {
+        let a = self.si.adapt;
+        if a.k_theta_mode == GainMode::Fixed && a.f_bias_mode == GainMode::Fixed {
+            return;
+        }
+        let n = self.normal.normal();
+        let t = Vec2::new(-n.y, n.x);
+        let force_normal = n.dot(&m.force);
+        if a.k_theta_mode == GainMode::Adaptive {
+            self.normal.gains.k_theta = self.k_theta_schedule.step(
+                &a,
+                self.si.normal.k_theta,
+                force_normal,
+                t.dot(&m.xd),
+                in_contact,
+                self.dt_secs,
+            );
+        }
+        if a.f_bias_mode == GainMode::Adaptive {
+            self.normal.gains.f_bias_n = self.bias_estimate.step(
+                &a,
+                &m.force,
+                &m.xd,
+                &t,
+                self.v_c_now,
+                force_normal,
+                in_contact,
+                self.dt_secs,
+            );
+        }
     }
 
     /// The stopped arm's torques: nothing after an emergency stop or a stop whose reason leaves
@@ -545,6 +618,12 @@ impl Supervisor {
         };
         tel.tau1_nm = tau.x;
         tel.tau2_nm = tau.y;
+        tel.k_theta = self.normal.gains.k_theta;
+        tel.f_bias_n = self.normal.gains.f_bias_n;
+        tel.g_dob_rad_s = self.hybrid.gains().g_dob_rad_s;
+        tel.chatter_rms_n = self.chatter.chatter_rms_n();
+        tel.estimator_gate_open = self.normal.is_armed();
+        tel.f_t_limit_n = self.si.hybrid.f_t_limit_n;
         tel.command = command;
         tel.phase = self.phase;
         tel.stop = self.stop;

@@ -178,6 +178,13 @@ pub struct MetricsAccumulator {
     start_s: f64,
     /// The shape the controller measured.
     shape: ShapeTrace,
+    /// The true contour (the metrics marked truth).
+    truth: Arc<Contour>,
+    /// The rig's tool and contact.
+    rig: MetricsRig,
+    /// θ_n at the last closing of the estimator's gate, and whether it was open last tick.
+    gate_close_theta: Option<f64>,
+    gate_was_open: bool,
 }
 
 /// Cut-off of the tip-position filter for `distance_mm`, Hz.
@@ -203,12 +210,22 @@ struct JunctionWatch {
     stall_max: f64,
     /// The measured tangent forces of the last second before the junction is reached.
     before: VecDeque<f64>,
+    /// The next face's normal angle, if the junction is concave in the direction of travel.
+    concave_next_normal_rad: Option<f64>,
+    /// The smallest wedge-lock margin so far, rad.
+    wedge_margin: Option<f64>,
     /// Ticks left to watch after it was reached, and the lowest force so far.
     after: Option<(usize, f64)>,
 }
 
 impl JunctionWatch {
-    fn new(s_m: f64, dir: f64) -> Self {
+    fn new(s_m: f64, dir: f64, contour: &Contour) -> Self {
+        // The faces either side of the junction, in the direction of travel; the junction is
+        // concave when the normal turns the way of travel (θ_n grows travelling forwards).
+        let eps = 1e-6;
+        let before = contour.normal_angle_at(s_m - dir * eps);
+        let next = contour.normal_angle_at(s_m + dir * eps);
+        let turn = wrap(next - before);
         Self {
             s_m,
             dir,
@@ -216,13 +233,22 @@ impl JunctionWatch {
             stall_max: 0.0,
             before: VecDeque::with_capacity(JUNCTION_FORCE_WINDOW_TICKS),
             after: None,
+            concave_next_normal_rad: (dir * turn > 1e-9).then_some(next),
+            wedge_margin: None,
         }
     }
 
-    fn push(&mut self, s: &Sample, stalled: bool, dt: f64) {
+    fn push(&mut self, s: &Sample, stalled: bool, dt: f64, static_friction: f64) {
         // Distance to the junction along the direction of travel: > 0 before it.
         let to_go = (self.s_m - s.truth.s_m) * self.dir;
         let near = to_go <= JUNCTION_STALL_WINDOW_M.0 && to_go >= -JUNCTION_STALL_WINDOW_M.1;
+        if near && let Some(theta_b) = self.concave_next_normal_rad {
+            let t = &s.tel;
+            let beta = libm::atan2(t.f_t_limit_n, t.f_n_n.abs().max(1e-9));
+            let margin =
+                self.dir * wrap(t.theta_n_rad - theta_b) + beta - libm::atan(static_friction);
+            self.wedge_margin = Some(self.wedge_margin.map_or(margin, |m: f64| m.min(margin)));
+        }
         if near && stalled {
             self.stall_run += dt;
             self.stall_max = self.stall_max.max(self.stall_run);
@@ -254,11 +280,39 @@ impl JunctionWatch {
     }
 }
 
+/// An angle wrapped into [-π, π), rad.
+fn wrap(a: f64) -> f64 {
+    use core::f64::consts::PI;
+    (a + PI).rem_euclid(2.0 * PI) - PI
+}
+
+/// What the metrics need of the rig: the tool and the contact's friction (truth).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MetricsRig {
+    /// The tool radius, m (the measured shape).
+    pub tool_radius_m: f64,
+    /// The contact's static friction coefficient (the wedge-lock margin; truth).
+    pub static_friction: f64,
+}
+
+impl MetricsRig {
+    /// The rig file's tool and contact friction.
+    pub fn of(plant: &crate::PlantParams) -> Self {
+        let c = &plant.contact;
+        Self {
+            tool_radius_m: c.tool_radius_m,
+            static_friction: c
+                .static_friction_coefficient
+                .unwrap_or(c.friction_coefficient),
+        }
+    }
+}
+
 impl MetricsAccumulator {
-    /// An empty accumulator for a run of a tool of `tool_radius_m` on `contour`, started at
+    /// An empty accumulator for a run on `contour` with the rig's tool and contact, started at
     /// `start_s` of simulated time. The contour's truth is used only by the metrics marked
     /// "truth".
-    pub fn new(contour: &Arc<Contour>, tool_radius_m: f64, start_s: f64) -> Self {
+    pub fn new(contour: &Arc<Contour>, rig: MetricsRig, start_s: f64) -> Self {
         let junctions = match contour.segment_starts_m() {
             [_, first, .., last] => Some((*first, *last)),
             [_, only] => Some((*only, *only)),
@@ -281,7 +335,11 @@ impl MetricsAccumulator {
             junctions,
             junction: None,
             start_s,
-            shape: ShapeTrace::new(contour.clone(), tool_radius_m),
+            shape: ShapeTrace::new(contour.clone(), rig.tool_radius_m),
+            truth: contour.clone(),
+            rig,
+            gate_close_theta: None,
+            gate_was_open: false,
         }
     }
 
@@ -297,9 +355,9 @@ impl MetricsAccumulator {
             // The last junction in the direction of travel the run started tracking in.
             self.junction = self.junctions.map(|(first, last)| {
                 if v_c < 0.0 {
-                    JunctionWatch::new(first, -1.0)
+                    JunctionWatch::new(first, -1.0, &self.truth)
                 } else {
-                    JunctionWatch::new(last, 1.0)
+                    JunctionWatch::new(last, 1.0, &self.truth)
                 }
             });
         }
@@ -337,8 +395,12 @@ impl MetricsAccumulator {
             self.jam_run = 0.0;
         }
         if let Some(j) = &mut self.junction {
-            j.push(s, stalled, CONTROL_DT_SECS);
+            j.push(s, stalled, CONTROL_DT_SECS, self.rig.static_friction);
         }
+        if self.gate_was_open && !t.estimator_gate_open {
+            self.gate_close_theta = Some(t.theta_n_rad);
+        }
+        self.gate_was_open = t.estimator_gate_open;
         self.shape.push(s);
         let raw_tip = Vec2::new(t.tip_x_m, t.tip_y_m);
         let tip_lpf = self.tip_lpf.get_or_insert_with(|| {
@@ -376,6 +438,12 @@ impl MetricsAccumulator {
                 .as_ref()
                 .and_then(JunctionWatch::lowest_force),
             distance_mm: self.distance * 1e3,
+            gate_close_theta_n_deg: self.gate_close_theta.map(f64::to_degrees),
+            last_junction_wedge_margin_deg: self
+                .junction
+                .as_ref()
+                .and_then(|j| j.wedge_margin)
+                .map(f64::to_degrees),
             shape_error_rms_mm: self.shape.error_rms_mm(),
             shape_error_max_mm: self.shape.error_max_mm(),
             end_reached: stop == Some(StopReason::EndOfContour),

@@ -18,7 +18,7 @@ mod accumulate;
 mod observer;
 
 pub use accumulate::{
-    CHATTER_CUTOFF_HZ, MetricsAccumulator, OVERSHOOT_PERCENTILE, TickTerms, WindowSums,
+    CHATTER_CUTOFF_HZ, MetricsAccumulator, MetricsRig, OVERSHOOT_PERCENTILE, TickTerms, WindowSums,
 };
 pub use observer::{MetricsObserver, Observed};
 
@@ -238,6 +238,19 @@ metric_table! {
     /// reaches the contour's last junction (absent if it never did; position from the truth).
     last_junction_min_tangent_force_n: Option<f64> ["N"] "min t·F at last junction",
         figure "Section 3.3.3", window false;
+    /// θ_n when the estimator's motion gate (the hold-off of (2.46)) last closed while
+    /// tracking: with the gate read at every tick, where the estimate froze as the tool
+    /// stalled (absent if it never closed).
+    gate_close_theta_n_deg: Option<f64> ["deg"] "θ_n at gate close",
+        figure "Section 3.2, 3.3.5", window false;
+    /// Wedge-lock margin at the contour's last junction when it is concave: the smallest, over
+    /// the ticks from 15 mm before to 5 mm after it, of θ_n minus the angle under which f_n
+    /// and the f_t limit can no longer push the tool along the next face against its static
+    /// friction (`θ_B - atan(f_t limit / f_n) + atan(μ_s)` travelling toward larger arc length,
+    /// θ_B the next face's normal; mirrored the other way). Negative: wedged (absent for a
+    /// convex or no last junction; the face and μ_s from the truth).
+    last_junction_wedge_margin_deg: Option<f64> ["deg"] "wedge-lock margin",
+        figure "Section 3.3.5", window false;
     /// Length of the measured tip path: the encoder tip position low-passed at 5 Hz and
     /// sampled every 50 ms, so that encoder noise does not add up.
     distance_mm: f64 ["mm"] "distance",

@@ -1,6 +1,6 @@
 //! The one rule for where a run's metrics start and end, fed by every driver.
 
-use super::{Metrics, MetricsAccumulator};
+use super::{Metrics, MetricsAccumulator, MetricsRig};
 use crate::events::{EventKind, RunEvent};
 use crate::sample::Sample;
 use crate::shape::RecoveredShape;
@@ -20,8 +20,8 @@ use std::sync::Arc;
 pub struct MetricsObserver {
     /// The contour (its segment starts for the last junction; its truth for the shape error).
     contour: Arc<Contour>,
-    /// The tool radius, m.
-    tool_radius_m: f64,
+    /// The rig's tool and contact friction.
+    rig: MetricsRig,
     /// The run being accumulated, if one is.
     acc: Option<MetricsAccumulator>,
     /// The stop of the run, once its event came (the summary follows its tick's sample).
@@ -44,11 +44,12 @@ pub enum Observed {
 }
 
 impl MetricsObserver {
-    /// An observer for runs of a tool of `tool_radius_m` on `contour`.
-    pub fn new(contour: &Contour, tool_radius_m: f64) -> Self {
+    /// An observer for runs on `contour` of the rig `plant` (its tool radius and contact
+    /// friction: the measured shape and the wedge-lock margin).
+    pub fn new(contour: &Contour, plant: &crate::PlantParams) -> Self {
         Self {
             contour: Arc::new(contour.clone()),
-            tool_radius_m,
+            rig: MetricsRig::of(plant),
             acc: None,
             stop: None,
             summary: None,
@@ -65,11 +66,7 @@ impl MetricsObserver {
                 EventKind::Reset => finished |= self.end(None),
                 EventKind::Started { .. } => {
                     self.runs += 1;
-                    self.acc = Some(MetricsAccumulator::new(
-                        &self.contour,
-                        self.tool_radius_m,
-                        e.time_s,
-                    ));
+                    self.acc = Some(MetricsAccumulator::new(&self.contour, self.rig, e.time_s));
                     self.stop = None;
                     self.summary = None;
                     self.summary_shape = None;
