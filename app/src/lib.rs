@@ -21,6 +21,7 @@ pub mod rt;
 pub mod soak;
 pub mod sweep_task;
 pub mod telemetry;
+pub mod tune_task;
 pub mod web;
 
 use std::sync::atomic::{AtomicBool, Ordering};

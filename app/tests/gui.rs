@@ -594,6 +594,60 @@ fn the_workpiece_selector_loads_shipped_pieces_and_refuses_bad_files() {
     assert_ne!(b.workspace.workpiece.name, thesis);
 }
 
+/// The Tune panel searches in the background, shows its progress and the best set so far, and
+/// Apply puts the best set's values on the working page, whence they reach the controller; the
+/// best set is the headless tuning's, bit for bit.
+#[test]
+fn the_tune_panel_runs_shows_the_best_set_and_applies_it() {
+    let mut h = harness(bench());
+    step_until(&mut h, "first samples", |b| b.run.last.is_some());
+    click(&mut h, "Tune");
+    set_number(&mut h, "tune candidates", 4.0);
+    set_number(&mut h, "tune duration", 30.0);
+    scroll_to(&mut h, "tune seeds");
+    type_into(&mut h, "tune seeds", "1");
+    click(&mut h, "Run tune");
+    assert!(h.state().tune.task.is_some(), "no tuning started");
+    h.step();
+    assert!(h.query_by_label("Cancel tune").is_some());
+    step_until_for(&mut h, 120, "the tuning to end", |b| {
+        b.tune.task.is_none() && b.tune.best.is_some()
+    });
+    let best = h.state().tune.best.clone().expect("a best set");
+    let msg = h.state().tune.message.clone().expect("a message");
+    assert!(msg.text.contains("4 candidates"), "{}", msg.text);
+    // The same search headless: the same best set.
+    let space = sim::tune::TuneSpace::shipped().unwrap();
+    let objective = sim::tune::Objective::shipped().unwrap();
+    let rig = PlantParams::shipped().unwrap();
+    let rigs = sim::sweep::rig::rig_cells(&rig, &[], None).unwrap();
+    let wp = [h.state().workspace.workpiece.clone()];
+    let problem = sim::tune::TuneProblem {
+        base: RunConfig::preset("table-3.2-p-dob").unwrap().params,
+        space: &space,
+        objective: &objective,
+        workpieces: &wp,
+        rigs: &rigs,
+        seeds: &[1],
+        duration_s: 30.0,
+        budget: 4,
+    };
+    let alone = sim::tune::tune(&problem, &|| false, &|_| {}).expect("tuned");
+    assert_eq!(alone.best.params, best.params);
+    assert_eq!(alone.best.score.score, best.score);
+    assert!(h.query_by_label_contains("best so far: score").is_some());
+    click(&mut h, "Apply best");
+    let k_v = best.params.velocity.k_v;
+    assert_eq!(h.state().params.edited.velocity.k_v, k_v);
+    assert_eq!(
+        h.state().params.edited.estimation.k_theta,
+        best.params.estimation.k_theta
+    );
+    step_until(&mut h, "the best set in force", |b| {
+        !b.params.pending() && b.params.applied.velocity.k_v == k_v
+    });
+}
+
 /// The shape the controller measures is drawn and counted while the run tracks, and Save shape
 /// writes it as a workpiece file that loads; a second Save to the same file is refused, named.
 #[test]

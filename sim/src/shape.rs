@@ -1,4 +1,4 @@
-//! The workpiece's shape as the controller measured it (after the thesis's reference [5]): the
+//! The workpiece's shape as the controller measured it (after the thesis's reference \[5\]): the
 //! tool centre's path from the encoders moved by the tool radius along the estimated contact
 //! normal θ_n, a point every [`SHAPE_SPACING_M`] of the recovered contour while (2.46) updates
 //! θ_n (the measured force says contact and the estimator's gate is open). Exported as a workpiece file that `--workpiece` loads

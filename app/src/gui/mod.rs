@@ -28,6 +28,7 @@ pub mod rerun_box;
 mod run;
 pub mod sweep;
 mod top_bar;
+pub mod tune;
 mod window;
 mod workspace;
 
@@ -45,6 +46,7 @@ pub use rerun_box::{BROWSER_GRPC_PORT, BROWSER_WEB_PORT, RerunPanel};
 pub use run::RunView;
 pub use sweep::SweepPanel;
 pub use top_bar::TopBar;
+pub use tune::TunePanel;
 pub use window::{WindowOptions, WorkbenchApp, run_window};
 pub use workspace::{WorkpieceRequest, WorkspacePanel};
 
@@ -148,6 +150,8 @@ pub struct Workbench {
     pub rerun: RerunPanel,
     /// The Sweep panel.
     pub sweep: SweepPanel,
+    /// The Tune panel.
+    pub tune: TunePanel,
     /// The Faults panel.
     pub faults: FaultsPanel,
     /// The top bar.
@@ -227,6 +231,7 @@ impl Workbench {
             metrics: MetricsPanel::default(),
             rerun: RerunPanel::new(&viewer),
             sweep: SweepPanel::new(&params),
+            tune: TunePanel::default(),
             faults: FaultsPanel::default(),
             top: TopBar::default(),
             compare: CompareBox::default(),
@@ -251,6 +256,7 @@ impl Workbench {
         let now_s = self.run.now_s();
         self.link.refresh(&mut self.log, now_s);
         self.sweep.poll(&mut self.log, now_s);
+        self.tune.poll(&mut self.log, now_s);
     }
 
     /// Handles the events and metrics reports up to `tick`.
@@ -664,6 +670,18 @@ impl Workbench {
                     .default_open(true)
                     .show(ui, |ui| {
                         self.sweep.ui(
+                            ui,
+                            &mut self.params,
+                            &self.workspace,
+                            &mut self.link,
+                            &mut self.log,
+                            now_s,
+                        );
+                    });
+                egui::CollapsingHeader::new("Tune")
+                    .default_open(false)
+                    .show(ui, |ui| {
+                        self.tune.ui(
                             ui,
                             &mut self.params,
                             &self.workspace,

@@ -540,6 +540,7 @@ struct Search<'a, 'p> {
     start: Vec<f64>,
     cancelled: &'p (dyn Fn() -> bool + Sync),
     progress: &'p (dyn Fn(Progress) + Sync),
+    on_best: &'p (dyn Fn(&Scored) + Sync),
     baseline: Mutex<Option<Scored>>,
     best: Mutex<Option<Scored>>,
     count: Mutex<usize>,
@@ -592,6 +593,7 @@ impl Search<'_, '_> {
             .as_ref()
             .is_none_or(|b| better(&scored.score, &b.score))
         {
+            (self.on_best)(&scored);
             *best = Some(scored);
         }
         let best_score = best.as_ref().map_or(value, |b| b.score.score);
@@ -613,12 +615,24 @@ pub fn tune(
     cancelled: &(dyn Fn() -> bool + Sync),
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Option<Tuning> {
+    tune_watching(problem, cancelled, progress, &|_| {})
+}
+
+/// [`tune`], calling `on_best` with every candidate that becomes the best so far (the window's
+/// Tune panel shows it while the search goes on).
+pub fn tune_watching(
+    problem: &TuneProblem<'_>,
+    cancelled: &(dyn Fn() -> bool + Sync),
+    progress: &(dyn Fn(Progress) + Sync),
+    on_best: &(dyn Fn(&Scored) + Sync),
+) -> Option<Tuning> {
     let start = problem.space.coordinates(&problem.base);
     let search = Search {
         problem,
         start: start.clone(),
         cancelled,
         progress,
+        on_best,
         baseline: Mutex::new(None),
         best: Mutex::new(None),
         count: Mutex::new(0),
