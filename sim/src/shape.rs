@@ -459,18 +459,29 @@ fn without_hooks(pts: Vec<Vec2>) -> Vec<Vec2> {
 /// face it leaves (by the tool radius times the estimate's lag) and comes back, and a run on
 /// the written shape would catch on that lip.
 const LIP_TURN_RAD: f64 = 120.0 * core::f64::consts::PI / 180.0;
-/// The longest line a lip has, mm.
+/// The longest line a lip or a kink has, mm.
 const LIP_MM: f64 = 1.0;
+/// A concave turn beyond which a vertex next to a line under [`LIP_MM`] is a kink, rad: a
+/// notch under a millimetre that a 10 mm tool cannot have measured (it cannot reach into it),
+/// left where the estimate wobbled at a corner, and which a run on the written shape would
+/// wedge in.
+const KINK_TURN_RAD: f64 = 30.0 * core::f64::consts::PI / 180.0;
 
 /// `pts` without the vertices where the path turns back on itself: by more than 160°, or by
-/// more than 120° next to a line under 1 mm (a lip).
+/// more than 120° next to a line under 1 mm (a lip); and without concave turns of more than
+/// 30° next to a line under 1 mm (a kink).
 fn without_spikes(mut pts: Vec<Vec2>) -> Vec<Vec2> {
     let mut i = 1;
     while i + 1 < pts.len() {
         let (a, b) = (pts[i] - pts[i - 1], pts[i + 1] - pts[i]);
         let turn = libm::atan2(a.x * b.y - a.y * b.x, a.dot(&b)).abs();
         let short = a.norm().min(b.norm()) < LIP_MM;
-        if turn > SPIKE_TURN_RAD || (short && turn > LIP_TURN_RAD) {
+        // Positive: a left turn, away from the workpiece on the right: concave.
+        let concave = a.x * b.y - a.y * b.x > 0.0;
+        if turn > SPIKE_TURN_RAD
+            || (short && turn > LIP_TURN_RAD)
+            || (short && concave && turn > KINK_TURN_RAD)
+        {
             pts.remove(i);
             i = i.saturating_sub(1).max(1);
         } else {
@@ -600,6 +611,16 @@ mod tests {
             without_spikes(lip),
             vec![v(5.0, 0.0), v(0.0, 0.1), v(0.0, 5.0)]
         );
+        // A concave kink of 35° next to a short line goes (the workpiece on the right of travel
+        // along -x is above: a left turn bends away from it, an inside corner); a convex one of
+        // the same size stays.
+        let kink = vec![v(5.0, 0.0), v(0.0, 0.0), v(-0.5, -0.35), v(-5.0, -0.35)];
+        assert_eq!(
+            without_spikes(kink),
+            vec![v(5.0, 0.0), v(-0.5, -0.35), v(-5.0, -0.35)]
+        );
+        let convex = vec![v(5.0, 0.0), v(0.0, 0.0), v(-0.5, 0.35), v(-3.5, 2.45)];
+        assert_eq!(without_spikes(convex.clone()), convex);
         let a = 150f64.to_radians();
         let wedge = vec![v(5.0, 0.0), v(0.0, 0.0), v(-5.0 * a.cos(), 5.0 * a.sin())];
         assert_eq!(without_spikes(wedge.clone()), wedge);
