@@ -98,56 +98,11 @@ pub struct BeyondCell {
     pub change_pct: Vec<f64>,
 }
 
-/// Runs every variant × operating point ([`OPERATING_POINTS`]) × workpiece × seed on rayon's
-/// pool, in that fixed order (each run deterministic), for `duration_s` each; `None` if
-/// `cancelled`.
+/// Runs every variant × operating point (`points`, (f_c N, v_c mm/s); the experiment's are
+/// [`OPERATING_POINTS`]) × workpiece × seed on rayon's pool, in that fixed order (each run
+/// deterministic), for `duration_s` each; `None` if `cancelled`.
+#[allow(clippy::too_many_arguments)]
 pub fn run_grid(
-    variants: &[BeyondVariant],
-    rig: PlantParams,
-    workpieces: &[Arc<Workpiece>],
-    seeds: &[u64],
-    duration_s: f64,
-    cancelled: &(dyn Fn() -> bool + Sync),
-    progress: &(dyn Fn() + Sync),
-) -> Option<Vec<BeyondRun>> {
-    run_points(
-        variants,
-        &OPERATING_POINTS,
-        rig,
-        workpieces,
-        seeds,
-        duration_s,
-        cancelled,
-        progress,
-    )
-}
-
-/// [`run_grid`] at one operating point `(f_c N, v_c mm/s)`.
-#[allow(clippy::too_many_arguments)]
-pub fn run_grid_at(
-    variants: &[BeyondVariant],
-    point: (f64, f64),
-    rig: PlantParams,
-    workpieces: &[Arc<Workpiece>],
-    seeds: &[u64],
-    duration_s: f64,
-    cancelled: &(dyn Fn() -> bool + Sync),
-    progress: &(dyn Fn() + Sync),
-) -> Option<Vec<BeyondRun>> {
-    run_points(
-        variants,
-        &[point],
-        rig,
-        workpieces,
-        seeds,
-        duration_s,
-        cancelled,
-        progress,
-    )
-}
-
-#[allow(clippy::too_many_arguments)]
-fn run_points(
     variants: &[BeyondVariant],
     points: &[(f64, f64)],
     rig: PlantParams,
@@ -195,21 +150,8 @@ fn run_points(
     runs.into_iter().collect()
 }
 
-/// The table: one cell per operating point ([`OPERATING_POINTS`]) and variant, in that order.
-pub fn summarise(variants: &[BeyondVariant], runs: &[BeyondRun]) -> Vec<BeyondCell> {
-    summarise_points(variants, runs, &OPERATING_POINTS)
-}
-
-/// [`summarise`] at one operating point.
-pub fn summarise_at(
-    variants: &[BeyondVariant],
-    runs: &[BeyondRun],
-    point: (f64, f64),
-) -> Vec<BeyondCell> {
-    summarise_points(variants, runs, &[point])
-}
-
-fn summarise_points(
+/// The table: one cell per operating point of `points` and variant, in that order.
+pub fn summarise(
     variants: &[BeyondVariant],
     runs: &[BeyondRun],
     points: &[(f64, f64)],

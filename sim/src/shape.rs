@@ -180,15 +180,6 @@ impl RecoveredShape {
         out.iter().map(|p| [p.x, p.y]).collect()
     }
 
-    /// Length of the recovered contour, mm.
-    pub fn length_mm(&self) -> f64 {
-        self.points_m
-            .windows(2)
-            .map(|w| (w[1] - w[0]).norm())
-            .sum::<f64>()
-            * 1e3
-    }
-
     /// The approach target for the recovered contour: [`FIXTURE_BEHIND_MM`] behind it at
     /// [`FIXTURE_ALONG_MM`] along it (as a file without `[fixture]` gets one, but along the
     /// polyline rather than its first short line); `None` for a polyline under twice that long.

@@ -21,9 +21,9 @@ fn all_adaptive_options_beat_the_fixed_gains_at_10_n_and_3_mm_s() {
         all.iter().find(|v| v.label == label).expect(label).clone()
     };
     let variants = [pick("thesis (fixed)"), pick("all adaptive")];
-    let runs = beyond::run_grid_at(
+    let runs = beyond::run_grid(
         &variants,
-        (10.0, 3.0),
+        &[(10.0, 3.0)],
         rig,
         &pieces,
         &contourlab_tests::SEEDS,
@@ -32,7 +32,7 @@ fn all_adaptive_options_beat_the_fixed_gains_at_10_n_and_3_mm_s() {
         &|| {},
     )
     .expect("not cancelled");
-    let cells = beyond::summarise_at(&variants, &runs, (10.0, 3.0));
+    let cells = beyond::summarise(&variants, &runs, &[(10.0, 3.0)]);
     let (fixed, adaptive) = (&cells[0], &cells[1]);
     eprintln!("{fixed:?}\n{adaptive:?}");
     assert!(adaptive.safety_stops <= fixed.safety_stops, "new stops");

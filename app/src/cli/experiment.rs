@@ -207,6 +207,7 @@ fn beyond_cmd(a: ExperimentArgs) -> Result<()> {
     let started = std::time::Instant::now();
     let runs = beyond::run_grid(
         &variants,
+        &OPERATING_POINTS,
         plant,
         &workpieces,
         &seeds,
@@ -218,7 +219,7 @@ fn beyond_cmd(a: ExperimentArgs) -> Result<()> {
     let Some(runs) = runs else {
         bail!("interrupted (Ctrl+C): no table, the grid was not complete");
     };
-    let cells = beyond::summarise(&variants, &runs);
+    let cells = beyond::summarise(&variants, &runs, &OPERATING_POINTS);
     if let Some(dir) = &a.plot {
         for p in figures::write_beyond(dir, &cells)? {
             if !a.json {

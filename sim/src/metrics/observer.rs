@@ -129,16 +129,6 @@ impl MetricsObserver {
             .or_else(|| self.acc.as_ref().map(|a| a.shape().shape()))
     }
 
-    /// The points of the shape measured so far in the running run, or of the last run once
-    /// it ended (m; empty before any run). No copy: for a view that takes what is new.
-    pub fn shape_points(&self) -> &[control::Vec2] {
-        match (&self.acc, &self.summary_shape) {
-            (Some(a), _) => a.shape().points(),
-            (None, Some(s)) => &s.points_m,
-            (None, None) => &[],
-        }
-    }
-
     /// Runs started so far.
     pub fn runs(&self) -> u64 {
         self.runs
