@@ -146,10 +146,11 @@ pub enum StopReason {
         searched_mm: f64,
     },
     /// While tracking, the normal force vanished at once: the unfiltered reading fell below a
-    /// set share of the reading two ticks before and stayed there for the set time, the way
-    /// it does when the workpiece goes from under the tool (a surface turning away at a corner
-    /// lets the force go over tens of milliseconds). Stops before the force integral throws
-    /// the tool into the space where the surface was ([`crate::safety::VanishWatch`]).
+    /// set share of the reading two ticks before (or of the force its trend gives) and stayed
+    /// there for the set time, the way it does when the workpiece goes from under the tool (a
+    /// surface turning away at a corner lets the force go over tens of milliseconds). Stops
+    /// before the force integral throws the tool into the space where the surface was
+    /// ([`crate::safety::VanishWatch`]).
     ForceVanished {
         /// The normal force reading before the fall, N.
         from_n: f64,

@@ -30,13 +30,20 @@ pub struct SafetyLimits {
 /// at least the floor (the contact threshold) and the force had been steady: that reading and
 /// the [`VANISH_STEADY_TICKS`] before it each within [`VANISH_STEADY_SHARE`] of the filtered
 /// force of their tick, and half a newton. It is a vanish when every reading stays under that
-/// share of the force before the fall for `vanish_s`. In the first [`VANISH_JUMP_WINDOW_S`] of
-/// tracking a fall also starts, whatever the filtered force, at a jump: a reading under
-/// `vanish_ratio` times the smaller of the two readings just before, which is at least the
-/// floor, the fall at least [`VANISH_JUMP_LEAD`] times what the force fell by the tick before
-/// (the force rising at first contact is far from the lagging filtered force; a spike that
-/// goes back to where it was is no jump). A surface that turns away at an outside
-/// corner lets the force go over tens of milliseconds, and a tool that slips out of an inside
+/// share of the force before the fall for `vanish_s`. A fall also starts where the force
+/// breaks from its trend: a reading under `vanish_ratio` times the force the last
+/// [`VANISH_TREND_TICKS`] readings' line gives for this tick, when they lie on it (each within
+/// the same share of the newest, and half a newton), are each at least the floor, and the line
+/// stays above the floor for [`VANISH_TREND_HORIZON_TICKS`] more ticks. That is the force
+/// easing off as the normal estimate turns in an inside corner, far from the filtered force
+/// that lags it (the thesis piece's end corner: 4.9 to 4.1 N in 4 ms along the held θ_n,
+/// 6.7 to 5.7 N filtered), and a piece taken away there halves it in one tick. In the first
+/// [`VANISH_JUMP_WINDOW_S`] of tracking a fall also starts, whatever the filtered force, at a
+/// jump: a reading under `vanish_ratio` times the smaller of the two readings just before,
+/// which is at least the floor, the fall at least [`VANISH_JUMP_LEAD`] times what the force
+/// fell by the tick before (the force rising at first contact is far from the lagging filtered
+/// force; a spike that goes back to where it was is no jump). A surface that turns away at an
+/// outside corner lets the force go over tens of milliseconds, and a tool that slips out of an inside
 /// corner or off a wedge's tip over about ten: the reading is by then far from the filtered
 /// force, which lags, so the end of such a fall is not taken for a vanish. A stale or
 /// rejected reading repeats the last one and cannot fall.
@@ -69,6 +76,16 @@ pub const VANISH_STEADY_SHARE: f64 = 0.2;
 pub const VANISH_STEADY_TICKS: usize = 3;
 
 const VANISH_HISTORY: usize = VANISH_FALL_TICKS + VANISH_STEADY_TICKS;
+
+/// Readings the trend rule of [`VanishWatch`] fits its line to: the last four (3 ms).
+pub const VANISH_TREND_TICKS: usize = 4;
+
+/// Ticks a falling trend must keep the force above the floor for its break to count
+/// ([`VanishWatch`]): a force already on its way to nothing within 3 ms (a tool slipping off a
+/// corner, 0.8 N a tick from 2.5 N) is not taken for a vanish when it gets there.
+pub const VANISH_TREND_HORIZON_TICKS: f64 = 3.0;
+
+const _: () = assert!(VANISH_TREND_TICKS <= VANISH_HISTORY);
 
 /// How long after tracking starts (first contact, or contact found again) a jump starts a
 /// vanish ([`VanishWatch`]), s: 50 ms, while the contact's first transient (the impact's
@@ -104,6 +121,7 @@ impl VanishWatch {
             && self.recent_n[VANISH_FALL_TICKS - 1..]
                 .iter()
                 .all(|&(r, f)| (r - f).abs() <= VANISH_STEADY_SHARE * f + 0.5);
+        let trend_n = self.trend_n(floor_n);
         // A jump: more than half the force gone in one tick, from at least the floor, many
         // times faster than it was falling the tick before (the filtered force may lag far
         // behind a force that was rising at first contact or easing off at a corner). After a
@@ -131,6 +149,9 @@ impl VanishWatch {
         } else if steady && raw_n < ratio * before {
             self.from_n = before;
             self.down_s = dt_secs;
+        } else if let Some(trend_n) = trend_n.filter(|&p| raw_n < ratio * p) {
+            self.from_n = trend_n;
+            self.down_s = dt_secs;
         } else if jump && raw_n < ratio * jump_from {
             self.from_n = jump_from;
             self.down_s = dt_secs;
@@ -146,6 +167,33 @@ impl VanishWatch {
                 ms: self.down_s * 1e3,
             },
         )
+    }
+
+    /// The force this tick on the trend of the last [`VANISH_TREND_TICKS`] readings (N), where
+    /// they make one: every one of them at least the floor and within
+    /// [`VANISH_STEADY_SHARE`] of the newest (and half a newton) of the line through the newest
+    /// and the oldest, that line rising (then the newest reading stands for it), flat, or
+    /// falling slowly enough to stay above the floor for [`VANISH_TREND_HORIZON_TICKS`] more
+    /// ticks. `None` where they do not: too few readings, one under the floor (a contact rising
+    /// through it again), scattered, or a fall that takes the force under the floor by itself
+    /// (a tool slipping off a corner).
+    fn trend_n(&self, floor_n: f64) -> Option<f64> {
+        if self.seen < VANISH_TREND_TICKS {
+            return None;
+        }
+        let newest = self.recent_n[0].0;
+        let oldest = self.recent_n[VANISH_TREND_TICKS - 1].0;
+        let per_tick = (newest - oldest) / (VANISH_TREND_TICKS - 1) as f64;
+        let tolerance = VANISH_STEADY_SHARE * newest.abs() + 0.5;
+        let on_line = self.recent_n[..VANISH_TREND_TICKS]
+            .iter()
+            .enumerate()
+            .all(|(j, &(r, _))| {
+                r >= floor_n && (r - (newest - per_tick * j as f64)).abs() <= tolerance
+            });
+        let falling = per_tick.min(0.0);
+        (on_line && newest + VANISH_TREND_HORIZON_TICKS * falling >= floor_n)
+            .then_some(newest + falling)
     }
 }
 
@@ -266,6 +314,34 @@ mod tests {
             }
         }
         None
+    }
+
+    /// A force easing off along a line (0.2 N a tick from 7 N, the filtered force lagging 1.6 N
+    /// behind) that then vanishes stops on the trend rule; the same line ending in a fall the
+    /// line itself takes under the floor, or a contact rising through the floor and dipping,
+    /// does not stop.
+    #[test]
+    fn a_force_easing_off_that_vanishes_breaks_its_trend() {
+        // 60 ms of steady force first: past the jump rule's window.
+        let after_steady = |tail: &[f64]| {
+            let mut r = vec![tail[0]; 60];
+            r.extend_from_slice(tail);
+            vanish_at(&r).map(|k| k - 60)
+        };
+        // Easing off 0.25 N a tick from 7 N to 3 N: the filtered force lags about 1.9 N behind,
+        // more than 20% and half a newton of it, so the steady rule does not judge; the trend
+        // does, and a reading of 0.4 N stops the run 3 ms on.
+        let mut easing: Vec<f64> = (0..=16).map(|k| 7.0 - 0.25 * f64::from(k)).collect();
+        easing.extend([0.4; 10]);
+        assert_eq!(after_steady(&easing), Some(19));
+        // The same ease ending in a slide the line takes under the floor by itself (0.8 N a
+        // tick from 3 N to 0.1 N): no vanish.
+        let mut slide: Vec<f64> = (0..=16).map(|k| 7.0 - 0.25 * f64::from(k)).collect();
+        slide.extend([2.4, 1.6, 0.8, 0.1, 0.1, 0.1, 0.1]);
+        assert_eq!(after_steady(&slide), None);
+        // Re-contact: 0 to 2.4 N over 6 ms, then back to 0.5 N: under the floor at first.
+        let recontact = [0.0, 0.4, 0.8, 1.2, 1.6, 2.0, 2.4, 0.5, 0.5, 0.5, 0.5];
+        assert_eq!(after_steady(&recontact), None);
     }
 
     #[test]

@@ -187,26 +187,17 @@ fn every_fault_at_every_moment_gets_its_reaction() {
                     o.stop == Some(StopReason::DriveFault { joint: 1 }) && detected_after_ms <= 1.0
                 }
                 // Before contact the approach finds nothing. Pressed at 10 N while tracking,
-                // or at first contact (the force still rising, the jump rule), the force
-                // vanishes at once and the force-vanish stop comes within 20 ms, before the
-                // tool lunges. In the end corner it does not: the surface turns away there and
-                // the force was easing off (4.9 to 4.1 N in 4 ms), so the readings are far from
-                // the lagging filtered force, and a natural end of contact at a corner jumps
-                // the same way (the jump rule all through tracking stopped 6 of 864 runs
-                // without a fault); the tool falls into the gap faster than the contact-loss
-                // reaction's 30 ms delay, and the velocity limit stops it (the search's own
-                // stop is in contact_loss.rs).
+                // at first contact (the force still rising, the jump rule) and in the end
+                // corner (the force easing off as the estimate turns, far from the lagging
+                // filtered force: the trend rule), the force vanishes at once and the
+                // force-vanish stop comes within 20 ms, before the tool lunges.
                 FaultKind::WorkpieceGone => match moment {
                     "free motion" => o.stop == Some(StopReason::NoContact),
-                    "tracking" | "first contact" => {
+                    _ => {
                         matches!(o.stop, Some(StopReason::ForceVanished { .. }))
                             && detected_after_ms <= 20.0
                             && o.peak_after_mm_s <= 45.0
                     }
-                    _ => matches!(
-                        o.stop,
-                        Some(StopReason::ContactLost { .. } | StopReason::VelocityLimit { .. })
-                    ),
                 },
                 // 50 ms without the controller: held commands, then a stop naming the gap.
                 FaultKind::LoopStall => {

@@ -111,6 +111,40 @@ fn the_tool_stops_before_it_lunges_when_the_workpiece_goes_at_first_contact() {
     });
 }
 
+/// The workpiece gone in the end corner of the thesis piece, every 10 ms from 60 ms before the
+/// tool's centre is 3 mm of arc short of it to 190 ms after (the fault matrix's moment): the
+/// force along the held θ_n is easing off there as the estimate turns between the two walls,
+/// far from the lagging filtered force (the trend rule), seeds 1-8.
+#[test]
+fn the_tool_stops_before_it_lunges_when_the_workpiece_goes_in_the_end_corner() {
+    assert_stops_before_the_lunge(|seed| {
+        let setup = contourlab_tests::setup(sim::DEFAULT_PRESET, seed);
+        let mut near_s = None;
+        setup.run(
+            150.0,
+            || false,
+            |s, _| {
+                if s.tel.phase == Phase::Tracking
+                    && near_s.is_none()
+                    && s.truth.s_m > contourlab_tests::END_CORNER_S_M - 0.003
+                {
+                    near_s = Some(s.tel.time_s);
+                }
+            },
+        );
+        let near_s = near_s.expect("the default run reaches the end corner");
+        (-6..=19)
+            .map(|k| {
+                let at_s = near_s + 0.01 * f64::from(k);
+                (
+                    at_s,
+                    format!("{:+} ms from 3 mm before the end corner", 10 * k),
+                )
+            })
+            .collect()
+    });
+}
+
 /// Without a fault, no shipped preset on the thesis workpiece and no shipped workpiece under
 /// the default preset stops on the vanished force, seeds 1-8 (the full matrix, every preset on
 /// every workpiece, is in docs/faults.md with the command that reruns it).

@@ -294,12 +294,13 @@ param_table! {
         velocity_limit_mm_s: "velocity limit" ["mm/s"] in 0.1..=1000.0, slider 1.0..=200.0,
             default 45.0 (Source::ThesisSilent), "Section 3.3.4", Main;
         /// The force-vanish stop while tracking: the share of the reading two ticks before (a
-        /// steady force of at least the contact threshold; in the first 50 ms of tracking also
-        /// the smaller of the two readings before a one-tick jump) under which the normal
-        /// force must fall, and stay for the vanish time, to stop the run as `force_vanished`;
-        /// 0 turns the stop off. A workpiece taken away lets the force fall from about 10 N to under
-        /// 3 N (what is left is the tool's own inertia) at once; a surface turning away at a
-        /// corner lets it go over tens of milliseconds.
+        /// steady force of at least the contact threshold), of the force the last four
+        /// readings' trend gives (a force easing off, as in an inside corner), or in the first
+        /// 50 ms of tracking of the smaller of the two readings before a one-tick jump, under
+        /// which the normal force must fall, and stay for the vanish time, to stop the run as
+        /// `force_vanished`; 0 turns the stop off. A workpiece taken away lets the force fall
+        /// from about 10 N to under 3 N (what is left is the tool's own inertia) at once; a
+        /// surface turning away at a corner lets it go over tens of milliseconds.
         vanish_ratio: "force vanish ratio" ["1"] in 0.0..=0.95, slider 0.0..=0.95,
             default 0.5 (Source::ThesisSilent), "", More;
         /// How long the normal force must stay under the vanish ratio before the run stops.
