@@ -11,9 +11,9 @@
 //! its end). A moment counts as met when the run stops `force_vanished` within 20 ms and the
 //! true speed stays under the 45 mm/s velocity limit; the ones not met are listed.
 
-use control::{Phase, StopKind};
+use control::StopKind;
 use rayon::prelude::*;
-use sim::{Fault, FaultKind, FaultPlan, PlantParams, RunConfig, RunSetup, Workpiece};
+use sim::{PlantParams, RunConfig, RunSetup, Workpiece};
 use std::sync::Arc;
 
 /// One run's outcome: seed, moment (s), stop kind, stop after the moment (ms), peak speed
@@ -38,18 +38,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let params = RunConfig::preset(preset)?.params;
     let mut moments = Vec::new();
     for seed in 1..=seeds {
-        let (mut start, mut end) = (None, 0.0);
-        RunSetup::new(params, rig, wp.clone(), seed).run(
-            150.0,
-            || false,
-            |s, _| {
-                if s.tel.phase == Phase::Tracking {
-                    start.get_or_insert(s.tel.time_s);
-                    end = s.tel.time_s;
-                }
-            },
-        );
-        let Some(start) = start else { continue };
+        let Some((start, end)) = RunSetup::new(params, rig, wp.clone(), seed).tracking_window()
+        else {
+            continue;
+        };
         let (from, to) = window.unwrap_or((start, end - 0.05));
         let mut at_s = from;
         while at_s < to {
@@ -60,25 +52,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let outcomes: Vec<Outcome> = moments
         .par_iter()
         .map(|&(seed, at_s)| {
-            let plan = FaultPlan::of(&[Fault::new(FaultKind::WorkpieceGone, at_s)])
-                .expect("one fault fits a plan");
-            let (mut stop_s, mut peak_mm_s) = (None, 0.0f64);
-            let out = RunSetup::new(params, rig, wp.clone(), seed)
-                .with_faults(plan)
-                .run(
-                    at_s + 1.0,
-                    || false,
-                    |s, _| {
-                        if s.tel.time_s >= at_s {
-                            peak_mm_s = peak_mm_s.max(s.truth.tip_vel_m_s.norm() * 1e3);
-                        }
-                        if stop_s.is_none() && s.tel.phase == Phase::Stopped {
-                            stop_s = Some(s.tel.time_s);
-                        }
-                    },
-                );
-            let after_ms = stop_s.map_or(f64::INFINITY, |t| (t - at_s) * 1e3);
-            (seed, at_s, out.stop.map(|s| s.kind()), after_ms, peak_mm_s)
+            let gone = RunSetup::new(params, rig, wp.clone(), seed).workpiece_gone_at(at_s);
+            (seed, at_s, gone.stop, gone.after_ms, gone.peak_mm_s)
         })
         .collect();
     let limit_mm_s = params.safety.velocity_limit_mm_s;

@@ -66,7 +66,7 @@ pub use rig_params::{
 };
 pub use sample::{CONTROL_DT_SECS, Sample};
 pub use scene::{PathTrace, Scene};
-pub use setup::{REST_TIMEOUT_SECS, RunOutcome, RunSetup};
+pub use setup::{REST_TIMEOUT_SECS, RunOutcome, RunSetup, WorkpieceGone};
 pub use shape::RecoveredShape;
 pub use sink::{CsvOut, CsvSink, EventsSink, Recording, RecordingSummary, Tee, TickSink};
 pub use workpiece::{

@@ -190,6 +190,59 @@ impl RunSetup {
     }
 }
 
+/// A run with the workpiece taken away at a moment ([`RunSetup::workpiece_gone_at`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WorkpieceGone {
+    /// How the run stopped, if it did within the second after the moment.
+    pub stop: Option<control::StopKind>,
+    /// How long after the moment it stopped, ms (infinite: no stop within the second).
+    pub after_ms: f64,
+    /// The tool's highest true speed from the moment on, mm/s.
+    pub peak_mm_s: f64,
+}
+
+impl RunSetup {
+    /// When this setup's run of at most 150 s is first and last in tracking, s of simulated
+    /// time; `None` if it never tracks.
+    pub fn tracking_window(&self) -> Option<(f64, f64)> {
+        let mut window: Option<(f64, f64)> = None;
+        self.run(
+            150.0,
+            || false,
+            |s, _| {
+                if s.tel.phase == control::Phase::Tracking {
+                    let t = s.tel.time_s;
+                    window = Some(window.map_or((t, t), |(start, _)| (start, t)));
+                }
+            },
+        );
+        window
+    }
+
+    /// This setup with the workpiece taken away at `at_s` (s after the run's start), run to a
+    /// second after it: how it stopped, how soon, and how fast the tool went meanwhile (the
+    /// force-vanish stop's measure, docs/faults.md, `workpiece-gone`).
+    pub fn workpiece_gone_at(&self, at_s: f64) -> WorkpieceGone {
+        let plan = FaultPlan::of(&[crate::Fault::new(crate::FaultKind::WorkpieceGone, at_s)])
+            .expect("one fault fits a plan");
+        let mut peak_mm_s = 0.0f64;
+        let out = self.with_faults(plan).run(
+            at_s + 1.0,
+            || false,
+            |s, _| {
+                if s.tel.time_s >= at_s {
+                    peak_mm_s = peak_mm_s.max(s.truth.tip_vel_m_s.norm() * 1e3);
+                }
+            },
+        );
+        WorkpieceGone {
+            stop: out.stop.map(|s| s.kind()),
+            after_ms: out.stop_time_s.map_or(f64::INFINITY, |t| (t - at_s) * 1e3),
+            peak_mm_s,
+        }
+    }
+}
+
 /// What a whole run produced.
 #[derive(Clone, Debug)]
 pub struct RunOutcome {

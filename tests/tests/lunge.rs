@@ -6,7 +6,7 @@
 //! without a fault.
 
 use control::{Phase, StopKind};
-use sim::{Fault, FaultKind, FaultPlan, PlantParams, RunConfig, RunSetup, Workpiece};
+use sim::{PlantParams, RunConfig, RunSetup, Workpiece};
 use std::sync::Arc;
 
 /// The seeds of the goal.
@@ -14,42 +14,9 @@ const SEEDS: std::ops::RangeInclusive<u64> = 1..=8;
 
 /// When tracking starts and ends on the default run of a seed, s.
 fn tracking_window(seed: u64) -> (f64, f64) {
-    let setup = contourlab_tests::setup(sim::DEFAULT_PRESET, seed);
-    let (mut start, mut end) = (None, 0.0);
-    setup.run(
-        150.0,
-        || false,
-        |s, _| {
-            if s.tel.phase == Phase::Tracking {
-                start.get_or_insert(s.tel.time_s);
-                end = s.tel.time_s;
-            }
-        },
-    );
-    (start.expect("the default run tracks"), end)
-}
-
-/// The default run of `seed` with the workpiece taken away at `at_s`: how it stopped, how
-/// long after the moment (ms; infinite: no stop within a second), and the tool's highest true
-/// speed from the moment on (mm/s).
-fn gone_at(seed: u64, at_s: f64) -> (Option<StopKind>, f64, f64) {
-    let setup = contourlab_tests::setup(sim::DEFAULT_PRESET, seed)
-        .with_faults(FaultPlan::of(&[Fault::new(FaultKind::WorkpieceGone, at_s)]).expect("a plan"));
-    let (mut stop_s, mut peak_mm_s) = (None, 0.0f64);
-    let out = setup.run(
-        at_s + 1.0,
-        || false,
-        |s, _| {
-            if s.tel.time_s >= at_s {
-                peak_mm_s = peak_mm_s.max(s.truth.tip_vel_m_s.norm() * 1e3);
-            }
-            if stop_s.is_none() && s.tel.phase == Phase::Stopped {
-                stop_s = Some(s.tel.time_s);
-            }
-        },
-    );
-    let after_ms = stop_s.map_or(f64::INFINITY, |t| (t - at_s) * 1e3);
-    (out.stop.map(|s| s.kind()), after_ms, peak_mm_s)
+    contourlab_tests::setup(sim::DEFAULT_PRESET, seed)
+        .tracking_window()
+        .expect("the default run tracks")
 }
 
 /// The workpiece gone at each moment `moments(seed)` gives (s, with a label), seeds 1-8:
@@ -63,7 +30,11 @@ fn assert_stops_before_the_lunge(moments: impl Fn(u64) -> Vec<(f64, String)>) {
     let (mut worst_ms, mut worst_peak) = (0.0f64, 0.0f64);
     for seed in SEEDS {
         for (at_s, label) in moments(seed) {
-            let (kind, after_ms, peak_mm_s) = gone_at(seed, at_s);
+            let sim::WorkpieceGone {
+                stop: kind,
+                after_ms,
+                peak_mm_s,
+            } = contourlab_tests::setup(sim::DEFAULT_PRESET, seed).workpiece_gone_at(at_s);
             worst_ms = worst_ms.max(after_ms);
             worst_peak = worst_peak.max(peak_mm_s);
             if kind != Some(StopKind::ForceVanished) || after_ms > 20.0 || peak_mm_s > limit_mm_s {
