@@ -49,6 +49,9 @@ pub struct BenchResult {
     /// Share of the timed plant steps taken in one midpoint step ([`crate::Integrator`]; 0
     /// with the semi-implicit Euler integrator).
     pub midpoint_share: f64,
+    /// Share of the timed plant steps in which the contact candidates were found anew rather
+    /// than held from an earlier tick (`contact_hold_m` in the rig file).
+    pub contact_query_share: f64,
     /// Simulated duration of the timed run, s.
     pub simulated_s: f64,
     /// Repeats behind each median.
@@ -140,6 +143,7 @@ pub fn bench(repeats: usize) -> Result<BenchResult, BenchError> {
     let mut ticks = Vec::with_capacity(repeats);
     let mut steps = Vec::with_capacity(repeats);
     let mut midpoint_share = 0.0;
+    let mut contact_query_share = 0.0;
     for _ in 0..repeats {
         let mut sup = probe.rig.supervisor().clone();
         let t0 = Instant::now();
@@ -156,6 +160,8 @@ pub fn bench(repeats: usize) -> Result<BenchResult, BenchError> {
         black_box(pl.truth());
         steps.push(t0.elapsed().as_secs_f64() * 1e9 / n as f64);
         midpoint_share = (pl.integrator_ticks().midpoint - before.midpoint) as f64 / n as f64;
+        contact_query_share =
+            (pl.integrator_ticks().contact_queries - before.contact_queries) as f64 / n as f64;
     }
     let wall_s = median(walls);
     let plant_step_ns = median(steps);
@@ -167,6 +173,7 @@ pub fn bench(repeats: usize) -> Result<BenchResult, BenchError> {
         plant_steps_per_s: 1e9 / plant_step_ns,
         substeps_per_tick: setup.rig.substeps_per_tick,
         midpoint_share,
+        contact_query_share,
         simulated_s: simulated,
         repeats,
     })

@@ -61,8 +61,8 @@ pub use plant::{IntegratorTicks, Plant, PlantTruth};
 pub use presets::{ConfigError, DEFAULT_PRESET, PRESETS, PresetMeta, RunConfig, to_toml};
 pub use rig::{END_MARGIN_M, EVENTS_PER_TICK, REST_SPEED_M_S, Rig, TickOutput};
 pub use rig_params::{
-    ContactGeometry, ContactParams, DEFAULT_MIDPOINT_TOLERANCE_M_S, FrictionParams, Integrator,
-    PlantParams, RIG_TOML, SensorParams,
+    ContactGeometry, ContactParams, DEFAULT_CONTACT_HOLD_M, DEFAULT_MIDPOINT_TOLERANCE_M_S,
+    FrictionParams, Integrator, PlantParams, RIG_TOML, SensorParams,
 };
 pub use sample::{CONTROL_DT_SECS, Sample};
 pub use scene::{PathTrace, Scene};

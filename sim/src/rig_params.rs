@@ -137,6 +137,15 @@ fn default_midpoint_tolerance() -> f64 {
     DEFAULT_MIDPOINT_TOLERANCE_M_S
 }
 
+/// How far the tool may move from where a tick's contact candidates were found and the plant
+/// still uses them in later ticks, carried to second order, instead of asking the workpiece
+/// again, m (the rig file's `contact_hold_m`; docs/speed.md).
+pub const DEFAULT_CONTACT_HOLD_M: f64 = 3e-5;
+
+fn default_contact_hold() -> f64 {
+    DEFAULT_CONTACT_HOLD_M
+}
+
 /// The whole rig: what `assets/rig.toml` holds.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -165,6 +174,13 @@ pub struct PlantParams {
     /// tick, linearised in the substeps).
     #[serde(default)]
     pub contact_geometry: ContactGeometry,
+    /// With the per-tick geometry: how far the tool centre may move from where the contact
+    /// candidates were found before they are found again, m; within it they are carried, as
+    /// within a tick, to second order in the tool's displacement, and only while every
+    /// candidate's face stays the same ([`crate::Contact::hold_m`]). 0: found in every tick.
+    /// Optional in rig files (default [`DEFAULT_CONTACT_HOLD_M`]).
+    #[serde(default = "default_contact_hold")]
+    pub contact_hold_m: f64,
     /// Joint friction.
     pub friction: FrictionParams,
     /// Sensors.
@@ -288,6 +304,15 @@ impl PlantParams {
         }
         pos("contact.friction_stribeck_m_s", c.friction_stribeck_m_s)?;
         pos("midpoint_tolerance_m_s", self.midpoint_tolerance_m_s)?;
+        nonneg("contact_hold_m", self.contact_hold_m)?;
+        if self.contact_hold_m > 1e-3 {
+            return Err(invalid(
+                file,
+                "contact_hold_m",
+                self.contact_hold_m,
+                "must be at most 0.001 (1 mm): the candidates are carried to second order only",
+            ));
+        }
         if !(1..=100).contains(&self.substeps_per_tick) {
             return Err(invalid(
                 file,

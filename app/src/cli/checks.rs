@@ -346,6 +346,10 @@ pub(crate) fn bench_cmd(json: bool, repeats: u32) -> Result<()> {
         b.midpoint_share * 100.0
     )?;
     out!(
+        "  contact queries  {:>10.1} % of the plant steps",
+        b.contact_query_share * 100.0
+    )?;
+    out!(
         "  plant steps/s    {:>10.2} M (1 ms steps)",
         b.plant_steps_per_s * 1e-6
     )?;

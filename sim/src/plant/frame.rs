@@ -19,6 +19,10 @@ pub(super) struct TickFrame {
     pub(super) jacobian: Matrix2<f64>,
     /// m₂ l₁ l_c2 sin q₂: C(q, q̇) for any q̇ (2.4).
     coriolis_h: f64,
+    /// The tool centre's displacement at `q` from where the tick's contact candidates were
+    /// found, m: zero where they were found at the tick's start; set by the plant where it
+    /// holds them from an earlier tick.
+    pub(super) disp0: Vec2,
 }
 
 /// The inverse of a 2×2 matrix by one division (nalgebra's takes four), zero if singular.
@@ -41,6 +45,7 @@ impl TickFrame {
             inertia_inv: inverse(&terms.inertia),
             jacobian: terms.jacobian,
             coriolis_h: model.coriolis_factor_at(trig),
+            disp0: Vec2::zeros(),
         }
     }
 

@@ -91,11 +91,14 @@ pub struct Plant {
     /// Arc length (m) and outward normal of the first segment touched at the last evaluation
     /// kept (the midpoint step's or the last substep's).
     first_contact: (f64, Vec2),
-    /// The contacts the tool can make within the tick, found at its start (`frame.q`), with
-    /// their penetration there (negative: not yet touching).
+    /// The contacts the tool can make within the tick, found at the tool-centre position
+    /// `hold.found_at` (the tick's start, or an earlier tick's within the hold), with their
+    /// penetration there (negative: not yet touching).
     candidates: [Contact; MAX_CANDIDATES],
     /// How many of `candidates` hold.
     n_candidates: usize,
+    /// Where `candidates` were found and how far from there they may be used.
+    hold: CandidateHold,
     /// The control period, s.
     tick_secs: f64,
     /// The segments near the tool: the contact query's broad phase.
@@ -130,6 +133,20 @@ pub struct Plant {
     inv_stribeck_s_rad: f64,
 }
 
+/// Where the contact candidates were found and how far the tool may move from there before
+/// they are found again ([`PlantParams::contact_hold_m`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct CandidateHold {
+    /// Whether the candidates may be used again at all (false after a state or workpiece
+    /// change, or when the query filled `candidates`).
+    valid: bool,
+    /// Tool-centre position where they were found, m.
+    found_at: Vec2,
+    /// How far from `found_at` the tool centre may be anywhere within a tick that uses them,
+    /// m: the smallest of the query's reach and the candidates' own [`Contact::hold_m`].
+    within_m: f64,
+}
+
 /// How the plant's ticks since its state was last set were integrated
 /// ([`crate::Integrator`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -140,6 +157,9 @@ pub struct IntegratorTicks {
     /// geometry every tick, with the midpoint integrator the ticks where an event or the
     /// tolerance turned the midpoint step down.
     pub substeps: u64,
+    /// Ticks (with the per-tick geometry) in which the contact candidates were found anew
+    /// rather than held from an earlier tick ([`PlantParams::contact_hold_m`]).
+    pub contact_queries: u64,
 }
 
 /// The forces and accelerations at one state of the arm (one evaluation of the dynamics).
@@ -193,6 +213,7 @@ impl Plant {
             first_contact: (0.0, Vec2::zeros()),
             candidates: [Contact::default(); MAX_CANDIDATES],
             n_candidates: 0,
+            hold: CandidateHold::default(),
             tick_secs,
             last: SubstepResult::default(),
             frame: TickFrame::at(&model, &trig, &terms, q),
@@ -226,6 +247,7 @@ impl Plant {
     /// pushes it out as any contact does.
     pub fn set_workpiece_present(&mut self, present: bool) {
         self.workpiece_present = present;
+        self.hold.valid = false;
     }
 
     /// Makes drive `joint` (0 shoulder, 1 elbow) give no torque (true) or work again (false),
@@ -248,6 +270,7 @@ impl Plant {
         self.qdd_prev = Vec2::zeros();
         self.tau_prev = Vec2::zeros();
         self.ticks = IntegratorTicks::default();
+        self.hold.valid = false;
         self.refresh_terms();
         self.update_truth([0.0; 2]);
     }
@@ -335,9 +358,9 @@ impl Plant {
         if per_tick {
             // J q̇ of the tick's start: the last truth's tool velocity, already computed.
             let speed = self.truth.tip_vel_m_s.norm();
-            self.find_candidates(speed * self.tick_secs + TICK_REACH_SLACK_M);
             self.frame =
                 TickFrame::midpoint(&self.model, &self.trig, self.q, self.qd, self.tick_secs);
+            self.hold_or_find_candidates(speed * self.tick_secs + TICK_REACH_SLACK_M);
         }
         let midpoint = if per_tick && self.params.integrator == Integrator::Midpoint {
             self.midpoint_step(&tau)
@@ -370,6 +393,33 @@ impl Plant {
         // The tip's acceleration at the tick's end (the truth's and the force sensor's).
         self.last.tip_acc = self.terms.jacobian * qdd + self.terms.jacobian_dot * self.qd;
         self.update_truth(tau_a);
+    }
+
+    /// The tick's contact candidates for a tool that may move up to `reach_m` within it: those
+    /// held from an earlier tick where the tool stays within their hold
+    /// ([`PlantParams::contact_hold_m`]), with the frame's `disp0` set to the tool's
+    /// displacement since; else found again here, a hold further.
+    fn hold_or_find_candidates(&mut self, reach_m: f64) {
+        let tip = self.terms.tip;
+        let hold_m = self.params.contact_hold_m;
+        if hold_m > 0.0 && self.hold.valid {
+            let disp0 = tip - self.hold.found_at;
+            if disp0.norm() + reach_m <= self.hold.within_m {
+                self.frame.disp0 = disp0;
+                return;
+            }
+        }
+        let reach_m = reach_m + hold_m;
+        self.ticks.contact_queries += 1;
+        self.find_candidates(reach_m);
+        let within_m = self.candidates[..self.n_candidates]
+            .iter()
+            .fold(reach_m, |w, k| w.min(k.hold_m));
+        self.hold = CandidateHold {
+            valid: self.n_candidates < MAX_CANDIDATES,
+            found_at: tip,
+            within_m,
+        };
     }
 
     /// Finds the contacts a tool up to `reach_m` further toward the workpiece than it is now
@@ -420,7 +470,7 @@ impl Plant {
     fn evaluate(&self, tau: &Vec2, q: Vec2, qd: Vec2) -> Evaluation {
         let frame = &self.frame;
         let j = &frame.jacobian;
-        let disp = j * (q - frame.q);
+        let disp = j * (q - frame.q) + frame.disp0;
         let v = j * qd;
         let cp = &self.params.contact;
         let mut contacts = 0;
@@ -436,7 +486,8 @@ impl Plant {
             touching |= 1 << idx;
             let n = c.normal_out;
             if contacts == 0 {
-                first_contact = (k.s_m, n);
+                // The arc length at the tick's start, as where the candidates were found.
+                first_contact = (k.s_m + k.s_rate.dot(&frame.disp0), n);
             }
             contacts += 1;
             let pen_rate = -v.dot(&n);
@@ -516,17 +567,18 @@ impl Plant {
         Some(e.qdd)
     }
 
-    /// Whether the candidates that touch at the tick's start (where they were found, joint
-    /// velocities `qd0`) or at its end (joint angles `q1`, velocities `qd1`) are not those of
-    /// `touching`, or a contact's slip has changed sign between the two.
+    /// Whether the candidates that touch at the tick's start (joint velocities `qd0`) or at
+    /// its end (joint angles `q1`, velocities `qd1`) are not those of `touching`, or a
+    /// contact's slip has changed sign between the two.
     fn contacts_change(&self, qd0: Vec2, q1: Vec2, qd1: Vec2, touching: u32) -> bool {
         let j = &self.frame.jacobian;
-        let d1 = j * (q1 - self.frame.q);
+        let d0 = self.frame.disp0;
+        let d1 = j * (q1 - self.frame.q) + d0;
         let (v0, v1) = (j * qd0, j * qd1);
         for (idx, k) in self.candidates[..self.n_candidates].iter().enumerate() {
             let c = k.carried(d1);
             let mid = touching & (1 << idx) != 0;
-            if (k.penetration_m > 0.0) != mid || (c.penetration_m > 0.0) != mid {
+            if (k.carried(d0).penetration_m > 0.0) != mid || (c.penetration_m > 0.0) != mid {
                 return true;
             }
             if mid {

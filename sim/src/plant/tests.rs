@@ -114,6 +114,17 @@ fn replay_error(
     geometry: ContactGeometry,
     integrator: Integrator,
 ) -> (f64, f64, IntegratorTicks) {
+    replay_error_held(substeps, geometry, integrator, rig().contact_hold_m)
+}
+
+/// [`replay_error`] with the contact candidates held within `hold_m`
+/// ([`PlantParams::contact_hold_m`]).
+fn replay_error_held(
+    substeps: u32,
+    geometry: ContactGeometry,
+    integrator: Integrator,
+    hold_m: f64,
+) -> (f64, f64, IntegratorTicks) {
     let on = |substeps, geometry, integrator| {
         let mut p = rig();
         p.substeps_per_tick = substeps;
@@ -130,7 +141,9 @@ fn replay_error(
         ))
         .0
     });
-    let (truths, ticks) = replay(on(substeps, geometry, integrator));
+    let mut p = on(substeps, geometry, integrator);
+    p.contact_hold_m = hold_m;
+    let (truths, ticks) = replay(p);
     let (mut path, mut force) = (0.0, 0.0);
     for (a, b) in truths.iter().zip(reference) {
         path += (a.tip_m - b.tip_m).norm_squared();
@@ -162,17 +175,22 @@ fn contact_geometry_per_tick_is_as_accurate_as_per_substep() {
 }
 
 /// The midpoint step, second order, strays a tenth as far from the reference's path as
-/// four semi-implicit Euler substeps (measured: 2.7 against 27.6 µm), with a contact-force
-/// error 4% larger (0.0145 against 0.0139 N; the bound allows 10%): the force it reports
+/// four semi-implicit Euler substeps (measured: 2.3 against 28.0 µm), with a contact-force
+/// error 6% larger (0.0147 against 0.0139 N; the bound allows 10%): the force it reports
 /// is the midpoint's, half a tick before the reference's, where the substeps' is a quarter
 /// tick before it, so this measure is biased against it. It is kept in nearly every tick
-/// of smooth tracking (999 of 1000).
+/// of smooth tracking (999 of 1000). The two integrators are compared on the same contact
+/// geometry, found in every tick (the hold is the next test's).
 #[test]
 fn the_midpoint_step_is_more_accurate_than_substeps_in_smooth_tracking() {
-    let (path_euler, force_euler, euler_ticks) =
-        replay_error(4, ContactGeometry::PerTick, Integrator::SemiImplicitEuler);
+    let (path_euler, force_euler, euler_ticks) = replay_error_held(
+        4,
+        ContactGeometry::PerTick,
+        Integrator::SemiImplicitEuler,
+        0.0,
+    );
     let (path_mid, force_mid, mid_ticks) =
-        replay_error(4, ContactGeometry::PerTick, Integrator::Midpoint);
+        replay_error_held(4, ContactGeometry::PerTick, Integrator::Midpoint, 0.0);
     assert_eq!(euler_ticks.midpoint, 0);
     assert!(
         path_mid < 0.2 * path_euler && force_mid < 1.1 * force_euler,
@@ -180,6 +198,44 @@ fn the_midpoint_step_is_more_accurate_than_substeps_in_smooth_tracking() {
          {force_euler:e} N"
     );
     assert!(mid_ticks.midpoint >= 950, "{mid_ticks:?}");
+}
+
+/// Holding the contact candidates over ticks (the shipped `contact_hold_m`, 30 µm) keeps the
+/// midpoint step's accuracy: on the replay its path strays 2.5 µm (RMS) from the reference,
+/// 2.3 µm with the candidates found in every tick (the bound: 25% more), a tenth of four
+/// substeps' 28.0 µm; its force error is the same within 1% (0.014739 against 0.014735 N).
+/// The workpiece is asked in 92 of the 1000 ticks (the tool moves 3 µm a tick); the test asks
+/// for fewer than 200. Carried as the candidates were within a tick before they were held
+/// (the normal's turn to first order, the penetration's bend from the normal's turn), the
+/// path strayed 22 µm with them held.
+#[test]
+fn held_contact_candidates_keep_the_midpoint_steps_accuracy() {
+    let mid = Integrator::Midpoint;
+    let hold = rig().contact_hold_m;
+    assert!(hold > 0.0, "the shipped rig holds its candidates");
+    let (path_each, force_each, each_ticks) =
+        replay_error_held(4, ContactGeometry::PerTick, mid, 0.0);
+    let (path_held, force_held, held_ticks) =
+        replay_error_held(4, ContactGeometry::PerTick, mid, hold);
+    let (path_euler, _, _) = replay_error_held(
+        4,
+        ContactGeometry::PerTick,
+        Integrator::SemiImplicitEuler,
+        0.0,
+    );
+    assert_eq!(each_ticks.contact_queries, 1000, "{each_ticks:?}");
+    assert!(
+        held_ticks.contact_queries < 200,
+        "asked in {} of 1000 ticks",
+        held_ticks.contact_queries
+    );
+    assert!(
+        path_held < 1.25 * path_each
+            && path_held < 0.2 * path_euler
+            && force_held < 1.01 * force_each,
+        "held: {path_held:e} m, {force_held:e} N; found every tick: {path_each:e} m, \
+         {force_each:e} N; substeps {path_euler:e} m"
+    );
 }
 
 /// A midpoint step turned down leaves nothing behind: with a tolerance no step meets, the

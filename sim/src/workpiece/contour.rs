@@ -21,6 +21,33 @@ pub struct Contact {
     /// distance D, 1/D along the tangent; for an arc, its curvature at the tool centre's
     /// distance; for the rough surface, the slope's change along the contour.
     pub normal_rate: Vec2,
+    /// How the contact point's arc length moves as the tool centre moves, m/m: moving it by
+    /// `d` moves `s_m` by `s_rate · d` (zero for a point contact: a corner or an end).
+    pub s_rate: Vec2,
+    /// How the penetration falls as the tool centre moves, to first order: moving it by `d`
+    /// lowers `penetration_m` by `pen_normal · d`. On a face, the nominal outward normal less
+    /// the rough surface's slope times `s_rate` (the penetration is the nominal surface's
+    /// clearance less the roughness's offset at the contact point's arc length); at a point
+    /// contact, `normal_out`.
+    pub pen_normal: Vec2,
+    /// The penetration's second-order term: moving the tool centre by `d` lowers it by a
+    /// further `½ pen_curvature (pen_dir · d)²`, with `pen_dir` a unit vector across the
+    /// normal. On a face, the nominal surface's curvature at the tool centre's distance less
+    /// the rough surface's curvature along it; at a point contact, 1/D.
+    pub pen_curvature: f64,
+    /// The direction of [`Contact::pen_curvature`]'s term (unit, across the normal).
+    pub pen_dir: Vec2,
+    /// How the rate of the normal's turn changes along a face, 1/m²: moving the tool centre by
+    /// `d` turns the normal by a further `½ normal_rate2 (s_rate · d)²` (the rough surface's
+    /// third derivative; zero for a point contact).
+    pub normal_rate2: f64,
+    /// How far the tool centre may move from where the contact was found and still touch the
+    /// same face in the same way, m: the distance to the nearer end of the segment, measured
+    /// as the tool centre moves (zero for a point contact, whose kind changes as soon as the
+    /// centre crosses into a face's region). The plant holds a tick's contact candidates over
+    /// the next ticks only within this distance of where they were found
+    /// ([`crate::PlantParams::contact_hold_m`]).
+    pub hold_m: f64,
 }
 
 /// A contact carried to a tool displaced from where it was found ([`Contact::carried`]).
@@ -36,17 +63,19 @@ pub struct CarriedContact {
 
 impl Contact {
     /// The contact to second order in the displacement `disp` of the tool centre from where
-    /// it was found: the normal turns by the angle `normal_rate · disp`, and the penetration
-    /// bends with it. The plant's one penetration: its contact forces and its check that the
+    /// it was found: the normal turns by the angle `normal_rate · disp` (and, along a face,
+    /// `½ normal_rate2 (s_rate · disp)²`), and the penetration bends with it. The plant's one penetration: its contact forces and its check that the
     /// contacts stay the same over a midpoint step both use this.
     #[inline]
     pub fn carried(&self, disp: Vec2) -> CarriedContact {
         let across = Vec2::new(-self.normal_out.y, self.normal_out.x);
-        let turn = self.normal_rate.dot(&disp);
+        let along = self.s_rate.dot(&disp);
+        let turn = self.normal_rate.dot(&disp) + 0.5 * self.normal_rate2 * along * along;
+        let bend = self.pen_dir.dot(&disp);
         CarriedContact {
             penetration_m: self.penetration_m
-                - self.normal_out.dot(&disp)
-                - 0.5 * turn * across.dot(&disp),
+                - self.pen_normal.dot(&disp)
+                - 0.5 * self.pen_curvature * bend * bend,
             normal_out: self.normal_out + across * turn,
             across,
         }
@@ -429,7 +458,7 @@ impl Contour {
                 continue;
             }
             let s = self.starts_m[i] + u * k.length;
-            let (h, dh, ddh) = self.roughness.at_with_curvature(s);
+            let [h, dh, ddh, dddh] = self.roughness.at_with_derivatives(s);
             let pen = r - clear + h;
             if pen > 0.0 {
                 // How fast the nominal normal turns per metre the centre moves across it, and
@@ -442,16 +471,52 @@ impl Contour {
                         radius, sweep_rad, ..
                     } => (-sweep_rad.signum() / arc_dist, radius / arc_dist),
                 };
-                // The rough surface tilts the normal by its slope.
+                // On a face, the contact point runs along it at s_per_m times the tool centre's
+                // speed along the tangent, and reaches the nearer end after this far. (Not held
+                // with the centre past the face, inside the workpiece, where a convex joint's
+                // half-plane may take over.)
+                let (s_rate, hold_m) = if interior && clear >= 0.0 {
+                    let to_end_m = (u * k.length).min((1.0 - u) * k.length);
+                    (t * s_per_m, to_end_m / s_per_m)
+                } else {
+                    (Vec2::zeros(), 0.0)
+                };
+                // The rough surface tilts the normal by its slope, by the angle atan(dh), which
+                // changes along the surface at ddh / (1 + dh²) and that at the rate below.
                 let tilted = nout_nominal - t * dh;
                 let normal_out = tilted * (1.0 / tilted.norm());
                 let across = Vec2::new(-normal_out.y, normal_out.x);
+                let tilt = 1.0 / (1.0 + dh * dh);
+                let tilt_rate = ddh * tilt;
+                let normal_rate2 = if interior {
+                    (dddh - 2.0 * dh * ddh * tilt_rate) * tilt
+                } else {
+                    0.0
+                };
+                // On a face, the nominal surface's tangent (the normal's turn and the penetration's
+                // bend go with the contact point's run along the face, not with the tool's
+                // approach); at a point contact, across the normal.
+                let across_face = if interior {
+                    Vec2::new(-nout_nominal.y, nout_nominal.x)
+                } else {
+                    across
+                };
                 let contact = Contact {
                     penetration_m: pen,
                     normal_out,
                     point: p,
                     s_m: s,
-                    normal_rate: across * (geo_rate - ddh * s_per_m),
+                    normal_rate: across_face * (geo_rate - tilt_rate * s_per_m),
+                    s_rate,
+                    normal_rate2,
+                    pen_normal: if interior {
+                        nout_nominal - s_rate * dh
+                    } else {
+                        normal_out
+                    },
+                    pen_curvature: geo_rate - ddh * s_per_m * s_per_m,
+                    pen_dir: across_face,
+                    hold_m,
                 };
                 // Across a smooth joint the two segments are one surface, and the tool touches it
                 // once: where both claim the contact (segments that meet within the files'

@@ -385,6 +385,85 @@ mod tests {
         );
     }
 
+    /// A face contact carried by a displacement of the tool centre ([`Contact::carried`], as
+    /// the plant carries its held candidates) is the contact found again there: on the rough
+    /// first line, the 60 mm fillet and the long arc, up to 30 µm along the surface and 5 µm
+    /// into it, the penetration within 1 nm (0.2 mN at the rig's stiffness; measured 0.5 nm),
+    /// the normal within 5 µrad (measured 3.8: the roughness table's cells) and the arc length
+    /// within 3 nm (2.4). Carried as a tick's candidates were before they were held (the
+    /// normal's turn to first order, the bend of the penetration with the normal's turn), the
+    /// normal was off by 2e-5 rad and the penetration by 6.5 nm here.
+    #[test]
+    fn a_carried_face_contact_is_the_contact_found_there() {
+        let c = wp().contour;
+        let r = 0.01;
+        let mut worst: [f64; 3] = [0.0; 3];
+        for s0 in [0.011, 0.023, 0.037, 0.07, 0.1, 0.2, 0.31] {
+            let n_in = c.normal_at(s0);
+            let t = Vec2::new(-n_in.y, n_in.x);
+            let (h, _) = c.roughness().at(s0);
+            let centre = c.point_at(s0) - n_in * (r + h - 2e-5);
+            let mut out = [Contact::default(); 4];
+            assert_eq!(c.contacts(&centre, r, &mut out), 1, "at s {s0}");
+            let found = out[0];
+            assert!(found.hold_m > 1e-3, "at s {s0}: hold {}", found.hold_m);
+            for d in [
+                t * 3e-5,
+                t * -3e-5,
+                t * 2e-5 + n_in * 5e-6,
+                t * -1e-5 - n_in * 5e-6,
+            ] {
+                let carried = found.carried(d);
+                assert_eq!(c.contacts(&(centre + d), r, &mut out), 1, "at s {s0}");
+                let again = out[0];
+                let n = carried.normal_out / carried.normal_out.norm();
+                let turn = (n.x * again.normal_out.y - n.y * again.normal_out.x).abs();
+                worst[0] = worst[0].max((carried.penetration_m - again.penetration_m).abs());
+                worst[1] = worst[1].max(turn);
+                worst[2] = worst[2].max((found.s_m + found.s_rate.dot(&d) - again.s_m).abs());
+            }
+        }
+        assert!(
+            worst[0] < 1e-9 && worst[1] < 5e-6 && worst[2] < 3e-9,
+            "penetration {:e} m, normal {:e} rad, arc length {:e} m",
+            worst[0],
+            worst[1],
+            worst[2]
+        );
+    }
+
+    /// The roughness table's cubic is smooth and its derivatives are its own: its slope is
+    /// the offset's rate of change, its curvature the slope's, its third derivative the
+    /// curvature's (central differences over 1 µm, within and across the table's cells), and
+    /// it is exact at the nodes.
+    #[test]
+    fn roughness_derivatives_are_those_of_the_interpolated_surface() {
+        let c = wp().contour;
+        let r = c.roughness();
+        let e = 1e-6;
+        let mut worst: [f64; 3] = [0.0; 3];
+        for k in 0..2000 {
+            let s = 0.4 * k as f64 / 2000.0 + 3.7e-6;
+            let [_, d, dd, ddd] = r.at_with_derivatives(s);
+            let [hm, dm, ddm, _] = r.at_with_derivatives(s - e);
+            let [hp, dp, ddp, _] = r.at_with_derivatives(s + e);
+            worst[0] = worst[0].max(((hp - hm) / (2.0 * e) - d).abs());
+            worst[1] = worst[1].max(((dp - dm) / (2.0 * e) - dd).abs() / 100.0);
+            if (s / super::super::roughness::ROUGHNESS_TABLE_STEP_M).fract() > 0.05
+                && (s / super::super::roughness::ROUGHNESS_TABLE_STEP_M).fract() < 0.95
+            {
+                worst[2] = worst[2].max(((ddp - ddm) / (2.0 * e) - ddd).abs() / 1e5);
+            }
+        }
+        for k in 0..100 {
+            let s = k as f64 * super::super::roughness::ROUGHNESS_TABLE_STEP_M;
+            let (h, d) = r.at(s);
+            let (he, de) = r.exact(s);
+            assert!((h - he).abs() < 1e-18 && (d - de).abs() < 1e-15, "node {k}");
+        }
+        assert!(worst.iter().all(|&w| w < 1e-4), "{worst:?}");
+    }
+
     #[test]
     fn roughness_table_matches_the_sinusoids() {
         let c = wp().contour;

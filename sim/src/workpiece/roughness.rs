@@ -4,8 +4,12 @@ use control::math::sqrt;
 use core::f64::consts::PI;
 
 /// Rough edges: a sum of sinusoids in arc length, offsetting the surface along its normal.
-/// Contact queries read it from a table sampled every [`ROUGHNESS_TABLE_STEP_M`] with linear
-/// interpolation (the shortest wavelength spans dozens of samples), which costs no trigonometry.
+/// Contact queries read it from a table of the offset and its slope sampled every
+/// [`ROUGHNESS_TABLE_STEP_M`], by cubic Hermite interpolation (the shortest wavelength spans
+/// dozens of samples), which costs no trigonometry. The surface is then smooth (its slope
+/// continuous), exact at the nodes, and its slope and curvature are those of the same cubic,
+/// so a contact carried along it to second order (as the plant carries its candidates) stays
+/// on the surface a query finds.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Roughness {
     /// (amplitude m, wavenumber rad/m, phase rad) of each component.
@@ -35,26 +39,39 @@ impl Roughness {
     /// table (exact at its nodes).
     #[inline]
     pub fn at(&self, s: f64) -> (f64, f64) {
-        let (h, dh, _) = self.at_with_curvature(s);
+        let [h, dh, _, _] = self.at_with_derivatives(s);
         (h, dh)
     }
 
-    /// [`Roughness::at`] with the slope's rate of change d²/ds² (constant within a table cell,
-    /// 1/m).
+    /// [`Roughness::at`] with the slope's first and second rates of change, d²/ds² (1/m) and
+    /// d³/ds³ (1/m²): the offset and its first three derivatives of the cubic Hermite
+    /// interpolant through the two table nodes around `s` (their offsets and slopes).
     #[inline]
-    pub fn at_with_curvature(&self, s: f64) -> (f64, f64, f64) {
+    pub fn at_with_derivatives(&self, s: f64) -> [f64; 4] {
         if self.table.is_empty() {
-            return (0.0, 0.0, 0.0);
+            return [0.0; 4];
         }
         // Products by the step's inverse rather than quotients by the step: this runs in every
         // contact query.
+        let step = ROUGHNESS_TABLE_STEP_M;
         let inv_step = 1.0 / ROUGHNESS_TABLE_STEP_M;
         let x = (s * inv_step).max(0.0);
         let k = (x as usize).min(self.table.len() - 2);
         let f = (x - k as f64).min(1.0);
         let (h0, d0) = self.table[k];
         let (h1, d1) = self.table[k + 1];
-        (h0 + (h1 - h0) * f, d0 + (d1 - d0) * f, (d1 - d0) * inv_step)
+        // The cubic h0 + m0 f + c2 f² + c3 f³ in the cell's fraction f, with m = step × slope.
+        let (m0, m1) = (d0 * step, d1 * step);
+        let dh01 = h1 - h0;
+        let c2 = 3.0 * dh01 - 2.0 * m0 - m1;
+        let c3 = m0 + m1 - 2.0 * dh01;
+        let inv_step2 = inv_step * inv_step;
+        [
+            h0 + f * (m0 + f * (c2 + f * c3)),
+            (m0 + f * (2.0 * c2 + f * (3.0 * c3))) * inv_step,
+            (2.0 * c2 + f * (6.0 * c3)) * inv_step2,
+            6.0 * c3 * (inv_step2 * inv_step),
+        ]
     }
 
     /// The offset and slope computed from the sinusoids directly.
