@@ -16,8 +16,6 @@
 
 use sim::PlantParams;
 use sim::bench::{TrackingProbe, bench_setup};
-use std::hint::black_box;
-use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
@@ -30,29 +28,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let probe = TrackingProbe::new(&setup, ticks)?;
     let mut times = Vec::with_capacity(repeats);
-    let mut last = probe.rig.plant().clone();
-    let mut integrated = String::new();
-    for _ in 0..repeats.max(1) {
-        let mut plant = probe.rig.plant().clone();
-        let before = plant.integrator_ticks();
-        let t0 = Instant::now();
-        for c in &probe.commands {
-            plant.step(black_box(c));
-        }
-        black_box(plant.truth());
-        times.push(t0.elapsed().as_secs_f64() * 1e9 / ticks as f64);
-        let after = plant.integrator_ticks();
-        integrated = format!(
-            "{} midpoint steps, {} in substeps, {} contact queries",
-            after.midpoint - before.midpoint,
-            after.substeps - before.substeps,
-            after.contact_queries - before.contact_queries
-        );
-        last = plant;
+    let mut last = probe.replay_plant();
+    times.push(last.step_ns);
+    for _ in 1..repeats.max(1) {
+        last = probe.replay_plant();
+        times.push(last.step_ns);
     }
-    println!("{integrated}");
+    let t = last.ticks;
+    println!(
+        "{} midpoint steps, {} in substeps, {} contact queries",
+        t.midpoint, t.substeps, t.contact_queries
+    );
     times.sort_by(f64::total_cmp);
-    let t = last.truth();
+    let t = last.plant.truth();
     let mut fingerprint: u64 = 0;
     for v in [
         t.q_rad[0],

@@ -2,6 +2,7 @@
 //! tick and one plant step (medians over repeats).
 
 use crate::error::FileError;
+use crate::plant::{IntegratorTicks, Plant};
 use crate::presets::{ConfigError, DEFAULT_PRESET, RunConfig};
 use crate::rig::Rig;
 use crate::rig_params::PlantParams;
@@ -126,6 +127,43 @@ impl TrackingProbe {
     }
 }
 
+/// One replay of a [`TrackingProbe`]'s drive commands on a copy of its plant
+/// ([`TrackingProbe::replay_plant`]).
+#[derive(Clone, Debug)]
+pub struct PlantReplay {
+    /// The plant where the replay left it.
+    pub plant: Plant,
+    /// Wall time per plant step, ns.
+    pub step_ns: f64,
+    /// Ticks of the replay taken in one midpoint step, in substeps, and with the contact
+    /// candidates found anew.
+    pub ticks: IntegratorTicks,
+}
+
+impl TrackingProbe {
+    /// Replays the recorded drive commands on a copy of the probe's plant, timed.
+    pub fn replay_plant(&self) -> PlantReplay {
+        let mut plant = self.rig.plant().clone();
+        let before = plant.integrator_ticks();
+        let t0 = Instant::now();
+        for c in &self.commands {
+            plant.step(black_box(c));
+        }
+        black_box(plant.truth());
+        let step_ns = t0.elapsed().as_secs_f64() * 1e9 / self.commands.len().max(1) as f64;
+        let after = plant.integrator_ticks();
+        PlantReplay {
+            plant,
+            step_ns,
+            ticks: IntegratorTicks {
+                midpoint: after.midpoint - before.midpoint,
+                substeps: after.substeps - before.substeps,
+                contact_queries: after.contact_queries - before.contact_queries,
+            },
+        }
+    }
+}
+
 /// Runs the benchmark with `repeats` repeats of each measurement.
 pub fn bench(repeats: usize) -> Result<BenchResult, BenchError> {
     let repeats = repeats.max(1);
@@ -151,17 +189,10 @@ pub fn bench(repeats: usize) -> Result<BenchResult, BenchError> {
             black_box(sup.step(black_box(r)));
         }
         ticks.push(t0.elapsed().as_secs_f64() * 1e9 / n as f64);
-        let mut pl = probe.rig.plant().clone();
-        let before = pl.integrator_ticks();
-        let t0 = Instant::now();
-        for c in &probe.commands {
-            pl.step(black_box(c));
-        }
-        black_box(pl.truth());
-        steps.push(t0.elapsed().as_secs_f64() * 1e9 / n as f64);
-        midpoint_share = (pl.integrator_ticks().midpoint - before.midpoint) as f64 / n as f64;
-        contact_query_share =
-            (pl.integrator_ticks().contact_queries - before.contact_queries) as f64 / n as f64;
+        let replay = probe.replay_plant();
+        steps.push(replay.step_ns);
+        midpoint_share = replay.ticks.midpoint as f64 / n as f64;
+        contact_query_share = replay.ticks.contact_queries as f64 / n as f64;
     }
     let wall_s = median(walls);
     let plant_step_ns = median(steps);

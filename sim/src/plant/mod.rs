@@ -578,7 +578,7 @@ impl Plant {
         for (idx, k) in self.candidates[..self.n_candidates].iter().enumerate() {
             let c = k.carried(d1);
             let mid = touching & (1 << idx) != 0;
-            if (k.carried(d0).penetration_m > 0.0) != mid || (c.penetration_m > 0.0) != mid {
+            if (k.penetration_at(d0) > 0.0) != mid || (c.penetration_m > 0.0) != mid {
                 return true;
             }
             if mid {

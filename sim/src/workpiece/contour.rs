@@ -71,14 +71,18 @@ impl Contact {
         let across = Vec2::new(-self.normal_out.y, self.normal_out.x);
         let along = self.s_rate.dot(&disp);
         let turn = self.normal_rate.dot(&disp) + 0.5 * self.normal_rate2 * along * along;
-        let bend = self.pen_dir.dot(&disp);
         CarriedContact {
-            penetration_m: self.penetration_m
-                - self.pen_normal.dot(&disp)
-                - 0.5 * self.pen_curvature * bend * bend,
+            penetration_m: self.penetration_at(disp),
             normal_out: self.normal_out + across * turn,
             across,
         }
+    }
+
+    /// The penetration of [`Contact::carried`] alone, m.
+    #[inline]
+    pub fn penetration_at(&self, disp: Vec2) -> f64 {
+        let bend = self.pen_dir.dot(&disp);
+        self.penetration_m - self.pen_normal.dot(&disp) - 0.5 * self.pen_curvature * bend * bend
     }
 }
 
