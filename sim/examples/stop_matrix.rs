@@ -1,0 +1,69 @@
+//! How every shipped preset stops on every shipped workpiece, without a fault: the matrix the
+//! safety stops are checked against for false stops (docs/faults.md).
+//!
+//! ```sh
+//! cargo run --release -p contourlab-sim --example stop_matrix -- SEEDS
+//! cargo run --release -p contourlab-sim --example stop_matrix -- 8
+//! ```
+//!
+//! Runs each preset on each workpiece with seeds 1 to SEEDS for up to 150 s, as
+//! `contourlab run --preset P --workpiece W --seed S` does, all cores at once; prints how many
+//! runs stopped of each kind, then every run that did not reach the contour's end, with the
+//! simulated time of its stop.
+
+use rayon::prelude::*;
+use sim::{PlantParams, RunConfig, RunSetup, Workpiece};
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let seeds: u64 = match std::env::args().nth(1) {
+        Some(s) => s.parse().map_err(|e| format!("SEEDS {s:?}: {e}"))?,
+        None => return Err("usage: stop_matrix SEEDS".into()),
+    };
+    let rig = PlantParams::shipped()?;
+    let (max, min) = rig.workpiece_reach_m();
+    let mut pieces = Vec::new();
+    for (name, _) in sim::WORKPIECES {
+        let wp = Workpiece::shipped(name, max, min).ok_or("no such workpiece")??;
+        pieces.push((*name, Arc::new(wp)));
+    }
+    let mut runs = Vec::new();
+    for (preset, _) in sim::PRESETS {
+        let params = RunConfig::preset(preset)?.params;
+        for (piece, wp) in &pieces {
+            for seed in 1..=seeds {
+                runs.push((*preset, *piece, params, wp.clone(), seed));
+            }
+        }
+    }
+    let stops: Vec<_> = runs
+        .par_iter()
+        .map(|(preset, piece, params, wp, seed)| {
+            let out =
+                RunSetup::new(*params, rig, wp.clone(), *seed).run(150.0, || false, |_, _| {});
+            let kind = out.stop.map_or("still going at 150 s", |s| s.kind().name());
+            (*preset, *piece, *seed, kind, out.stop_time_s)
+        })
+        .collect();
+    let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
+    for s in &stops {
+        *counts.entry(s.3).or_default() += 1;
+    }
+    println!(
+        "{} runs ({} presets, {} workpieces, seeds 1-{seeds}):",
+        stops.len(),
+        sim::PRESETS.len(),
+        pieces.len()
+    );
+    for (kind, n) in &counts {
+        println!("  {n:5} {kind}");
+    }
+    for (preset, piece, seed, kind, at_s) in &stops {
+        if *kind != "end_of_contour" {
+            let at = at_s.map_or(String::new(), |t| format!(" at {t:.3} s"));
+            println!("{preset} on {piece}, seed {seed}: {kind}{at}");
+        }
+    }
+    Ok(())
+}
