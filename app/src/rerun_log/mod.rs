@@ -56,6 +56,15 @@ pub const APP_ID: &str = "contourlab";
 /// Batch size of `send_columns`, ticks (one second at 1 kHz).
 pub const BATCH_TICKS: usize = 1000;
 
+/// Most ticks of the signal table ([`TABLE_PATH`]) in one chunk, whatever the batch: one
+/// second, about 0.4 MB. Rerun's `.rrd` encoder keeps a buffer the size of the largest message
+/// it has written and never gives it back: a file's 10 s batch of the table in one chunk
+/// (several MB) made it grow, once in a while, by doubling, in steps of 4 MiB in the middle of a
+/// long recording (the 10-minute soak's "growth"; docs/faults.md). The chunks of one second
+/// keep it under 1 MiB, at the cost of nine more chunks a batch in the footer's index (about
+/// 1 KB each).
+pub const TABLE_CHUNK_TICKS: usize = 1000;
+
 /// Most ticks a live stream with [`RerunLogger::flushed_every`] holds before it sends them
 /// (20 s at 1 kHz: its period at any time scale up to 20).
 pub const MAX_BATCH_TICKS: usize = 20_000;
@@ -507,14 +516,24 @@ impl RerunLogger {
         )?;
         self.phases.clear();
         if let Some(table) = &mut self.table {
-            let n = table.ticks.len();
-            let ticks = rerun::TimeColumn::new_sequence(TICK_TIMELINE, table.ticks.iter().copied());
-            self.rec.send_columns(
-                TABLE_PATH,
-                [time.clone(), ticks],
-                rerun::Scalars::new(table.rows.iter().copied())
-                    .columns(std::iter::repeat_n(sim::signals::SIGNALS_LEN, n))?,
-            )?;
+            // In chunks of at most TABLE_CHUNK_TICKS ticks, whatever the batch (see there).
+            let width = sim::signals::SIGNALS_LEN;
+            for (k, ticks) in table.ticks.chunks(TABLE_CHUNK_TICKS).enumerate() {
+                let (from, n) = (k * TABLE_CHUNK_TICKS, ticks.len());
+                let time = rerun::TimeColumn::new_duration_secs(
+                    "sim_time",
+                    self.times[from..from + n].iter().copied(),
+                );
+                let ticks = rerun::TimeColumn::new_sequence(TICK_TIMELINE, ticks.iter().copied());
+                self.rec.send_columns(
+                    TABLE_PATH,
+                    [time, ticks],
+                    rerun::Scalars::new(
+                        table.rows[from * width..(from + n) * width].iter().copied(),
+                    )
+                    .columns(std::iter::repeat_n(width, n))?,
+                )?;
+            }
             table.rows.clear();
             table.ticks.clear();
         }
