@@ -166,6 +166,21 @@ fn a_headless_recording_reads_back_with_every_tick_and_value() {
         ["workspace/path/000", "workspace/path/001"],
         "{pieces:?}"
     );
+    // The table goes out in chunks of at most a second (the encoder's buffer holds the
+    // largest message for good): 20 s make 20 chunks of 1000 ticks, every tick once.
+    let table: Vec<usize> = rrd_chunks(&rrd)
+        .iter()
+        .filter(|c| entity(c) == "run/table")
+        .map(|c| c.num_rows())
+        .collect();
+    assert!(
+        table
+            .iter()
+            .all(|&n| n <= contourlab::rerun_log::TABLE_CHUNK_TICKS),
+        "table chunks {table:?}"
+    );
+    assert_eq!(table.iter().sum::<usize>() as u64, res.ticks, "table rows");
+    assert_eq!(table.len(), 20, "table chunks {table:?}");
     let (header, csv) = csv_rows(&csv_path);
     assert!(header.contains("force_normal_n [N]"));
     assert_eq!(csv.len() as u64, res.ticks, "rows in the CSV");
