@@ -70,6 +70,11 @@ pub struct SoakSummary {
     pub window_drops: u64,
     /// Allocations inside ticks (`None`: the counting allocator is not installed).
     pub tick_allocations: Option<u64>,
+    /// Whether the loop locked the process's memory ([`crate::rt::lock_memory`]).
+    pub memory_locked: bool,
+    /// Page faults of the loop thread since its loop began
+    /// ([`crate::rt::LoopStats::loop_page_faults`]; `None`: not measured).
+    pub loop_page_faults: Option<u64>,
     /// Ticks with a non-finite or out-of-range command or torque.
     pub bad_commands: u64,
     /// Breaks in the tick numbers the window ring saw (beyond its counted drops).
@@ -330,6 +335,14 @@ pub fn soak(
     if sum.tick_allocations != Some(0) {
         v.push(format!("tick allocations: {:?}", sum.tick_allocations));
     }
+    if sum.memory_locked
+        && let Some(n) = sum.loop_page_faults
+        && n > 0
+    {
+        v.push(format!(
+            "the loop thread took {n} page faults with memory locked"
+        ));
+    }
     if sum.event_drops > 0 || sum.window_msg_drops > 0 {
         v.push(format!(
             "run events dropped: {} by the loop, {} on the window ring",
@@ -377,6 +390,8 @@ fn fill(
     sum.ticks_run = ls.ticks;
     sum.telemetry_drops = ls.telemetry_drops;
     sum.tick_allocations = ls.tick_allocations;
+    sum.memory_locked = ls.memory_locked;
+    sum.loop_page_faults = ls.loop_page_faults;
     sum.loop_stalls = ls.stalls;
     sum.ticks_recorded = st.recording.ticks();
     sum.recording_gaps = st.recording.gaps();

@@ -304,11 +304,13 @@ pub(crate) fn rt_check_cmd(a: &RtCheckArgs) -> Result<()> {
         st.tick_compute_max_us
     )?;
     out!(
-        "  overruns {}  missed ticks {}  telemetry drops {}  allocations in ticks {}",
+        "  overruns {}  missed ticks {}  telemetry drops {}  allocations in ticks {}  page faults {}",
         st.overruns,
         st.missed_ticks,
         st.telemetry_drops,
         st.tick_allocations
+            .map_or_else(|| "not counted".to_string(), |n| n.to_string()),
+        st.loop_page_faults
             .map_or_else(|| "not counted".to_string(), |n| n.to_string())
     )?;
     match &cyclic {

@@ -101,9 +101,14 @@ pub struct LoopStats {
     /// Allocations counted inside ticks on the loop thread (must stay 0); `None` when the
     /// counting allocator is not installed, so nothing was measured.
     pub tick_allocations: Option<u64>,
-    /// Whether the process's memory is locked (`mlockall(MCL_CURRENT | MCL_FUTURE)`): no page
-    /// the loop touches is swapped out or faulted in late.
+    /// Whether the process's memory is locked ([`lock_memory`]): no page the loop touches is
+    /// swapped out or faulted in late.
     pub memory_locked: bool,
+    /// Page faults (minor and major) of the loop thread since its loop began, read from
+    /// `getrusage(RUSAGE_THREAD)` at each report, between ticks; `None` where not measured
+    /// (elsewhere than on Linux). With memory locked it stays 0: nothing the loop touches is
+    /// mapped late.
+    pub loop_page_faults: Option<u64>,
     /// The core the loop is pinned to, if it is.
     pub cpu: Option<usize>,
     /// The CPU wake-up latency requested through `/dev/cpu_dma_latency` while the loop runs, µs
@@ -218,26 +223,44 @@ fn request_realtime() -> &'static str {
     }
 }
 
-/// Locks every page of the process, now and later, once per process; only where the lock
-/// cannot make a later allocation fail: as root (`CAP_IPC_LOCK`) or with an unlimited
-/// `RLIMIT_MEMLOCK`. Returns whether memory is locked.
+/// Locks the process's memory; only where the lock cannot make a later allocation fail: as
+/// root (`CAP_IPC_LOCK`) or with an unlimited `RLIMIT_MEMLOCK`. Returns whether memory is
+/// locked. The loop thread calls it once it has built everything it works in, before its
+/// first tick.
+///
+/// Every page mapped at the call is faulted in and locked (`MCL_CURRENT`): the binary, the
+/// calling thread's stack, the rings and the rig. Pages mapped later are locked as they are
+/// first touched (`MCL_FUTURE | MCL_ONFAULT`, Linux 4.4; `MCL_CURRENT | MCL_FUTURE` where the
+/// kernel refuses it), so that no page is ever swapped out, but a thread started later (a
+/// viewer's, a recording part's writer) does not keep its whole 2 MiB stack resident, as it did
+/// when every later mapping was faulted in whole: the stacks of threads that come and go stayed
+/// resident in glibc's stack cache, and the process grew by 2 MiB whenever more of them ran at
+/// once than ever before (docs/faults.md, "The soak"). A second loop in the same process (the
+/// tests run several) locks again at its own start, so that what it built is faulted in too.
+/// The loop thread counts its page faults ([`LoopStats::loop_page_faults`]).
 pub fn lock_memory() -> bool {
-    use std::sync::OnceLock;
-    static LOCKED: OnceLock<bool> = OnceLock::new();
-    *LOCKED.get_or_init(|| {
-        #[cfg(target_os = "linux")]
-        {
-            use rustix::mm::{MlockAllFlags, mlockall};
-            use rustix::process::{Resource, geteuid, getrlimit};
-            let unlimited = getrlimit(Resource::Memlock).current.is_none();
-            (geteuid().is_root() || unlimited)
-                && mlockall(MlockAllFlags::CURRENT | MlockAllFlags::FUTURE).is_ok()
-        }
-        #[cfg(not(target_os = "linux"))]
-        {
-            false
-        }
-    })
+    #[cfg(target_os = "linux")]
+    {
+        use rustix::mm::{MlockAllFlags, mlockall};
+        use rustix::process::{Resource, geteuid, getrlimit};
+        use std::sync::{Mutex, OnceLock};
+        static ALLOWED: OnceLock<bool> = OnceLock::new();
+        // Two loops starting at once would each clear the other's MCL_FUTURE between calls.
+        static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+        let allowed = *ALLOWED
+            .get_or_init(|| geteuid().is_root() || getrlimit(Resource::Memlock).current.is_none());
+        let _one = ONE_AT_A_TIME
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        allowed
+            && mlockall(MlockAllFlags::CURRENT).is_ok()
+            && (mlockall(MlockAllFlags::FUTURE | MlockAllFlags::ONFAULT).is_ok()
+                || mlockall(MlockAllFlags::CURRENT | MlockAllFlags::FUTURE).is_ok())
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        false
+    }
 }
 
 /// Asks the kernel's PM QoS for a CPU wake-up latency of 0 µs, as cyclictest does, held while
@@ -250,6 +273,32 @@ fn hold_cpu_dma_latency() -> Option<std::fs::File> {
         .ok()?;
     f.write_all(&0i32.to_ne_bytes()).ok()?;
     Some(f)
+}
+
+/// Page faults (minor and major) of the calling thread so far; `None` elsewhere than on Linux
+/// or if refused.
+fn thread_page_faults() -> Option<u64> {
+    #[cfg(target_os = "linux")]
+    {
+        let mut usage = std::mem::MaybeUninit::<libc::rusage>::zeroed();
+        // SAFETY: getrusage writes one `rusage` into the pointer it is given, which points to
+        // one; RUSAGE_THREAD asks for the calling thread's.
+        #[allow(unsafe_code)]
+        let usage = unsafe {
+            if libc::getrusage(libc::RUSAGE_THREAD, usage.as_mut_ptr()) != 0 {
+                return None;
+            }
+            usage.assume_init()
+        };
+        u64::try_from(usage.ru_minflt)
+            .ok()
+            .zip(u64::try_from(usage.ru_majflt).ok())
+            .map(|(minor, major)| minor + major)
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        None
+    }
 }
 
 /// Pins the calling thread to `cpu`; whether it worked.
@@ -395,7 +444,6 @@ fn run_loop(cfg: RtConfig, mut commands: Consumer<Command>, mut out: Outputs, st
     } else {
         "SCHED_OTHER (not requested)"
     };
-    let memory_locked = cfg.lock_memory && lock_memory();
     let cpu = cfg.cpu.filter(|c| pin_to(*c));
     // Held until the loop ends (dropping the file releases the request).
     let dma_latency = cfg.realtime.then(hold_cpu_dma_latency).flatten();
@@ -417,7 +465,6 @@ fn run_loop(cfg: RtConfig, mut commands: Consumer<Command>, mut out: Outputs, st
     let mut compute = Histogram::new();
     let mut stats = LoopStats {
         scheduler,
-        memory_locked,
         cpu,
         cpu_dma_latency_us: dma_latency.as_ref().map(|_| 0),
         sleep: SystemClock::sleep_kind(),
@@ -429,6 +476,10 @@ fn run_loop(cfg: RtConfig, mut commands: Consumer<Command>, mut out: Outputs, st
     let mut ticks_at_report = 0u64;
     let (period, mut per_wake) = st.pacing();
     let mut clock = SystemClock::new();
+    // Last, once everything the loop works in is built: locking faults it all in.
+    let memory_locked = cfg.lock_memory && lock_memory();
+    stats.memory_locked = memory_locked;
+    let faults_at_start = thread_page_faults();
     let mut pacer = Pacer::new(period, clock.now_ns());
     while !stop.load(Ordering::Acquire) {
         lateness.record_ns(pacer.wait(&mut clock));
@@ -483,13 +534,22 @@ fn run_loop(cfg: RtConfig, mut commands: Consumer<Command>, mut out: Outputs, st
             ticks_at_report = stats.ticks;
             last_report = after;
             summarise(&mut stats, &lateness, &compute);
+            stats.loop_page_faults = faults_since(faults_at_start);
             let _ = out.stats.push(stats);
         }
     }
     // A last report, so the owner sees every tick.
     summarise(&mut stats, &lateness, &compute);
+    stats.loop_page_faults = faults_since(faults_at_start);
     let _ = out.stats.push(stats);
     drop(dma_latency);
+}
+
+/// The calling thread's page faults since it had `start`.
+fn faults_since(start: Option<u64>) -> Option<u64> {
+    start
+        .zip(thread_page_faults())
+        .map(|(s, now)| now.saturating_sub(s))
 }
 
 fn summarise(stats: &mut LoopStats, lateness: &Histogram, compute: &Histogram) {

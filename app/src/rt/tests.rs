@@ -29,8 +29,8 @@ fn drain_until(h: &mut RtHandle, mut f: impl FnMut(&Sample) -> bool) -> Vec<Samp
     panic!("condition not met in 20 s; {} samples", got.len());
 }
 
-/// N ticks produce N samples, in order, none dropped, when the consumer keeps up; and the
-/// ticks allocate nothing.
+/// N ticks produce N samples, in order, none dropped, when the consumer keeps up; the ticks
+/// allocate nothing, and with memory locked the loop thread takes no page fault.
 #[test]
 fn ticks_arrive_in_order_without_drops() {
     let mut h = spawn(RtConfig {
@@ -51,6 +51,10 @@ fn ticks_arrive_in_order_without_drops() {
     assert_eq!(last.telemetry_drops, 0);
     assert!(last.ticks >= 3000);
     assert_eq!(last.tick_allocations, Some(0), "allocations inside ticks");
+    if last.memory_locked {
+        // Locked as `lock_memory` locks: what the loop touches was faulted in before it began.
+        assert_eq!(last.loop_page_faults, Some(0), "page faults of the loop");
+    }
     assert!(!h.is_running());
 }
 
