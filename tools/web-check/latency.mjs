@@ -12,12 +12,14 @@ const { browser, page } = await openPage();
 await page.goto(url, { waitUntil: 'load', timeout: 60000 });
 // A clock drawn into every frame the page paints, beside the timeline's label, so that a
 // screenshot says when the frame it holds was drawn: the viewer's label and the wall clock of
-// one and the same frame.
+// one and the same frame. In a sans-serif face: tesseract read the dotted zero of the bold
+// monospace one as a 6 (all three shots at 180 s of one CI run; 6 of 40 clocks rendered by
+// imagemagick in DejaVu Sans Mono Bold, none of 40 in DejaVu Sans Bold).
 await page.evaluate(() => {
   const c = document.createElement('div');
   c.id = 'wall-clock';
   c.style.cssText = 'position:fixed;left:480px;top:748px;z-index:99999;background:#fff;' +
-    'color:#000;font:bold 22px monospace;padding:2px 6px;pointer-events:none';
+    'color:#000;font:bold 22px sans-serif;padding:2px 6px;pointer-events:none';
   document.body.appendChild(c);
   const tick = () => {
     c.textContent = (Date.now() / 1000).toFixed(2);
