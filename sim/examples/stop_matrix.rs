@@ -11,6 +11,7 @@
 //! runs stopped of each kind, then every run that did not reach the contour's end, with the
 //! simulated time of its stop.
 
+use control::StopKind;
 use rayon::prelude::*;
 use sim::{PlantParams, RunConfig, RunSetup, Workpiece};
 use std::collections::BTreeMap;
@@ -42,13 +43,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map(|(preset, piece, params, wp, seed)| {
             let out =
                 RunSetup::new(*params, rig, wp.clone(), *seed).run(150.0, || false, |_, _| {});
-            let kind = out.stop.map_or("still going at 150 s", |s| s.kind().name());
+            let kind = out.stop.map(|s| s.kind());
             (*preset, *piece, *seed, kind, out.stop_time_s)
         })
         .collect();
     let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
     for s in &stops {
-        *counts.entry(s.3).or_default() += 1;
+        *counts.entry(name(s.3)).or_default() += 1;
     }
     println!(
         "{} runs ({} presets, {} workpieces, seeds 1-{seeds}):",
@@ -60,10 +61,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("  {n:5} {kind}");
     }
     for (preset, piece, seed, kind, at_s) in &stops {
-        if *kind != "end_of_contour" {
+        if *kind != Some(StopKind::EndOfContour) {
             let at = at_s.map_or(String::new(), |t| format!(" at {t:.3} s"));
-            println!("{preset} on {piece}, seed {seed}: {kind}{at}");
+            println!("{preset} on {piece}, seed {seed}: {}{at}", name(*kind));
         }
     }
     Ok(())
+}
+
+/// How a run ended, as `contourlab run` names it.
+fn name(kind: Option<StopKind>) -> &'static str {
+    kind.map_or("still going at 150 s", StopKind::name)
 }

@@ -352,7 +352,7 @@ fn series_history(path: &Path, capacity: usize) -> Result<History, OpenError> {
         };
         let Some(times) = chunk
             .timelines()
-            .get(&rerun::TimelineName::from("sim_time"))
+            .get(&rerun::TimelineName::from(crate::rerun_log::SIM_TIMELINE))
             .map(|t| t.times_raw().to_vec())
         else {
             return Ok(());

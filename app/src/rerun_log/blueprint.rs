@@ -182,7 +182,7 @@ pub fn send_blueprint(rec: &RecordingStream, frame: &Frame) -> Result<(), RerunE
         &[6.0, 2.0, 2.0],
     )?;
     let window = VisibleTimeRange {
-        timeline: "sim_time".into(),
+        timeline: super::SIM_TIMELINE.into(),
         range: TimeRange {
             start: TimeRangeBoundary::CursorRelative(TimeInt((-PLOT_WINDOW_S * 1e9) as i64)),
             end: TimeRangeBoundary::CursorRelative(TimeInt(0)),

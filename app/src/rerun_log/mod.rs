@@ -132,6 +132,8 @@ pub const RIG_PATH: &str = "run/rig";
 pub const EVENTS_JSON_PATH: &str = "run/events";
 /// Entity path of the metrics as JSON in a file recording.
 pub const METRICS_JSON_PATH: &str = "run/metrics";
+/// Name of the timeline of the run's simulated time, s (every entity).
+pub const SIM_TIMELINE: &str = "sim_time";
 /// Name of the timeline of the rig's tick count (on [`TABLE_PATH`]).
 pub const TICK_TIMELINE: &str = "tick";
 
@@ -365,7 +367,7 @@ impl RerunLogger {
 
     /// The run's metrics (its summary) as a Markdown document at `metrics`, at `time_s`.
     pub fn log_metrics(&mut self, time_s: f64, m: &Metrics) -> Result<(), RerunError> {
-        self.rec.set_duration_secs("sim_time", time_s);
+        self.rec.set_duration_secs(SIM_TIMELINE, time_s);
         self.rec.log(
             "metrics",
             &rerun::TextDocument::new(metrics_markdown(m))
@@ -384,7 +386,7 @@ impl RerunLogger {
 
     /// A text event at simulated time `time_s`.
     pub fn event(&mut self, time_s: f64, text: &str, level: &str) -> Result<(), RerunError> {
-        self.rec.set_duration_secs("sim_time", time_s);
+        self.rec.set_duration_secs(SIM_TIMELINE, time_s);
         self.rec
             .log("events", &rerun::TextLog::new(text).with_level(level))?;
         Ok(())
@@ -393,7 +395,7 @@ impl RerunLogger {
     fn geometry(&mut self, s: &Sample) -> Result<(), RerunError> {
         let sc = Scene::of(s, &self.arm, self.tool_radius_m);
         let rec = &self.rec;
-        rec.set_duration_secs("sim_time", s.tel.time_s);
+        rec.set_duration_secs(SIM_TIMELINE, s.tel.time_s);
         let arm: Vec<[f32; 2]> = sc.arm.iter().copied().map(f32s).collect();
         rec.log(
             "workspace/arm",
@@ -449,7 +451,7 @@ impl RerunLogger {
         if n == self.path_logged {
             return Ok(());
         }
-        self.rec.set_duration_secs("sim_time", time_s);
+        self.rec.set_duration_secs(SIM_TIMELINE, time_s);
         // Piece k holds points k*C..(k+1)*C plus the last point of piece k-1, so that the drawn
         // path has no gaps; only the pieces with new points are logged.
         for k in self.path_logged / PATH_CHUNK_POINTS..=(n - 1) / PATH_CHUNK_POINTS {
@@ -488,7 +490,8 @@ impl RerunLogger {
                 if times.is_empty() {
                     continue;
                 }
-                let time = rerun::TimeColumn::new_duration_secs("sim_time", times.iter().copied());
+                let time =
+                    rerun::TimeColumn::new_duration_secs(SIM_TIMELINE, times.iter().copied());
                 self.rec.send_columns(
                     path,
                     [time],
@@ -500,7 +503,7 @@ impl RerunLogger {
             self.times.clear();
             return Ok(());
         }
-        let time = rerun::TimeColumn::new_duration_secs("sim_time", self.times.iter().copied());
+        let time = rerun::TimeColumn::new_duration_secs(SIM_TIMELINE, self.times.iter().copied());
         for ((_, p), col) in signals::plotted().zip(self.columns.iter_mut()) {
             self.rec.send_columns(
                 series_path(p),
@@ -521,7 +524,7 @@ impl RerunLogger {
             for (k, ticks) in table.ticks.chunks(TABLE_CHUNK_TICKS).enumerate() {
                 let (from, n) = (k * TABLE_CHUNK_TICKS, ticks.len());
                 let time = rerun::TimeColumn::new_duration_secs(
-                    "sim_time",
+                    SIM_TIMELINE,
                     self.times[from..from + n].iter().copied(),
                 );
                 let ticks = rerun::TimeColumn::new_sequence(TICK_TIMELINE, ticks.iter().copied());
