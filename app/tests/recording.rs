@@ -633,8 +633,11 @@ fn rerun_verify(path: &Path) -> Option<std::process::Output> {
 
 /// What a full disk must leave of an `.rrd`: a file that decodes to its end and whose footer
 /// indexes every chunk it holds (what `rerun rrd verify` checks, and runs here where it is
-/// installed), with every tick up to at most 10 s before the failure (`ticks_before`: the ticks
-/// the recording took, or the CSV beside it holds).
+/// installed), with every tick the recording took (`ticks_before`: the ticks it took, or the
+/// CSV beside it holds, which may be one more: the tick it was taking when it stopped). The
+/// data on its way when the disk fills must fit the slack the file keeps reserved: where it
+/// does not, whole chunks of a series are refused, thousands of ticks (before the slack was
+/// kept ahead of the file's end, 4,824 here and 12,801 in CI).
 fn assert_complete_up_to(rrd: &Path, ticks_before: u64) {
     let index = footer_index(rrd).expect("the .rrd reads");
     assert!(
@@ -652,7 +655,7 @@ fn assert_complete_up_to(rrd: &Path, ticks_before: u64) {
     }
     let rows = rrd_series(rrd, "plots/force/normal").len() as u64;
     assert!(
-        rows + 10_000 >= ticks_before,
+        rows + 1 >= ticks_before,
         "{}: {rows} ticks of the {ticks_before} before the failure",
         rrd.display()
     );
@@ -660,7 +663,7 @@ fn assert_complete_up_to(rrd: &Path, ticks_before: u64) {
 
 /// The `.rrd`'s disk fills (a disk of 40 MB, injected: `SmallVolume`), shared with the CSV or
 /// its own: the error names the file that ran out of room, and the `.rrd` ends with its footer,
-/// holding every tick up to at most 10 s before the failure ([`assert_complete_up_to`]); the
+/// holding every tick the recording took ([`assert_complete_up_to`]); the
 /// room it had reserved past its end is given back.
 #[test]
 fn a_full_disk_under_the_rrd_leaves_it_complete_up_to_the_failure() {

@@ -12,9 +12,10 @@
 //!   `FALLOC_FL_KEEP_SIZE`: the file's length does not change, its blocks are the file's): the
 //!   footer's room (it grows with the chunks written) plus [`SLACK_BYTES`] for the data still on
 //!   its way (about 20 s of a recording);
-//! - when the disk cannot give more room, says so ([`RrdFileState::error`]; the recording then
-//!   stops and names the file), goes on writing the data still on its way into the slack, and
-//!   refuses a message only where it would leave no room for the footer;
+//! - when the disk cannot give the slack past the file's end, says so
+//!   ([`RrdFileState::error`]; the recording then stops and names the file), goes on writing the
+//!   data still on its way into the slack, and refuses a message only where it would leave no
+//!   room for the footer;
 //! - at the end writes the footer into the room kept for it and gives the rest of the
 //!   reservation back to the disk.
 //!
@@ -146,40 +147,58 @@ struct RoomWriter<S: RrdStore> {
     messages: u64,
     /// False once the file system said it cannot reserve.
     reserving: bool,
+    /// True once the disk could not give the slack past the file's end.
+    short: bool,
     /// Set before the footer is written: it may use the room kept for it.
     closing: Arc<AtomicBool>,
     state: Arc<RrdFileState>,
 }
 
 impl<S: RrdStore> RoomWriter<S> {
-    /// Room for `end` bytes in the file, reserving more where it runs short; false where the
-    /// disk has none.
+    /// Room for `end` bytes in the file, false where the disk has none.
+    ///
+    /// While the disk gives it, the reservation reaches [`SLACK_BYTES`] past `end` (it grows by
+    /// [`GROW_BYTES`] more at a time). Once the disk cannot give the slack, the recording is
+    /// told (it stops) and the data still on its way goes into the room reserved before, then
+    /// into any room the disk still has, message by message.
     fn make_room(&mut self, end: u64) -> bool {
-        if !self.reserving || end <= self.reserved {
+        if !self.reserving {
             return true;
         }
-        // Room ahead where the disk has it; the slack alone, or this message's, where it
-        // has less.
-        let mut last = None;
-        for want in [end + SLACK_BYTES + GROW_BYTES, end + SLACK_BYTES, end] {
-            match self.store.reserve(self.reserved, want - self.reserved) {
-                Ok(()) => {
-                    self.reserved = want;
-                    return true;
+        if !self.short && end + SLACK_BYTES > self.reserved {
+            let mut last = None;
+            for want in [end + SLACK_BYTES + GROW_BYTES, end + SLACK_BYTES] {
+                match self.store.reserve(self.reserved, want - self.reserved) {
+                    Ok(()) => {
+                        self.reserved = want;
+                        return true;
+                    }
+                    Err(e) if e.kind() == io::ErrorKind::Unsupported => {
+                        self.reserving = false;
+                        return true;
+                    }
+                    Err(e) => last = Some(e),
                 }
-                Err(e) if e.kind() == io::ErrorKind::Unsupported => {
-                    self.reserving = false;
-                    return true;
-                }
-                Err(e) => last = Some(e),
+            }
+            // Less than the slack left on the disk: the recording stops here.
+            self.short = true;
+            if let Some(e) = last {
+                self.state.fail(&e);
             }
         }
-        // Out of room: the recording is told (it stops); the data still on its way goes into
-        // the room already reserved while the footer's room lasts.
-        if let Some(e) = last {
-            self.state.fail(&e);
+        if end <= self.reserved {
+            return true;
         }
-        false
+        match self.store.reserve(self.reserved, end - self.reserved) {
+            Ok(()) => {
+                self.reserved = end;
+                true
+            }
+            Err(e) => {
+                self.state.fail(&e);
+                false
+            }
+        }
     }
 }
 
@@ -284,6 +303,7 @@ impl RrdFileSink {
             reserved: 0,
             messages: 0,
             reserving: true,
+            short: false,
             closing: Arc::clone(&closing),
             state: Arc::clone(&state),
         };
