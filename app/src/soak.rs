@@ -166,10 +166,21 @@ pub fn soak(
     let (wp, plant) = ((*opts.setup.workpiece).clone(), opts.setup.rig);
     let mut rt = crate::rt::spawn(cfg)?;
     let (samples, events) = rt.take_streams();
-    let mut tel =
-        crate::telemetry::spawn(samples, events, wp, plant, base, ViewerTarget::None, 50.0)?;
-    tel.send(TelemetryCommand::SetRecordFormat(opts.record_also));
-    tel.send(TelemetryCommand::StartRecording(opts.record_dir.clone()));
+    // The recording starts before the thread takes a sample, so that it holds every tick the
+    // loop runs (sent after the spawn, it began a tick late now and then).
+    let mut tel = crate::telemetry::spawn_with(
+        samples,
+        events,
+        wp,
+        plant,
+        base,
+        ViewerTarget::None,
+        50.0,
+        vec![
+            TelemetryCommand::SetRecordFormat(opts.record_also),
+            TelemetryCommand::StartRecording(opts.record_dir.clone()),
+        ],
+    )?;
     let mut sum = SoakSummary {
         seed: opts.seed,
         ..SoakSummary::default()

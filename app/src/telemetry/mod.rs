@@ -297,9 +297,40 @@ pub fn spawn(
     viewer: ViewerTarget,
     geometry_hz: f64,
 ) -> std::io::Result<TelemetryHandle> {
+    spawn_with(
+        samples,
+        events,
+        workpiece,
+        plant,
+        params,
+        viewer,
+        geometry_hz,
+        Vec::new(),
+    )
+}
+
+/// As [`spawn`], the thread carrying out `first` (at most 64 commands) before it takes any
+/// sample: a recording started this way holds the loop's ticks from its first, where one
+/// started with [`TelemetryHandle::send`] after the spawn begins wherever the thread is by then.
+#[allow(clippy::too_many_arguments)]
+pub fn spawn_with(
+    samples: Consumer<Sample>,
+    events: Consumer<RunEvent>,
+    workpiece: Workpiece,
+    plant: PlantParams,
+    params: ControllerParams,
+    viewer: ViewerTarget,
+    geometry_hz: f64,
+    first: Vec<TelemetryCommand>,
+) -> std::io::Result<TelemetryHandle> {
     let (window_tx, window_rx) = RingBuffer::<Sample>::new(1 << 15);
     let (msg_tx, msg_rx) = RingBuffer::<WindowMsg>::new(WINDOW_MSGS);
     let (cmd_tx, cmd_rx) = sync_channel(64);
+    for c in first {
+        if cmd_tx.try_send(c).is_err() {
+            return Err(std::io::Error::other("more than 64 first commands"));
+        }
+    }
     let shared = Arc::new(Mutex::new(Shared::default()));
     let stop = Arc::new(AtomicBool::new(false));
     let (sh, sp) = (shared.clone(), stop.clone());
