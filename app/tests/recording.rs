@@ -181,6 +181,29 @@ fn a_headless_recording_reads_back_with_every_tick_and_value() {
     );
     assert_eq!(table.iter().sum::<usize>() as u64, res.ticks, "table rows");
     assert_eq!(table.len(), 20, "table chunks {table:?}");
+    // The geometry goes out as columns with the series: a chunk of each entity a batch (10 s),
+    // a row every 20 ms (50 Hz) and none twice, the colours and radii once, static.
+    let chunks = rrd_chunks(&rrd);
+    let arm: Vec<&rerun::log::Chunk> = chunks
+        .iter()
+        .filter(|c| entity(c) == "workspace/arm")
+        .collect();
+    let rows: Vec<usize> = arm
+        .iter()
+        .filter(|c| !c.is_static())
+        .map(|c| c.num_rows())
+        .collect();
+    assert_eq!(rows, [500, 500], "workspace/arm chunks");
+    assert_eq!(arm.iter().filter(|c| c.is_static()).count(), 1, "styles");
+    let times: Vec<i64> = arm.iter().flat_map(|c| sim_times(c)).collect();
+    assert!(
+        times
+            .iter()
+            .enumerate()
+            .all(|(k, &ns)| (ns - k as i64 * 20_000_000).abs() <= 1),
+        "geometry times {:?}",
+        &times[..5]
+    );
     let (header, csv) = csv_rows(&csv_path);
     assert!(header.contains("force_normal_n [N]"));
     assert_eq!(csv.len() as u64, res.ticks, "rows in the CSV");
@@ -262,6 +285,14 @@ fn a_long_recording_rolls_into_parts_that_hold_every_tick_once() {
             "{} has no workpiece",
             part.display()
         );
+        // Its own geometry, a row every 20 ms, with the colours logged static in it.
+        let arm: Vec<rerun::log::Chunk> = rrd_chunks(part)
+            .into_iter()
+            .filter(|c| entity(c) == "workspace/arm")
+            .collect();
+        let geometry_rows: usize = arm.iter().map(|c| c.num_rows()).sum();
+        assert_eq!(geometry_rows - 1, expected / 20, "{}", part.display());
+        assert!(arm.iter().any(|c| c.is_static()), "{}", part.display());
         rows.extend(here);
     }
     assert_eq!(rows.len() as u64, res.ticks);

@@ -1,8 +1,9 @@
 //! Rerun logging: one [`RerunLogger`] per Rerun stream (live viewer or `.rrd` file), fed with
 //! every tick. Time series go out in batches of [`BATCH_TICKS`] (live) or [`FILE_BATCH_TICKS`]
 //! (file) with `send_columns`; geometry
-//! (the [`Scene`]) at a rate the user sets, changeable on a running stream; the traversed path
-//! incrementally, whatever the geometry rate.
+//! (the [`Scene`]) at a rate the user sets, changeable on a running stream (row by row on a live
+//! stream, with the series as columns on a file's: [`RerunLogger::with_geometry_columns`]); the
+//! traversed path incrementally, whatever the geometry rate.
 //!
 //! Entities, on the `sim_time` timeline (1 ms per tick):
 //! - `workspace/workpiece` (static), `workspace/arm`, `workspace/joints`, `workspace/tool`,
@@ -35,6 +36,7 @@
 mod blueprint;
 mod decimate;
 pub mod file_sink;
+mod geometry;
 pub mod read;
 mod rrd;
 
@@ -46,7 +48,7 @@ pub use rrd::{
 
 use rerun::RecordingStream;
 use sim::events::Severity;
-use sim::scene::{self, Arrow, PathTrace, Scene};
+use sim::scene::{self, PathTrace, Scene};
 use sim::signals::{self, PLOTTED_LEN};
 use sim::{Metrics, PlantParams, RunEvent, Sample, Workpiece};
 
@@ -107,6 +109,9 @@ pub struct RerunLogger {
     /// A live stream's geometry is also held to the geometry rate in wall time
     /// ([`RerunLogger::flushed_every`]): when it was last logged.
     geometry_wall: Option<std::time::Instant>,
+    /// A file's geometry, gathered into columns and sent with the series
+    /// ([`RerunLogger::with_geometry_columns`]).
+    geometry_columns: Option<geometry::GeometryColumns>,
 }
 
 /// What a file recording holds beside the views: the rows of the signal table, their ticks,
@@ -199,6 +204,7 @@ impl RerunLogger {
             decimated: None,
             flush_every: None,
             geometry_wall: None,
+            geometry_columns: None,
         })
     }
 
@@ -245,6 +251,15 @@ impl RerunLogger {
         Ok(self)
     }
 
+    /// Gathers the geometry into columns and sends it with the series, one chunk per entity a
+    /// batch, its colours and radii logged once, static (for a file: rows waiting in rerun's
+    /// batcher take many times the memory; `geometry::GeometryColumns`).
+    pub fn with_geometry_columns(mut self) -> Result<Self, RerunError> {
+        geometry::GeometryColumns::log_styles(&self.rec)?;
+        self.geometry_columns = Some(geometry::GeometryColumns::default());
+        Ok(self)
+    }
+
     /// Sends the time series every `ticks` ticks instead of every [`BATCH_TICKS`].
     pub fn with_batch_ticks(mut self, ticks: usize) -> Self {
         self.batch_ticks = ticks.max(1);
@@ -272,6 +287,9 @@ impl RerunLogger {
         log_statics(&self.rec, &self.outline, &self.frame)?;
         if let Some(t) = &self.table {
             log_table_statics(&self.rec, t)?;
+        }
+        if self.geometry_columns.is_some() {
+            geometry::GeometryColumns::log_styles(&self.rec)?;
         }
         Ok(())
     }
@@ -394,55 +412,12 @@ impl RerunLogger {
 
     fn geometry(&mut self, s: &Sample) -> Result<(), RerunError> {
         let sc = Scene::of(s, &self.arm, self.tool_radius_m);
-        let rec = &self.rec;
-        rec.set_duration_secs(SIM_TIMELINE, s.tel.time_s);
-        let arm: Vec<[f32; 2]> = sc.arm.iter().copied().map(f32s).collect();
-        rec.log(
-            "workspace/arm",
-            &rerun::LineStrips2D::new([arm])
-                .with_colors([colour([240, 240, 240])])
-                .with_radii([3.0f32]),
-        )?;
-        rec.log(
-            "workspace/joints",
-            &rerun::Points2D::new([f32s(sc.arm[0]), f32s(sc.arm[1])])
-                .with_radii([6.0f32])
-                .with_colors([colour([230, 160, 30])]),
-        )?;
-        let tool: Vec<[f32; 2]> = sc.tool_outline(48).into_iter().map(f32s).collect();
-        rec.log(
-            "workspace/tool",
-            &rerun::LineStrips2D::new([tool]).with_colors([colour([240, 220, 60])]),
-        )?;
-        if let Some(c) = sc.contact {
-            rec.log(
-                "workspace/contact",
-                &rerun::Points2D::new([f32s(c.contact)]).with_radii([2.5f32]),
-            )?;
-            let arrows = [
-                (
-                    "workspace/normal/estimated",
-                    c.normal_estimated,
-                    [230, 60, 60],
-                ),
-                ("workspace/normal/true", c.normal_true, [60, 190, 90]),
-                (
-                    "workspace/velocity/reference",
-                    c.velocity_reference,
-                    [140, 230, 140],
-                ),
-                (
-                    "workspace/velocity/measured",
-                    c.velocity_measured,
-                    [255, 120, 120],
-                ),
-                ("workspace/force/measured", c.force_measured, [80, 160, 255]),
-            ];
-            for (path, a, rgb) in arrows {
-                rec.log(path, &arrow(&a, rgb))?;
-            }
+        if let Some(g) = &mut self.geometry_columns {
+            g.push(&sc, s.tel.time_s);
+            return Ok(());
         }
-        Ok(())
+        self.rec.set_duration_secs(SIM_TIMELINE, s.tel.time_s);
+        geometry::log_rows(&self.rec, &sc)
     }
 
     /// Logs the growing piece of the path (and closes it when it is full).
@@ -475,6 +450,9 @@ impl RerunLogger {
 
     /// Sends the buffered time series (one `send_columns` per series) and the path so far.
     pub fn flush(&mut self) -> Result<(), RerunError> {
+        if let Some(g) = &mut self.geometry_columns {
+            g.send(&self.rec)?;
+        }
         if let Some(&t) = self.times.last() {
             self.log_path(t)?;
         }
@@ -597,12 +575,6 @@ fn log_table_statics(rec: &RecordingStream, t: &TableLog) -> Result<(), RerunErr
     rec.log_static(PARAMS_PATH, &plain(&t.params_toml))?;
     rec.log_static(RIG_PATH, &plain(&t.rig_toml))?;
     Ok(())
-}
-
-fn arrow(a: &Arrow, rgb: [u8; 3]) -> rerun::Arrows2D {
-    rerun::Arrows2D::from_vectors([f32s(a.vector)])
-        .with_origins([f32s(a.origin)])
-        .with_colors([colour(rgb)])
 }
 
 /// Entity path of the ticks' phase codes (`control::Phase::code`, the CSV's `phase_code`), a

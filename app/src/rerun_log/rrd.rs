@@ -177,6 +177,7 @@ impl RrdSink {
             .map_err(rerun_error)?
             .with_batch_ticks(FILE_BATCH_TICKS)
             .with_table(recording_id, params, plant)
+            .and_then(RerunLogger::with_geometry_columns)
             .map_err(rerun_error)?;
         Ok(Self {
             logger,
