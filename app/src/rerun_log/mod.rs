@@ -58,13 +58,15 @@ pub const APP_ID: &str = "contourlab";
 /// Batch size of `send_columns`, ticks (one second at 1 kHz).
 pub const BATCH_TICKS: usize = 1000;
 
-/// Most ticks of the signal table ([`TABLE_PATH`]) in one chunk, whatever the batch: one
-/// second, about 0.4 MB. Rerun's `.rrd` encoder keeps a buffer the size of the largest message
-/// it has written and never gives it back: a file's 10 s batch of the table in one chunk
-/// (several MB) made it grow, once in a while, by doubling, in steps of 4 MiB in the middle of a
-/// long recording (the 10-minute soak's "growth"; docs/faults.md). The chunks of one second
-/// keep it under 1 MiB, at the cost of nine more chunks a batch in the footer's index (about
-/// 1 KB each).
+/// Ticks of the signal table ([`TABLE_PATH`]) in one chunk, sent as soon as they are there,
+/// whatever the batch of the series (a batch's end, a part's, the recording's end sends what is
+/// left): one second, about 0.4 MB. Rerun's `.rrd` encoder keeps a buffer the size of the
+/// largest message it has written and never gives it back: a file's 10 s batch of the table in
+/// one chunk (several MB) made it grow, once in a while, by doubling, in steps of 4 MiB in the
+/// middle of a long recording (the 10-minute soak's "growth"; docs/faults.md). The chunks of one
+/// second keep it under 1 MiB, at the cost of nine more chunks a batch in the footer's index
+/// (about 1 KB each); sent as they fill, a batch's ten are not all in memory at once, as Arrow
+/// arrays on their way to the file, at the batch's end.
 pub const TABLE_CHUNK_TICKS: usize = 1000;
 
 /// Most ticks a live stream with [`RerunLogger::flushed_every`] holds before it sends them
@@ -119,10 +121,34 @@ pub struct RerunLogger {
 struct TableLog {
     rows: Vec<f64>,
     ticks: Vec<i64>,
+    /// The rows' simulated times, s.
+    times: Vec<f64>,
     /// The tick pushed last (what a run's metrics follow).
     last_tick: u64,
     params_toml: String,
     rig_toml: String,
+}
+
+impl TableLog {
+    /// Sends the rows taken since the last call as one chunk, and forgets them.
+    fn send(&mut self, rec: &RecordingStream) -> Result<(), RerunError> {
+        let n = self.ticks.len();
+        if n == 0 {
+            return Ok(());
+        }
+        let time = rerun::TimeColumn::new_duration_secs(SIM_TIMELINE, self.times.iter().copied());
+        let ticks = rerun::TimeColumn::new_sequence(TICK_TIMELINE, self.ticks.iter().copied());
+        rec.send_columns(
+            TABLE_PATH,
+            [time, ticks],
+            rerun::Scalars::new(self.rows.iter().copied())
+                .columns(std::iter::repeat_n(sim::signals::SIGNALS_LEN, n))?,
+        )?;
+        self.rows.clear();
+        self.ticks.clear();
+        self.times.clear();
+        Ok(())
+    }
 }
 
 /// Entity path of the rows of the signal table in a file recording.
@@ -240,8 +266,9 @@ impl RerunLogger {
         plant: &PlantParams,
     ) -> Result<Self, RerunError> {
         let table = TableLog {
-            rows: Vec::with_capacity(self.batch_ticks * sim::signals::SIGNALS_LEN),
-            ticks: Vec::with_capacity(self.batch_ticks),
+            rows: Vec::with_capacity(TABLE_CHUNK_TICKS * sim::signals::SIGNALS_LEN),
+            ticks: Vec::with_capacity(TABLE_CHUNK_TICKS),
+            times: Vec::with_capacity(TABLE_CHUNK_TICKS),
             last_tick: 0,
             params_toml: sim::to_toml(label, params)?,
             rig_toml: toml::to_string(plant)?,
@@ -263,9 +290,6 @@ impl RerunLogger {
     /// Sends the time series every `ticks` ticks instead of every [`BATCH_TICKS`].
     pub fn with_batch_ticks(mut self, ticks: usize) -> Self {
         self.batch_ticks = ticks.max(1);
-        if let Some(t) = &mut self.table {
-            t.rows.reserve(self.batch_ticks * sim::signals::SIGNALS_LEN);
-        }
         self
     }
 
@@ -326,7 +350,11 @@ impl RerunLogger {
         if let Some(table) = &mut self.table {
             table.rows.extend_from_slice(&signals::row(s));
             table.ticks.push(s.tick as i64);
+            table.times.push(t.time_s);
             table.last_tick = s.tick;
+            if table.ticks.len() >= TABLE_CHUNK_TICKS {
+                table.send(&self.rec)?;
+            }
         }
         self.pushed += 1;
         if s.tick.is_multiple_of(self.geometry_every_ticks) && self.geometry_due() {
@@ -497,26 +525,8 @@ impl RerunLogger {
         )?;
         self.phases.clear();
         if let Some(table) = &mut self.table {
-            // In chunks of at most TABLE_CHUNK_TICKS ticks, whatever the batch (see there).
-            let width = sim::signals::SIGNALS_LEN;
-            for (k, ticks) in table.ticks.chunks(TABLE_CHUNK_TICKS).enumerate() {
-                let (from, n) = (k * TABLE_CHUNK_TICKS, ticks.len());
-                let time = rerun::TimeColumn::new_duration_secs(
-                    SIM_TIMELINE,
-                    self.times[from..from + n].iter().copied(),
-                );
-                let ticks = rerun::TimeColumn::new_sequence(TICK_TIMELINE, ticks.iter().copied());
-                self.rec.send_columns(
-                    TABLE_PATH,
-                    [time, ticks],
-                    rerun::Scalars::new(
-                        table.rows[from * width..(from + n) * width].iter().copied(),
-                    )
-                    .columns(std::iter::repeat_n(width, n))?,
-                )?;
-            }
-            table.rows.clear();
-            table.ticks.clear();
+            // What is left of the table since its last chunk ([`TABLE_CHUNK_TICKS`]).
+            table.send(&self.rec)?;
         }
         self.times.clear();
         Ok(())
