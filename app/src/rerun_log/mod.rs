@@ -244,8 +244,11 @@ impl RerunLogger {
     }
 
     /// Sends the series every `period` of wall time (and at most every [`MAX_BATCH_TICKS`]
-    /// ticks) rather than every [`BATCH_TICKS`] ticks: a live stream's messages a second stay
-    /// the same at any time scale.
+    /// ticks) rather than every [`BATCH_TICKS`] ticks, and with them what waits in rerun's
+    /// batcher (the geometry, the path, the events), so that the arm in the viewer is as far
+    /// on as the plots: a live stream's messages a second stay the same at any time scale.
+    /// Sending more often at a time scale above 1 made the browser's viewer fall minutes
+    /// behind (docs/web-viewer.md).
     /// The geometry is then also held to its rate in wall time: at a time scale above 1 it
     /// is logged at most `geometry_hz` times a wall second, not a simulated one (a screen shows
     /// no more; at 5x the viewer took five times the updates it could show).
@@ -373,6 +376,12 @@ impl RerunLogger {
         };
         if due || self.times.len() >= self.batch_ticks {
             self.flush()?;
+        }
+        if due {
+            // The geometry, the path and the events wait in rerun's batcher: sent with the
+            // series, not at its own tick up to a period later (it then skips that tick). Only
+            // a hint: an error here is the stream's, and the next log call reports it.
+            let _ = self.rec.flush_async();
         }
         Ok(())
     }
@@ -595,4 +604,82 @@ pub const PHASE_PATH: &str = "run/phase_code";
 /// Entity path of a plotted signal: `plots/<group>/<leaf>`.
 pub fn series_path(p: &signals::Plot) -> String {
     format!("plots/{}/{}", p.group.name(), p.leaf)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::{Duration, Instant};
+
+    /// A live stream sends the geometry waiting in rerun's batcher with each send of its
+    /// series, not at the batcher's own tick: here the batcher would never send it by itself.
+    #[test]
+    fn a_live_stream_sends_its_geometry_with_its_series() {
+        let never = rerun::log::ChunkBatcherConfig {
+            flush_tick: Duration::from_secs(3600),
+            flush_num_bytes: u64::MAX,
+            flush_num_rows: u64::MAX,
+            ..rerun::log::ChunkBatcherConfig::DEFAULT
+        };
+        // A sink that keeps what reaches it; the memory sink would flush the batcher itself.
+        let got = std::sync::Arc::new(std::sync::Mutex::new(Vec::<rerun::log::LogMsg>::new()));
+        let rec = rerun::RecordingStreamBuilder::new(APP_ID)
+            .batcher_config(never)
+            .buffered()
+            .expect("stream");
+        let got2 = got.clone();
+        rec.set_sink(Box::new(rerun::sink::CallbackSink::new(move |msgs| {
+            got2.lock().expect("sink").extend_from_slice(msgs);
+        })));
+        let params = sim::RunConfig::preset("table-3.2-p-dob")
+            .expect("preset")
+            .params;
+        let plant = PlantParams::shipped().expect("rig");
+        let wp = std::sync::Arc::new(Workpiece::thesis().expect("workpiece").clone());
+        let setup = sim::RunSetup::new(params, plant, wp.clone(), 1);
+        let mut logger = RerunLogger::new(rec, &wp, &plant, 50.0)
+            .expect("logger")
+            .decimated(LIVE_INTERVAL_TICKS)
+            .flushed_every(Duration::from_millis(50));
+        let mut series_end_s = 0.0;
+        setup.run(
+            0.5,
+            || false,
+            |s, e| {
+                // Ticks at about real time, so that the geometry's wall-time rate lets it by.
+                std::thread::sleep(Duration::from_millis(1));
+                logger.push(s, e).expect("push");
+                series_end_s = s.tel.time_s;
+            },
+        );
+        // The arm's rows that reached the sink while the logger is still open.
+        let mut arm_times = Vec::new();
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while Instant::now() < deadline {
+            let msgs = std::mem::take(&mut *got.lock().expect("sink"));
+            for msg in msgs {
+                let rerun::log::LogMsg::ArrowMsg(_, arrow) = msg else {
+                    continue;
+                };
+                let chunk = rerun::log::Chunk::from_arrow_msg(&arrow).expect("chunk");
+                let sim_time = rerun::TimelineName::from(SIM_TIMELINE);
+                if chunk.entity_path().to_string().trim_start_matches('/') == geometry::ARM_PATH
+                    && let Some(t) = chunk.timelines().get(&sim_time)
+                {
+                    arm_times.extend(t.times_raw().iter().map(|&ns| ns as f64 * 1e-9));
+                }
+            }
+            if arm_times.iter().any(|&t| t > series_end_s - 0.1) {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let last = arm_times.iter().copied().fold(f64::NAN, f64::max);
+        assert!(
+            last > series_end_s - 0.1,
+            "{} rows of the arm sent by {series_end_s} s, the last at {last} s",
+            arm_times.len()
+        );
+        drop(logger);
+    }
 }

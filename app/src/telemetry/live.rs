@@ -40,16 +40,17 @@ impl ViewerTarget {
     }
 }
 
-/// How a live stream batches what it logs into chunks: every [`LIVE_FLUSH`], instead of the
-/// gRPC sinks' default of 8 ms (rerun's `LOW_LATENCY`), which turns nearly every geometry
-/// update of every entity into a chunk of its own (450 a second at 50 Hz) that a browser's
-/// viewer must take one by one.
+/// How a live stream batches what it logs into chunks: at most every [`LIVE_FLUSH`], instead
+/// of the gRPC sinks' default of 8 ms (rerun's `LOW_LATENCY`), which turns nearly every
+/// geometry update of every entity into a chunk of its own (450 a second at 50 Hz) that a
+/// browser's viewer must take one by one. The logger flushes the batcher itself when it sends
+/// the series ([`RerunLogger::flushed_every`]), which skips the batcher's next tick.
 pub const LIVE_BATCHER: rerun::log::ChunkBatcherConfig = rerun::log::ChunkBatcherConfig {
     flush_tick: LIVE_FLUSH,
     ..rerun::log::ChunkBatcherConfig::DEFAULT
 };
 
-/// How often a live stream sends what it has logged.
+/// How often a live stream sends what it has logged, in wall time.
 pub const LIVE_FLUSH: Duration = Duration::from_millis(1000);
 
 fn live_builder() -> rerun::RecordingStreamBuilder {
