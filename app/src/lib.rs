@@ -10,7 +10,7 @@
 //! Read first: [`rt::spawn`] and [`rt::Command`] (the loop and what it takes), then
 //! [`telemetry::spawn`] (how every tick reaches the views, and where the live loop's one
 //! `sim::MetricsObserver` runs), [`rerun_log::RerunLogger`], and [`gui::Workbench`] with its
-//! panels. The threads, drawn: `ARCHITECTURE.md`.
+//! panels. The threads, drawn: `docs/architecture.md`.
 
 pub mod alloc_count;
 pub mod figures;

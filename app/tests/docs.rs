@@ -1,7 +1,7 @@
 //! The docs cannot drift from the code silently. This test fails when:
 //! - a generated block of a page in `docs/` (the command line, the parameters, the metrics, the
 //!   CSV's columns, the stop kinds) is not what the code generates now;
-//! - a relative link in `README.md`, `ARCHITECTURE.md` or `docs/` points at no file, at a
+//! - a relative link in `README.md` or `docs/` points at no file, at a
 //!   heading the file does not have, or out of the repository;
 //! - a `contourlab ...` command line in their code blocks uses a subcommand or flag the binary
 //!   does not have (each is parsed by the real command line: `contourlab docs
@@ -38,10 +38,10 @@ fn contourlab(args: &[&str]) -> String {
     String::from_utf8(out.stdout).expect("UTF-8")
 }
 
-/// The pages the docs consist of: README, ARCHITECTURE and every page of `docs/`.
+/// The pages the docs consist of: README and every page of `docs/`.
 fn pages() -> Vec<PathBuf> {
     let root = root();
-    let mut pages = vec![root.join("README.md"), root.join("ARCHITECTURE.md")];
+    let mut pages = vec![root.join("README.md")];
     let mut docs: Vec<PathBuf> = std::fs::read_dir(root.join("docs"))
         .expect("docs/")
         .filter_map(|e| e.ok().map(|e| e.path()))
