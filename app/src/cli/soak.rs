@@ -65,6 +65,12 @@ pub(crate) fn soak_cmd(a: SoakArgs) -> Result<()> {
         None => {
             let d = std::env::temp_dir().join(format!("contourlab-soak-{}", std::process::id()));
             std::fs::create_dir_all(&d).with_context(|| format!("{}", d.display()))?;
+            // A soak records some 45 MB a minute: say where, so that the folder of a soak
+            // that was killed (not stopped with Ctrl+C, which removes it) can be found.
+            eprintln!(
+                "recording into {} (removed at the end if the soak passes; --record DIR keeps it)",
+                d.display()
+            );
             (d, true)
         }
     };
