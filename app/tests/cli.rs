@@ -167,6 +167,7 @@ fn short_run_writes_csv_with_header_and_every_tick() {
         text,
         "the first file was touched"
     );
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// `contourlab ... | head`: the reader goes away early; the program ends quietly, without a

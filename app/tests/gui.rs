@@ -302,6 +302,9 @@ fn record_and_stop_recording_write_complete_files() {
             .active()
             .is_some_and(|p| p.rrd.ends_with("contourlab-002.rrd"))
     });
+    // The files were checked above: the folder goes (some 25 MB a run).
+    drop(h);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// A loaded value beyond its slider's range (K_v 1000; slider 0-500, accepted 0-10000)

@@ -11,11 +11,30 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-fn temp_dir(name: &str) -> PathBuf {
+/// A test's own folder under the system's temporary one, removed when the test passes and kept
+/// when it fails, to be looked at (these tests write some 300 MB a run).
+struct TempDir(PathBuf);
+
+impl std::ops::Deref for TempDir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+fn temp_dir(name: &str) -> TempDir {
     let d = std::env::temp_dir().join(format!("contourlab-rec-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).expect("temp dir");
-    d
+    TempDir(d)
 }
 
 fn setup(seed: u64) -> RunSetup {
@@ -328,13 +347,13 @@ fn a_long_recording_rolls_into_parts_that_hold_every_tick_once() {
 }
 
 /// Runs the loop and the telemetry thread with a live target, records for about `secs` of
-/// wall time at 10x, stops, and returns the files.
+/// wall time at 10x, stops, and returns the folder and the files.
 fn record_live(
     name: &str,
     viewer: ViewerTarget,
     secs: f64,
     during: impl FnOnce(),
-) -> (PathBuf, PathBuf, telemetry::TelemetryStatus) {
+) -> (TempDir, PathBuf, PathBuf, telemetry::TelemetryStatus) {
     let dir = temp_dir(name);
     let setup = setup(1);
     let (wp, plant, params) = ((*setup.workpiece).clone(), setup.rig, setup.params);
@@ -348,7 +367,7 @@ fn record_live(
     let (samples, events) = rt.take_streams();
     let mut tel =
         telemetry::spawn(samples, events, wp, plant, params, viewer, 50.0).expect("telemetry");
-    assert!(tel.send(TelemetryCommand::StartRecording(dir.clone())));
+    assert!(tel.send(TelemetryCommand::StartRecording(dir.to_path_buf())));
     let end = Instant::now() + Duration::from_secs_f64(secs);
     let mut during = Some(during);
     while Instant::now() < end {
@@ -373,11 +392,11 @@ fn record_live(
     let st = tel.status();
     rt.shutdown();
     tel.shutdown();
-    (
+    let (rrd, csv) = (
         dir.join("contourlab-001.rrd"),
         dir.join("contourlab-001.csv"),
-        st,
-    )
+    );
+    (dir, rrd, csv, st)
 }
 
 fn assert_complete(rrd: &Path, csv_path: &Path, st: &telemetry::TelemetryStatus) {
@@ -408,7 +427,7 @@ fn assert_complete(rrd: &Path, csv_path: &Path, st: &telemetry::TelemetryStatus)
 #[test]
 fn the_recording_has_every_tick_when_the_viewer_is_absent() {
     // Nothing listens on port 9 of the loopback (discard): the viewer never answers.
-    let (rrd, csv_path, st) = record_live(
+    let (_dir, rrd, csv_path, st) = record_live(
         "absent",
         ViewerTarget::Connect("rerun+http://127.0.0.1:9/proxy".into()),
         2.0,
@@ -425,7 +444,7 @@ fn the_recording_has_every_tick_when_the_viewer_dies_mid_run() {
     let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
     let port = listener.local_addr().expect("addr").port();
     listener.set_nonblocking(true).expect("nonblocking");
-    let (rrd, csv_path, st) = record_live(
+    let (_dir, rrd, csv_path, st) = record_live(
         "killed",
         ViewerTarget::Connect(format!("rerun+http://127.0.0.1:{port}/proxy")),
         2.0,
@@ -513,7 +532,7 @@ fn parameter_edits_are_recorded_at_the_tick_they_take_effect() {
     let (samples, events) = rt.take_streams();
     let mut tel = telemetry::spawn(samples, events, wp, plant, params, ViewerTarget::None, 50.0)
         .expect("telemetry");
-    assert!(tel.send(TelemetryCommand::StartRecording(dir.clone())));
+    assert!(tel.send(TelemetryCommand::StartRecording(dir.to_path_buf())));
     let mut took_effect = None;
     let mut sent = false;
     let end = Instant::now() + Duration::from_secs(20);
@@ -539,7 +558,7 @@ fn parameter_edits_are_recorded_at_the_tick_they_take_effect() {
         std::thread::sleep(Duration::from_millis(10));
     }
     // A second recording begins with the set its `params` event put in force.
-    assert!(tel.send(TelemetryCommand::StartRecording(dir.clone())));
+    assert!(tel.send(TelemetryCommand::StartRecording(dir.to_path_buf())));
     let wait = Instant::now() + Duration::from_secs(10);
     while !tel
         .status()
@@ -753,7 +772,7 @@ fn a_full_tmpfs_under_run_leaves_an_rrd_complete_up_to_the_failure() {
     let dir = temp_dir("tmpfs");
     let mounted = std::process::Command::new("mount")
         .args(["-t", "tmpfs", "-o", "size=40m", "tmpfs"])
-        .arg(&dir)
+        .arg(&*dir)
         .output()
         .is_ok_and(|o| o.status.success());
     if !mounted {
@@ -805,7 +824,7 @@ fn a_live_recording_also_writes_mcap_and_parquet_with_every_tick() {
         .expect("telemetry");
     for (n, format) in [(1, ExtraFormat::Parquet), (2, ExtraFormat::Mcap)] {
         assert!(tel.send(TelemetryCommand::SetRecordFormat(Some(format))));
-        assert!(tel.send(TelemetryCommand::StartRecording(dir.clone())));
+        assert!(tel.send(TelemetryCommand::StartRecording(dir.to_path_buf())));
         let name = format!("contourlab-{n:03}.rrd");
         let wait = Instant::now() + Duration::from_secs(10);
         while !tel

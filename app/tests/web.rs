@@ -181,4 +181,5 @@ fn view_serves_a_recording_and_refuses_what_is_not_one() {
             "{err}"
         );
     }
+    let _ = std::fs::remove_dir_all(&dir);
 }
